@@ -1,0 +1,236 @@
+//! The `engine` command line: `validate`, `sample` and `run`.
+//!
+//! Exit status: 0 on success, 2 on bad input (an invalid file or flag), 1 when valid input asks
+//! for something this build cannot do.
+
+use std::collections::BTreeMap;
+use std::io::{self, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::config::{ConfigFile, Scenario};
+use crate::error::ConfigError;
+use crate::pipeline::{self, RunError};
+use crate::rng;
+
+/// Headless scenario and curriculum engine for learning humanoid soccer shooting.
+#[derive(Debug, Parser)]
+#[command(name = "engine", version, about, long_about = None, after_help = "\
+Examples:
+  engine validate scenarios/*.ron curricula/*.ron
+  engine sample scenarios/eval_200.ron --format csv
+  engine run curricula/spatial_adaptive.ron")]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Load and check scenario or curriculum files; print `ok FILE` or the error.
+    #[command(after_help = "\
+Each file is loaded by the kind of its top-level value (`Scenario(..)` or `Curriculum(..)`),
+its `base` chain and the scenarios it names are followed, and every reference, range and
+region is checked. Errors name the file, line and column. Exit status 2 if any file fails.
+
+Examples:
+  engine validate scenarios/*.ron curricula/*.ron
+  engine validate --resolved scenarios/near_ball.ron   # every default and base section filled in")]
+    Validate {
+        /// Files to check.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Print each file fully resolved (base merged, defaults filled in) as RON on standard
+        /// output; the `ok` lines go to standard error.
+        #[arg(long)]
+        resolved: bool,
+    },
+    /// Draw ball positions from a scenario's distribution, with each point's cell in every
+    /// partition; a table of counts per cell goes to standard error.
+    #[command(after_help = "\
+Without --seed the scenario's protocol seed is used, so the points are exactly the positions an
+evaluation of the scenario uses. A frozen dataset gives its points in order; --seed draws the
+dataset anew from that seed.
+
+Examples:
+  engine sample scenarios/eval_200.ron --format csv
+  engine sample scenarios/near_ball.ron -n 5 --seed 3 --format json")]
+    Sample {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// Seed of the draw (default: the scenario's protocol seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Number of points (default: the evaluation's trial count, or the size of a fixed set,
+        /// or 20).
+        #[arg(short = 'n', long = "count")]
+        count: Option<usize>,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Csv)]
+        format: Format,
+    },
+    /// Check a curriculum, then run its stages in order.
+    #[command(after_help = "\
+Examples:
+  engine run curricula/spatial_adaptive.ron")]
+    Run {
+        /// The curriculum file.
+        curriculum: PathBuf,
+    },
+}
+
+/// Output format of `engine sample`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Comma-separated, with a header row `x,y,<partition>...`.
+    Csv,
+    /// A JSON array of `{"x", "y", "cells": {partition: cell}}`.
+    Json,
+}
+
+/// Runs the command and maps the outcome to an exit status.
+pub fn main(cli: Cli) -> ExitCode {
+    let result = match cli.command {
+        Command::Validate { files, resolved } => validate(&files, resolved),
+        Command::Sample { scenario, seed, count, format } => sample(&scenario, seed, count, format),
+        Command::Run { curriculum } => run(&curriculum),
+    };
+    match result {
+        Ok(code) => code,
+        Err(Failure::Io(e)) if e.kind() == io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(failure) => {
+            eprintln!("error: {failure}");
+            ExitCode::from(failure.status())
+        }
+    }
+}
+
+/// Why a command failed.
+#[derive(Debug, thiserror::Error)]
+enum Failure {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error(transparent)]
+    Run(RunError),
+    #[error("{0}")]
+    Usage(String),
+    #[error("{0}")]
+    Io(#[from] io::Error),
+}
+
+impl Failure {
+    fn status(&self) -> u8 {
+        match self {
+            Failure::Config(_) | Failure::Usage(_) | Failure::Run(RunError::Config(_)) => 2,
+            Failure::Run(RunError::NotRunnable { .. }) | Failure::Io(_) => 1,
+        }
+    }
+}
+
+fn validate(files: &[PathBuf], resolved: bool) -> Result<ExitCode, Failure> {
+    let mut out = io::stdout().lock();
+    let mut failed = false;
+    for path in files {
+        match ConfigFile::load(path) {
+            Ok(file) => {
+                if resolved {
+                    let hash = crate::config::sha256_hex(&file.to_ron());
+                    writeln!(out, "// resolved from {} (sha256 {hash})", path.display())?;
+                    write!(out, "{}", file.to_ron())?;
+                    eprintln!("ok {}", path.display());
+                } else {
+                    writeln!(out, "ok {}", path.display())?;
+                }
+            }
+            Err(e) => {
+                failed = true;
+                eprintln!("error: {e}");
+            }
+        }
+    }
+    Ok(if failed { ExitCode::from(2) } else { ExitCode::SUCCESS })
+}
+
+fn sample(path: &std::path::Path, seed: Option<u64>, count: Option<usize>, format: Format) -> Result<ExitCode, Failure> {
+    let scenario = Scenario::load(path)?;
+    let spec = scenario.spec();
+    let seed = seed.unwrap_or_else(|| spec.protocol.seed());
+    let mut sampler = if seed == spec.protocol.seed() {
+        scenario.sampler()
+    } else {
+        spec.ball
+            .with_frozen_seed(seed)
+            .resolve(&scenario.sampling_context())
+            .map_err(|p| p.locate(&crate::config::Source::read(path).expect("read above")))?
+    };
+    let n = count
+        .or_else(|| scenario.evaluation_trials())
+        .or_else(|| spec.ball.finite_set_len())
+        .unwrap_or(20);
+    let mut r = rng::stream(seed, rng::BALL_STREAM);
+    let points = sampler.draw(n, &mut r).map_err(|e| Failure::Usage(e.to_string()))?;
+
+    let partitions = scenario.partitions();
+    let mut out = io::BufWriter::new(io::stdout().lock());
+    let mut counts: Vec<BTreeMap<usize, usize>> = vec![BTreeMap::new(); partitions.len()];
+    let cells_of = |p| partitions.iter().map(move |part| part.cell_of(p));
+    match format {
+        Format::Csv => {
+            write!(out, "x,y")?;
+            for part in partitions {
+                write!(out, ",{}", part.name())?;
+            }
+            writeln!(out)?;
+            for &p in &points {
+                write!(out, "{:.6},{:.6}", p.x, p.y)?;
+                for (k, cell) in cells_of(p).enumerate() {
+                    write!(out, ",{}", partitions[k].cells()[cell].name)?;
+                }
+                writeln!(out)?;
+            }
+        }
+        Format::Json => {
+            let rows: Vec<serde_json::Value> = points
+                .iter()
+                .map(|&p| {
+                    let cells: serde_json::Map<String, serde_json::Value> = cells_of(p)
+                        .enumerate()
+                        .map(|(k, c)| (partitions[k].name().to_owned(), partitions[k].cells()[c].name.clone().into()))
+                        .collect();
+                    serde_json::json!({ "x": p.x, "y": p.y, "cells": cells })
+                })
+                .collect();
+            serde_json::to_writer_pretty(&mut out, &rows).map_err(io::Error::from)?;
+            writeln!(out)?;
+        }
+    }
+    out.flush()?;
+    for &p in &points {
+        for (k, cell) in cells_of(p).enumerate() {
+            *counts[k].entry(cell).or_default() += 1;
+        }
+    }
+    let mut err = io::stderr().lock();
+    writeln!(err, "{} points, seed {seed}, scenario `{}`", points.len(), scenario.name())?;
+    for (k, part) in partitions.iter().enumerate() {
+        writeln!(err, "partition `{}`:", part.name())?;
+        for (i, cell) in part.cells().iter().enumerate() {
+            writeln!(err, "  {:<16} {:>6}", cell.name, counts[k].get(&i).copied().unwrap_or(0))?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run(path: &std::path::Path) -> Result<ExitCode, Failure> {
+    match pipeline::run(path) {
+        Ok(c) => {
+            println!("curriculum `{}`: {} stages done", c.file().name, c.stages().len());
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(e) => Err(Failure::Run(e)),
+    }
+}

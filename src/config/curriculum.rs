@@ -1,0 +1,443 @@
+//! The curriculum language: a named, seeded sequence of stages that train, evaluate, diagnose
+//! and compare, referring to scenario files by path (relative to the curriculum file) and to each
+//! other by name.
+
+use std::collections::HashMap;
+use std::num::{NonZeroU64, NonZeroUsize};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::num::Positive;
+use super::scenario::{Protocol, Scenario, check_kind};
+use super::source::Source;
+use crate::error::{ConfigError, ErrorKind, Problem};
+use crate::partition::check_label;
+use crate::sampling::{Distribution, Region};
+
+/// A curriculum file as written; `engine validate --resolved` prints it back with every default
+/// filled in.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename = "Curriculum", deny_unknown_fields)]
+pub struct CurriculumFile {
+    /// The curriculum's label (the default run folder name).
+    pub name: String,
+    /// Seed of the run; every stage derives its streams from it.
+    pub seed: u64,
+    /// The stages, run in order.
+    pub stages: Vec<Stage>,
+}
+
+/// One stage of a curriculum.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Stage {
+    /// Train a policy with PPO on a training scenario.
+    Train {
+        /// Stage label.
+        name: String,
+        /// Training scenario, path relative to the curriculum file.
+        scenario: String,
+        /// Environment-step budget.
+        env_steps: NonZeroU64,
+        /// An earlier `Train` stage whose final policy this one starts from; from scratch when
+        /// omitted.
+        #[serde(default)]
+        init_from: Option<String>,
+        /// A ball distribution replacing the scenario's, which may use `Chosen(..)` to train on
+        /// the cell a `Diagnose` stage chose; the scenario's own when omitted.
+        #[serde(default)]
+        ball: Option<Distribution>,
+    },
+    /// Evaluate a controller on an evaluation scenario's positions.
+    Evaluate {
+        /// Stage label.
+        name: String,
+        /// Evaluation scenario (its protocol gives the positions and the number of trials), path
+        /// relative to the curriculum file.
+        scenario: String,
+        /// What plays.
+        controller: Controller,
+        /// Time limit per trial, seconds; the scenario's `limits.episode_s` when omitted.
+        #[serde(default)]
+        time_limit_s: Option<Positive>,
+    },
+    /// Choose a weak region from an earlier evaluation's per-cell results.
+    Diagnose {
+        /// Stage label.
+        name: String,
+        /// The `Evaluate` stage whose trials are diagnosed.
+        evaluation: String,
+        /// A partition of that evaluation's scenario.
+        partition: String,
+        /// How the cell is chosen.
+        rule: SelectionRule,
+    },
+    /// Compare two evaluations of the same positions in the same order (paired outcomes).
+    Compare {
+        /// Stage label.
+        name: String,
+        /// The first `Evaluate` stage (the reference).
+        a: String,
+        /// The second `Evaluate` stage.
+        b: String,
+    },
+}
+
+/// What plays in an evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Controller {
+    /// The final policy of an earlier `Train` stage, by name.
+    Policy(String),
+    /// A policy checkpoint file, path relative to the curriculum file.
+    Checkpoint(String),
+    /// The rule-driven baseline (walking skill plus chasing and contact rules).
+    Baseline,
+    /// The periodic gait prior alone, with zero residuals.
+    GaitOnly,
+}
+
+/// How a `Diagnose` stage chooses its cell.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum SelectionRule {
+    /// The cell of lowest success rate among cells with at least `min_trials` trials.
+    LowestSuccessRate {
+        /// Fewest trials a cell needs to be considered.
+        min_trials: NonZeroUsize,
+    },
+    /// The cell of lowest upper bound of the 95 % Wilson interval, among cells with at least
+    /// `min_trials` trials.
+    LowestWilsonUpper {
+        /// Fewest trials a cell needs to be considered.
+        min_trials: NonZeroUsize,
+    },
+    /// A cell named by hand, as the paper did.
+    Named(String),
+}
+
+impl Stage {
+    /// The stage's label.
+    pub fn name(&self) -> &str {
+        match self {
+            Stage::Train { name, .. }
+            | Stage::Evaluate { name, .. }
+            | Stage::Diagnose { name, .. }
+            | Stage::Compare { name, .. } => name,
+        }
+    }
+
+    /// The stage kind, as written in RON.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Stage::Train { .. } => "Train",
+            Stage::Evaluate { .. } => "Evaluate",
+            Stage::Diagnose { .. } => "Diagnose",
+            Stage::Compare { .. } => "Compare",
+        }
+    }
+}
+
+/// A loaded, checked curriculum.
+#[derive(Clone, Debug)]
+pub struct Curriculum {
+    file: CurriculumFile,
+    path: PathBuf,
+    scenarios: HashMap<String, Scenario>,
+}
+
+impl Curriculum {
+    /// Loads and checks the curriculum file `path` and every scenario it names.
+    pub fn load(path: &Path) -> Result<Curriculum, ConfigError> {
+        let source = Source::read(path)?;
+        check_kind(&source, "Curriculum")?;
+        let file: CurriculumFile = source.parse()?;
+        let mut checker = Checker { source: &source, path, scenarios: HashMap::new() };
+        let file = checker.check(file)?;
+        Ok(Curriculum { file, path: path.to_owned(), scenarios: checker.scenarios })
+    }
+
+    /// The curriculum with every default filled in.
+    pub fn file(&self) -> &CurriculumFile {
+        &self.file
+    }
+
+    /// The curriculum file's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The stages, in order.
+    pub fn stages(&self) -> &[Stage] {
+        &self.file.stages
+    }
+
+    /// The loaded scenario a stage names, by the path written in the stage.
+    pub fn scenario(&self, written: &str) -> Option<&Scenario> {
+        self.scenarios.get(written)
+    }
+
+    /// The resolved curriculum as RON.
+    pub fn to_ron(&self) -> String {
+        super::to_ron("Curriculum", &self.file)
+    }
+
+    /// SHA-256 of the resolved curriculum and of every scenario it names.
+    pub fn hash(&self) -> String {
+        let mut text = self.to_ron();
+        let mut names: Vec<&String> = self.scenarios.keys().collect();
+        names.sort();
+        for n in names {
+            text.push_str(&self.scenarios[n].to_ron());
+        }
+        super::sha256_hex(&text)
+    }
+}
+
+struct Checker<'a> {
+    source: &'a Source,
+    path: &'a Path,
+    scenarios: HashMap<String, Scenario>,
+}
+
+impl Checker<'_> {
+    fn check(&mut self, mut file: CurriculumFile) -> Result<CurriculumFile, ConfigError> {
+        let src = self.source;
+        check_label(&file.name, "curriculum name").map_err(|p| p.locate(src))?;
+        if file.stages.is_empty() {
+            return Err(Problem::new(ErrorKind::Invalid("the curriculum has no stages".into()))
+                .or_near("stages:")
+                .locate(src));
+        }
+        for k in 0..file.stages.len() {
+            let (earlier, rest) = file.stages.split_at_mut(k);
+            let stage = &mut rest[0];
+            check_label(stage.name(), "stage name").map_err(|p| p.locate(src))?;
+            if earlier.iter().any(|s| s.name() == stage.name()) {
+                return Err(Problem::at_nth(
+                    stage.name(),
+                    1,
+                    ErrorKind::Duplicate { what: "stage name".into(), name: stage.name().to_owned() },
+                )
+                .locate(src));
+            }
+            self.check_stage(earlier, stage)?;
+        }
+        Ok(file)
+    }
+
+    fn check_stage(&mut self, earlier: &[Stage], stage: &mut Stage) -> Result<(), ConfigError> {
+        let src = self.source;
+        let owner = stage.name().to_owned();
+        let refer = |name: &str, kind: &str| find_stage(earlier, &owner, name, kind).map_err(|p| p.locate(src));
+        match stage {
+            Stage::Train { scenario, init_from, ball, .. } => {
+                let s = self.scenario(&owner, scenario, false)?;
+                if let Some(from) = init_from {
+                    refer(from, "Train")?;
+                }
+                if let Some(ball) = ball {
+                    let concrete = self.without_chosen(earlier, &owner, ball, &s)?;
+                    let scenario = &self.scenarios[s.as_str()];
+                    concrete
+                        .resolve(&scenario.sampling_context())
+                        .map_err(|p| p.or_near("ball:").locate(src))?;
+                }
+            }
+            Stage::Evaluate { scenario, controller, time_limit_s, .. } => {
+                let s = self.scenario(&owner, scenario, true)?;
+                match controller {
+                    Controller::Policy(from) => {
+                        refer(from, "Train")?;
+                    }
+                    Controller::Checkpoint(file) => {
+                        let p = super::relative_to(self.path, file);
+                        if !p.is_file() {
+                            return Err(Problem::in_owner(
+                                &owner,
+                                file,
+                                ErrorKind::Invalid(format!("checkpoint `{}` does not exist", p.display())),
+                            )
+                            .locate(src));
+                        }
+                    }
+                    Controller::Baseline | Controller::GaitOnly => {}
+                }
+                if time_limit_s.is_none() {
+                    *time_limit_s = Some(self.scenarios[s.as_str()].spec().limits.episode_s);
+                }
+            }
+            Stage::Diagnose { evaluation, partition, rule, .. } => {
+                let Stage::Evaluate { scenario, .. } = refer(evaluation, "Evaluate")? else {
+                    unreachable!("find_stage checks the kind")
+                };
+                let scenario = &self.scenarios[scenario.as_str()];
+                let Some(part) = scenario.partition(partition) else {
+                    return Err(Problem::in_owner(
+                        &owner,
+                        partition,
+                        ErrorKind::UnknownName {
+                            what: format!("partition of scenario `{}`", scenario.name()),
+                            found: partition.clone(),
+                            known: scenario.partitions().iter().map(|p| p.name().to_owned()).collect(),
+                        },
+                    )
+                    .locate(src));
+                };
+                if let SelectionRule::Named(cell) = rule {
+                    if part.cell_index(cell).is_none() {
+                        return Err(Problem::in_owner(
+                            &owner,
+                            cell,
+                            ErrorKind::UnknownName {
+                                what: format!("cell of partition `{partition}`"),
+                                found: cell.clone(),
+                                known: part.cell_names(),
+                            },
+                        )
+                        .locate(src));
+                    }
+                }
+            }
+            Stage::Compare { a, b, .. } => {
+                let Stage::Evaluate { scenario: sa, .. } = refer(a, "Evaluate")? else { unreachable!() };
+                let Stage::Evaluate { scenario: sb, .. } = refer(b, "Evaluate")? else { unreachable!() };
+                if a == b {
+                    return Err(Problem::in_owner(
+                        &owner,
+                        b,
+                        ErrorKind::Invalid(format!("Compare `{owner}` compares `{a}` with itself")),
+                    )
+                    .locate(src));
+                }
+                let positions = |s: &str| self.scenarios[s].evaluation_positions().and_then(Result::ok);
+                if positions(sa) != positions(sb) {
+                    return Err(Problem::in_owner(
+                        &owner,
+                        b,
+                        ErrorKind::Invalid(format!(
+                            "Compare `{owner}` needs paired outcomes, but `{a}` (scenario `{sa}`) and `{b}` (scenario `{sb}`) do not evaluate the same positions in the same order"
+                        )),
+                    )
+                    .locate(src));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Loads the scenario a stage names (once per path) and checks its protocol.
+    fn scenario(&mut self, owner: &str, written: &str, evaluation: bool) -> Result<String, ConfigError> {
+        let path = super::relative_to(self.path, written);
+        if !self.scenarios.contains_key(written) {
+            if !path.is_file() {
+                return Err(Problem::in_owner(
+                    owner,
+                    written,
+                    ErrorKind::Invalid(format!("scenario file `{}` does not exist", path.display())),
+                )
+                .locate(self.source));
+            }
+            self.scenarios.insert(written.to_owned(), Scenario::load(&path)?);
+        }
+        let s = &self.scenarios[written];
+        let ok = matches!(s.spec().protocol, Protocol::Evaluation { .. }) == evaluation;
+        if !ok {
+            let (stage, want, found) = if evaluation {
+                ("an Evaluate", "Evaluation", "Training")
+            } else {
+                ("a Train", "Training", "Evaluation")
+            };
+            return Err(Problem::in_owner(
+                owner,
+                written,
+                ErrorKind::Invalid(format!(
+                    "{stage} stage needs a scenario whose protocol is `{want}(..)`, but `{}` has `{found}(..)`",
+                    path.display()
+                )),
+            )
+            .locate(self.source));
+        }
+        Ok(written.to_owned())
+    }
+
+    /// The distribution with each `Chosen(..)` replaced by the cells it may take (every cell of
+    /// the diagnosed partition), after checking the `Diagnose` stage it names.
+    fn without_chosen(
+        &self,
+        earlier: &[Stage],
+        owner: &str,
+        d: &Distribution,
+        train_scenario: &str,
+    ) -> Result<Distribution, ConfigError> {
+        let src = self.source;
+        Ok(match d {
+            Distribution::Chosen { diagnosis, .. } => {
+                let Stage::Diagnose { partition, .. } =
+                    find_stage(earlier, owner, diagnosis, "Diagnose").map_err(|p| p.locate(src))?
+                else {
+                    unreachable!("find_stage checks the kind")
+                };
+                let s = &self.scenarios[train_scenario];
+                let Some(part) = s.partition(partition) else {
+                    return Err(Problem::in_owner(
+                        owner,
+                        diagnosis,
+                        ErrorKind::Invalid(format!(
+                            "Diagnose `{diagnosis}` chooses a cell of partition `{partition}`, which this stage's scenario `{}` does not define",
+                            s.name()
+                        )),
+                    )
+                    .locate(src));
+                };
+                Distribution::Uniform(Region::Cells { partition: partition.clone(), cells: part.cell_names() })
+            }
+            Distribution::Mixture(parts) => Distribution::Mixture(
+                parts
+                    .iter()
+                    .map(|c| {
+                        Ok(crate::sampling::Component {
+                            weight: c.weight,
+                            of: self.without_chosen(earlier, owner, &c.of, train_scenario)?,
+                        })
+                    })
+                    .collect::<Result<_, ConfigError>>()?,
+            ),
+            Distribution::Difference { from, minus } => Distribution::Difference {
+                from: Box::new(self.without_chosen(earlier, owner, from, train_scenario)?),
+                minus: minus.clone(),
+            },
+            Distribution::Frozen { n, seed, from } => Distribution::Frozen {
+                n: *n,
+                seed: *seed,
+                from: Box::new(self.without_chosen(earlier, owner, from, train_scenario)?),
+            },
+            other => other.clone(),
+        })
+    }
+}
+
+/// The earlier stage `name` of kind `kind`, referred to from stage `owner`.
+fn find_stage<'s>(earlier: &'s [Stage], owner: &str, name: &str, kind: &str) -> Result<&'s Stage, Problem> {
+    match earlier.iter().find(|s| s.name() == name) {
+        Some(s) if s.kind() == kind => Ok(s),
+        Some(s) => Err(Problem::in_owner(
+            owner,
+            name,
+            ErrorKind::Invalid(format!(
+                "stage `{owner}` refers to `{name}`, a {} stage, where {} {kind} stage is expected",
+                s.kind(),
+                if kind.starts_with(['A', 'E', 'I', 'O', 'U']) { "an" } else { "a" }
+            )),
+        )),
+        None => Err(Problem::in_owner(
+            owner,
+            name,
+            ErrorKind::UnknownName {
+                what: format!("{kind} stage (stages may only refer to earlier stages)"),
+                found: name.to_owned(),
+                known: earlier.iter().filter(|s| s.kind() == kind).map(|s| s.name().to_owned()).collect(),
+            },
+        )),
+    }
+}

@@ -1,0 +1,415 @@
+//! The scenario language: the field, the robot's start, the ball distribution, partitions, time
+//! limits, the episode protocol and the reward terms of one task setting.
+//!
+//! A scenario file parses into [`ScenarioFile`], whose sections are all optional so that a file
+//! may name one `base` scenario and give only the sections it replaces (each given section
+//! replaces the base's whole section). [`Scenario::load`] follows the `base` chain, fills the
+//! sections, checks every reference and number, and builds the partitions and the ball sampler.
+
+use std::collections::HashSet;
+use std::num::NonZeroUsize;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use super::num::{Bounds, Finite, Positive};
+use super::source::Source;
+use crate::error::{ConfigError, ErrorKind, Problem};
+use crate::geometry::{Point, Rect};
+use crate::partition::{Partition, PartitionSpec, check_label};
+use crate::reward::RewardEntry;
+use crate::sampling::{BallSampler, Distribution, SamplingContext};
+
+/// A scenario file as written: `Scenario(name: .., base: .., field: .., ..)`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(rename = "Scenario", deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// The scenario's label.
+    pub name: String,
+    /// A scenario file (path relative to this file) whose sections this one starts from.
+    #[serde(default)]
+    pub base: Option<String>,
+    /// The field; required without `base`.
+    #[serde(default)]
+    pub field: Option<FieldSpec>,
+    /// The robot's start pose; required without `base`.
+    #[serde(default)]
+    pub robot: Option<RobotStart>,
+    /// How ball positions are drawn; required without `base`.
+    #[serde(default)]
+    pub ball: Option<Distribution>,
+    /// Named spatial partitions; default none.
+    #[serde(default)]
+    pub partitions: Option<Vec<PartitionSpec>>,
+    /// Time limits; required without `base`.
+    #[serde(default)]
+    pub limits: Option<Limits>,
+    /// Training or evaluation, with its seed; required without `base`.
+    #[serde(default)]
+    pub protocol: Option<Protocol>,
+    /// Weighted reward terms (Table II); required without `base`.
+    #[serde(default)]
+    pub rewards: Option<Vec<RewardEntry>>,
+}
+
+/// A scenario with every section filled in, as `engine validate --resolved` prints it (it parses
+/// back as a scenario file).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename = "Scenario")]
+pub struct ScenarioSpec {
+    /// The scenario's label.
+    pub name: String,
+    /// The field.
+    pub field: FieldSpec,
+    /// The robot's start pose.
+    pub robot: RobotStart,
+    /// How ball positions are drawn.
+    pub ball: Distribution,
+    /// Named spatial partitions.
+    pub partitions: Vec<PartitionSpec>,
+    /// Time limits.
+    pub limits: Limits,
+    /// Training or evaluation.
+    pub protocol: Protocol,
+    /// Weighted reward terms.
+    pub rewards: Vec<RewardEntry>,
+}
+
+/// The field: where balls may be placed, and the goal.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FieldSpec {
+    /// Ball-sampling bounds on x, metres (paper: (-5.5, 5.5)).
+    pub ball_x_m: Bounds,
+    /// Ball-sampling bounds on y, metres (paper: (-4.0, 4.0)).
+    pub ball_y_m: Bounds,
+    /// The goal.
+    pub goal: GoalSpec,
+}
+
+/// The goal: its centre on the goal line and its mouth.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GoalSpec {
+    /// Centre of the goal line, x, metres.
+    pub x_m: Finite,
+    /// Centre of the goal line, y, metres.
+    pub y_m: Finite,
+    /// Direction the mouth opens to (into the field), degrees from +x; 180 for a goal at +x.
+    pub facing_deg: Finite,
+    /// Width between the posts, metres.
+    pub mouth_width_m: Positive,
+    /// Height under the crossbar, metres.
+    pub mouth_height_m: Positive,
+    /// Depth of the net behind the line, metres.
+    pub depth_m: Positive,
+}
+
+/// The robot's start pose, restored at every reset.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotStart {
+    /// Base position, x, metres.
+    pub x_m: Finite,
+    /// Base position, y, metres.
+    pub y_m: Finite,
+    /// Heading, degrees counter-clockwise from +x.
+    pub yaw_deg: Finite,
+}
+
+/// Time limits of an episode.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Limits {
+    /// Episode time limit, seconds of simulated time (paper: 30 s spatial trials).
+    pub episode_s: Positive,
+}
+
+/// Whether the scenario trains or evaluates, and its seed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Protocol {
+    /// Training episodes, drawing ball positions from the seed's streams.
+    Training {
+        /// Seed of every random stream of the run.
+        seed: u64,
+    },
+    /// A fixed number of evaluation trials.
+    Evaluation {
+        /// Seed of every random stream of the evaluation.
+        seed: u64,
+        /// How many trials.
+        trials: Trials,
+    },
+}
+
+/// The number of evaluation trials.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Trials {
+    /// This many trials.
+    Count(NonZeroUsize),
+    /// Every position of a finite ordered set (`Points` in order, or `Frozen`) this many times,
+    /// round after round (the paper's P1..P8 × 5).
+    Rounds(NonZeroUsize),
+}
+
+impl Protocol {
+    /// The protocol's seed.
+    pub fn seed(&self) -> u64 {
+        match self {
+            Protocol::Training { seed } | Protocol::Evaluation { seed, .. } => *seed,
+        }
+    }
+}
+
+/// A loaded, checked scenario.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    spec: ScenarioSpec,
+    partitions: Vec<Arc<Partition>>,
+    sampler: BallSampler,
+    files: Vec<PathBuf>,
+}
+
+/// Which file of the `base` chain each section came from.
+struct Origins<'a> {
+    sources: &'a [Source],
+    ball: usize,
+    partitions: usize,
+    protocol: usize,
+    rewards: usize,
+}
+
+impl Scenario {
+    /// Loads the scenario file `path`, following its `base` chain.
+    pub fn load(path: &Path) -> Result<Scenario, ConfigError> {
+        let mut sources = Vec::new();
+        let mut files: Vec<ScenarioFile> = Vec::new();
+        let mut seen: Vec<PathBuf> = Vec::new();
+        let mut next = Some(path.to_owned());
+        while let Some(p) = next.take() {
+            let canonical = std::fs::canonicalize(&p).unwrap_or_else(|_| p.clone());
+            if seen.contains(&canonical) {
+                let mut chain: Vec<String> = sources.iter().map(|s: &Source| s.path.display().to_string()).collect();
+                chain.push(p.display().to_string());
+                let last = sources.last().expect("a loop needs a file before it");
+                let base = files.last().and_then(|f| f.base.clone()).unwrap_or_default();
+                return Err(Problem::at(&base, ErrorKind::BaseCycle(chain)).locate(last));
+            }
+            let source = match Source::read(&p) {
+                Ok(s) => s,
+                Err(e) => match sources.last() {
+                    // A missing base: report it where the `base` is written.
+                    Some(child) => {
+                        let base = files.last().and_then(|f| f.base.clone()).unwrap_or_default();
+                        let ErrorKind::Io(why) = e.kind else { return Err(e) };
+                        return Err(Problem::at(
+                            &base,
+                            ErrorKind::Invalid(format!("cannot read base scenario `{}`: {why}", p.display())),
+                        )
+                        .locate(child));
+                    }
+                    None => return Err(e),
+                },
+            };
+            check_kind(&source, "Scenario")?;
+            let file: ScenarioFile = source.parse()?;
+            if let Some(base) = &file.base {
+                next = Some(super::relative_to(&p, base));
+            }
+            seen.push(canonical);
+            sources.push(source);
+            files.push(file);
+        }
+        Self::resolve(&sources, files)
+    }
+
+    fn resolve(sources: &[Source], files: Vec<ScenarioFile>) -> Result<Scenario, ConfigError> {
+        let top = &sources[0];
+        // For each section, the nearest file in the chain that gives it.
+        let find = |get: &dyn Fn(&ScenarioFile) -> bool, field: &str, default: bool| -> Result<Option<usize>, ConfigError> {
+            match files.iter().position(get) {
+                Some(i) => Ok(Some(i)),
+                None if default => Ok(None),
+                None => Err(top.error(top.locate("Scenario", 0), ErrorKind::Missing(field.to_owned()))),
+            }
+        };
+        let o_field = find(&|f| f.field.is_some(), "field", false)?.unwrap_or(0);
+        let o_robot = find(&|f| f.robot.is_some(), "robot", false)?.unwrap_or(0);
+        let o_ball = find(&|f| f.ball.is_some(), "ball", false)?.unwrap_or(0);
+        let o_partitions = find(&|f| f.partitions.is_some(), "partitions", true)?;
+        let o_limits = find(&|f| f.limits.is_some(), "limits", false)?.unwrap_or(0);
+        let o_protocol = find(&|f| f.protocol.is_some(), "protocol", false)?.unwrap_or(0);
+        let o_rewards = find(&|f| f.rewards.is_some(), "rewards", false)?.unwrap_or(0);
+        let origins = Origins {
+            sources,
+            ball: o_ball,
+            partitions: o_partitions.unwrap_or(0),
+            protocol: o_protocol,
+            rewards: o_rewards,
+        };
+        let take = |i: usize| &files[i];
+        let spec = ScenarioSpec {
+            name: files[0].name.clone(),
+            field: take(o_field).field.clone().expect("found above"),
+            robot: take(o_robot).robot.clone().expect("found above"),
+            ball: take(o_ball).ball.clone().expect("found above"),
+            partitions: o_partitions.map(|i| take(i).partitions.clone().expect("found above")).unwrap_or_default(),
+            limits: take(o_limits).limits.clone().expect("found above"),
+            protocol: take(o_protocol).protocol.clone().expect("found above"),
+            rewards: take(o_rewards).rewards.clone().expect("found above"),
+        };
+        Self::check(spec, &origins, sources.iter().map(|s| s.path.clone()).collect())
+    }
+
+    fn check(spec: ScenarioSpec, o: &Origins<'_>, files: Vec<PathBuf>) -> Result<Scenario, ConfigError> {
+        let at = |i: usize| &o.sources[i];
+        check_label(&spec.name, "scenario name").map_err(|p| p.locate(at(0)))?;
+
+        // -- rewards: unique, well-formed labels
+        let mut labels = HashSet::new();
+        for entry in &spec.rewards {
+            check_label(&entry.name, "reward term label").map_err(|p| p.locate(at(o.rewards)))?;
+            if !labels.insert(entry.name.as_str()) {
+                return Err(Problem::at_nth(
+                    &entry.name,
+                    1,
+                    ErrorKind::Duplicate { what: "reward term label".into(), name: entry.name.clone() },
+                )
+                .locate(at(o.rewards)));
+            }
+        }
+
+        // -- partitions
+        let field = Rect::new(spec.field.ball_x_m.interval(), spec.field.ball_y_m.interval());
+        let mut partitions: Vec<Arc<Partition>> = Vec::new();
+        for p in &spec.partitions {
+            if partitions.iter().any(|q| q.name() == p.name) {
+                return Err(Problem::at_nth(
+                    &p.name,
+                    1,
+                    ErrorKind::Duplicate { what: "partition name".into(), name: p.name.clone() },
+                )
+                .locate(at(o.partitions)));
+            }
+            partitions.push(Arc::new(Partition::resolve(p, &field).map_err(|e| e.locate(at(o.partitions)))?));
+        }
+
+        // -- ball
+        let ctx = SamplingContext {
+            field,
+            robot: Point::new(spec.robot.x_m.get(), spec.robot.y_m.get()),
+            robot_yaw_rad: spec.robot.yaw_deg.get().to_radians(),
+            goal: Point::new(spec.field.goal.x_m.get(), spec.field.goal.y_m.get()),
+            goal_facing_rad: spec.field.goal.facing_deg.get().to_radians(),
+            partitions: &partitions,
+        };
+        let sampler = spec.ball.resolve(&ctx).map_err(|e| e.or_near("ball:").locate(at(o.ball)))?;
+
+        // -- protocol
+        if let Protocol::Evaluation { trials: Trials::Rounds(_), .. } = &spec.protocol {
+            if spec.ball.finite_set_len().is_none() {
+                return Err(Problem::new(ErrorKind::Invalid(
+                    "`Rounds` repeats a finite ordered set of positions: the ball must be `Points` in order or `Frozen`; use `Count(n)` for other distributions".into(),
+                ))
+                .or_near("Rounds")
+                .locate(at(o.protocol)));
+            }
+        }
+        Ok(Scenario { spec, partitions, sampler, files })
+    }
+
+    /// The scenario with every section filled in.
+    pub fn spec(&self) -> &ScenarioSpec {
+        &self.spec
+    }
+
+    /// The scenario's label.
+    pub fn name(&self) -> &str {
+        &self.spec.name
+    }
+
+    /// The files read, the scenario's own first, then its `base` chain.
+    pub fn files(&self) -> &[PathBuf] {
+        &self.files
+    }
+
+    /// The resolved partitions, in the order written.
+    pub fn partitions(&self) -> &[Arc<Partition>] {
+        &self.partitions
+    }
+
+    /// The partition named `name`.
+    pub fn partition(&self, name: &str) -> Option<&Arc<Partition>> {
+        self.partitions.iter().find(|p| p.name() == name)
+    }
+
+    /// A fresh sampler of the scenario's ball distribution (ordered sets start at their first
+    /// point).
+    pub fn sampler(&self) -> BallSampler {
+        self.sampler.clone()
+    }
+
+    /// The field's ball-sampling bounds.
+    pub fn field_bounds(&self) -> Rect {
+        Rect::new(self.spec.field.ball_x_m.interval(), self.spec.field.ball_y_m.interval())
+    }
+
+    /// The sampling context of this scenario (to resolve another distribution against it).
+    pub fn sampling_context(&self) -> SamplingContext<'_> {
+        let s = &self.spec;
+        SamplingContext {
+            field: self.field_bounds(),
+            robot: Point::new(s.robot.x_m.get(), s.robot.y_m.get()),
+            robot_yaw_rad: s.robot.yaw_deg.get().to_radians(),
+            goal: Point::new(s.field.goal.x_m.get(), s.field.goal.y_m.get()),
+            goal_facing_rad: s.field.goal.facing_deg.get().to_radians(),
+            partitions: &self.partitions,
+        }
+    }
+
+    /// The number of evaluation trials, or `None` for a training scenario.
+    pub fn evaluation_trials(&self) -> Option<usize> {
+        match &self.spec.protocol {
+            Protocol::Training { .. } => None,
+            Protocol::Evaluation { trials: Trials::Count(n), .. } => Some(n.get()),
+            Protocol::Evaluation { trials: Trials::Rounds(r), .. } => {
+                Some(r.get() * self.spec.ball.finite_set_len().expect("checked at load"))
+            }
+        }
+    }
+
+    /// The ball positions of an evaluation scenario's trials, in order, drawn from the protocol
+    /// seed's ball stream (so the same scenario always gives the same positions).
+    pub fn evaluation_positions(&self) -> Option<Result<Vec<Point>, crate::sampling::SampleError>> {
+        let n = self.evaluation_trials()?;
+        let mut rng = crate::rng::stream(self.spec.protocol.seed(), crate::rng::BALL_STREAM);
+        Some(self.sampler().draw(n, &mut rng))
+    }
+
+    /// The resolved scenario as RON.
+    pub fn to_ron(&self) -> String {
+        super::to_ron("Scenario", &self.spec)
+    }
+
+    /// SHA-256 of the resolved scenario's RON, in hex: changes whenever anything that affects a
+    /// run changes.
+    pub fn hash(&self) -> String {
+        super::sha256_hex(&self.to_ron())
+    }
+}
+
+/// Refuses a file whose top-level value is not `expected` (e.g. a curriculum given as a scenario).
+pub(super) fn check_kind(source: &Source, expected: &str) -> Result<(), ConfigError> {
+    match source.top_level_name() {
+        Some(name) if name == expected => Ok(()),
+        found => Err(source.error(
+            found.as_deref().and_then(|n| source.locate(n, 0)).or(Some(crate::error::Position { line: 1, col: 1 })),
+            ErrorKind::Invalid(format!(
+                "expected a `{expected}(..)` file, found {}",
+                found.map_or_else(|| "no named top-level value".to_owned(), |n| format!("`{n}(..)`"))
+            )),
+        )),
+    }
+}

@@ -1,0 +1,181 @@
+//! Reading RON files: the parse options every file shares, ron's errors mapped to
+//! [`ConfigError`] with file, line and column, and positions of names found after parsing.
+
+use std::path::{Path, PathBuf};
+
+use ron::extensions::Extensions;
+use serde::de::DeserializeOwned;
+
+use crate::error::{ConfigError, ErrorKind, Position};
+
+/// The RON options of every scenario and curriculum file: `implicit_some` is on, so an optional
+/// field is written `init_from: "near_ball"` rather than `init_from: Some("near_ball")`.
+pub fn ron_options() -> ron::Options {
+    ron::Options::default().with_default_extension(Extensions::IMPLICIT_SOME)
+}
+
+/// The text of one configuration file and the name it was given by.
+#[derive(Clone, Debug)]
+pub struct Source {
+    /// The path as it was named (relative paths stay relative, for stable messages).
+    pub path: PathBuf,
+    /// The whole text of the file.
+    pub text: String,
+}
+
+impl Source {
+    /// Reads `path`.
+    pub fn read(path: &Path) -> Result<Source, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+            path: path.to_owned(),
+            position: None,
+            kind: ErrorKind::Io(e.to_string()),
+        })?;
+        Ok(Source { path: path.to_owned(), text })
+    }
+
+    /// Builds a source from text in memory (tests, embedded files).
+    pub fn from_text(path: impl Into<PathBuf>, text: impl Into<String>) -> Source {
+        Source { path: path.into(), text: text.into() }
+    }
+
+    /// Parses the whole text as `T`.
+    pub fn parse<T: DeserializeOwned>(&self) -> Result<T, ConfigError> {
+        ron_options().from_str(&self.text).map_err(|e| {
+            let position = Position { line: e.span.start.line, col: e.span.start.col };
+            self.error(Some(position), ErrorKind::Parse(e.code.to_string()))
+        })
+    }
+
+    /// An error in this file at `position`.
+    pub fn error(&self, position: Option<Position>, kind: ErrorKind) -> ConfigError {
+        ConfigError { path: self.path.clone(), position, kind }
+    }
+
+    /// An error located at the `nth` (from 0) quoted occurrence of `name` in the file, or at no
+    /// position when the name is not written there (e.g. it came from a default).
+    pub fn error_at(&self, name: &str, nth: usize, kind: ErrorKind) -> ConfigError {
+        self.error(self.locate_quoted(name, nth), kind)
+    }
+
+    /// Position of the `nth` (from 0) occurrence of `"name"` outside comments.
+    pub fn locate_quoted(&self, name: &str, nth: usize) -> Option<Position> {
+        let needle = format!("\"{name}\"");
+        self.locate(&needle, nth)
+    }
+
+    /// Position of the `nth` (from 0) occurrence of `needle` outside comments.
+    pub fn locate(&self, needle: &str, nth: usize) -> Option<Position> {
+        let code = mask_comments(&self.text);
+        let offset = code.match_indices(needle).nth(nth)?.0;
+        Some(position_of(&self.text, offset))
+    }
+
+    /// Position of the first occurrence of `needle` after the first occurrence of `anchor` (both
+    /// outside comments); the anchor's own position when `needle` does not follow it.
+    pub fn locate_after(&self, anchor: &str, needle: &str) -> Option<Position> {
+        let code = mask_comments(&self.text);
+        let start = code.find(anchor)?;
+        let offset = code[start + anchor.len()..]
+            .find(needle)
+            .map_or(start, |i| start + anchor.len() + i);
+        Some(position_of(&self.text, offset))
+    }
+
+    /// The identifier the file's top-level value starts with (`Scenario`, `Curriculum`), skipping
+    /// comments and `#![enable(..)]` attributes.
+    pub fn top_level_name(&self) -> Option<String> {
+        let code = mask_comments(&self.text);
+        let mut rest = code.trim_start();
+        while let Some(after) = rest.strip_prefix("#!") {
+            let end = after.find(']')?;
+            rest = after[end + 1..].trim_start();
+        }
+        let name: String =
+            rest.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+        (!name.is_empty()).then_some(name)
+    }
+}
+
+/// The text with every comment replaced by spaces (same byte offsets), so that searching it finds
+/// only code. Strings are kept, including `//` inside them.
+fn mask_comments(text: &str) -> String {
+    let bytes = text.as_bytes();
+    let mut out = bytes.to_vec();
+    let mut i = 0;
+    let mut in_string = false;
+    while i < bytes.len() {
+        if in_string {
+            match bytes[i] {
+                b'\\' => i += 1,
+                b'"' => in_string = false,
+                _ => {}
+            }
+            i += 1;
+        } else if bytes[i] == b'"' {
+            in_string = true;
+            i += 1;
+        } else if bytes[i..].starts_with(b"//") {
+            while i < bytes.len() && bytes[i] != b'\n' {
+                out[i] = b' ';
+                i += 1;
+            }
+        } else if bytes[i..].starts_with(b"/*") {
+            while i < bytes.len() && !bytes[i..].starts_with(b"*/") {
+                if bytes[i] != b'\n' {
+                    out[i] = b' ';
+                }
+                i += 1;
+            }
+            for _ in 0..2.min(bytes.len() - i) {
+                out[i] = b' ';
+                i += 1;
+            }
+        } else {
+            i += 1;
+        }
+    }
+    // Only ASCII bytes outside strings were replaced by ASCII spaces, so this stays valid UTF-8.
+    String::from_utf8(out).unwrap_or_else(|_| text.to_owned())
+}
+
+/// Line and column (in characters, from 1) of a byte offset.
+fn position_of(text: &str, offset: usize) -> Position {
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let col = text[line_start..offset].chars().count() + 1;
+    Position { line, col }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn locate_skips_comments_and_counts_lines_from_one() {
+        let src = Source::from_text("x.ron", "// \"a\" in a comment\n(\n  name: \"a\",\n)\n");
+        assert_eq!(src.locate_quoted("a", 0), Some(Position { line: 3, col: 9 }));
+        assert_eq!(src.locate_quoted("a", 1), None);
+    }
+
+    #[test]
+    fn top_level_name_skips_attributes_and_comments() {
+        let src = Source::from_text("x.ron", "/* c */ #![enable(implicit_some)]\n// hi\nScenario(");
+        assert_eq!(src.top_level_name().as_deref(), Some("Scenario"));
+        assert_eq!(Source::from_text("x", "(a: 1)").top_level_name(), None);
+    }
+
+    #[test]
+    fn parse_errors_carry_line_and_column() {
+        #[derive(serde::Deserialize, Debug)]
+        #[serde(deny_unknown_fields)]
+        struct T {
+            #[expect(dead_code, reason = "only parsed")]
+            a: u32,
+        }
+        let err = Source::from_text("t.ron", "(\n  b: 1,\n)").parse::<T>().unwrap_err();
+        assert_eq!(err.position, Some(Position { line: 2, col: 3 }));
+        assert!(err.to_string().starts_with("t.ron:2:3: "), "{err}");
+    }
+}

@@ -1,0 +1,96 @@
+use crate::util::{engine, stderr, stdout};
+
+#[test]
+fn validate_prints_ok_for_every_shipped_file() {
+    let mut args = vec!["validate".to_owned()];
+    for dir in ["scenarios", "curricula"] {
+        args.extend(crate::util::ron_files(dir).iter().map(|p| crate::util::display(p)));
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = engine(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    assert_eq!(text.lines().count(), args.len() - 1);
+    assert!(text.lines().all(|l| l.starts_with("ok ")), "{text}");
+}
+
+#[test]
+fn validate_resolved_prints_ron_with_every_section() {
+    let out = engine(&["validate", "--resolved", "scenarios/near_ball.ron"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(text.starts_with("// resolved from scenarios/near_ball.ron (sha256 "), "{text}");
+    for section in ["field:", "robot:", "ball:", "partitions:", "limits:", "protocol:", "rewards:"] {
+        assert!(text.contains(section), "missing {section} in\n{text}");
+    }
+    assert!(!text.contains("base:"), "the base is merged in");
+    assert_eq!(stderr(&out), "ok scenarios/near_ball.ron\n");
+}
+
+fn eval_200_csv(extra: &[&str]) -> String {
+    let mut args = vec!["sample", "scenarios/eval_200.ron", "--format", "csv"];
+    args.extend_from_slice(extra);
+    let out = engine(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stderr(&out).contains("partition `quadrants`:"), "counts table on stderr");
+    stdout(&out)
+}
+
+#[test]
+fn sample_eval_200_gives_the_same_200_points_inside_the_field() {
+    let a = eval_200_csv(&[]);
+    let mut lines = a.lines();
+    assert_eq!(lines.next(), Some("x,y,quadrants,front_behind,y_bands"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 200);
+    for r in &rows {
+        let (x, y): (f64, f64) = (r[0].parse().unwrap(), r[1].parse().unwrap());
+        assert!((-5.5..=5.5).contains(&x) && (-4.0..=4.0).contains(&y), "{r:?}");
+        let quadrant = match (x >= 0.0, y >= 0.0) {
+            (true, true) => "upper_left",
+            (true, false) => "upper_right",
+            (false, true) => "lower_left",
+            (false, false) => "lower_right",
+        };
+        assert_eq!(r[2], quadrant, "{r:?}");
+        assert_eq!(r[3], if x >= -1.3 { "front" } else { "behind" }, "{r:?}");
+    }
+    assert_eq!(a, eval_200_csv(&[]), "identical on every run");
+    assert_ne!(a, eval_200_csv(&["--seed", "1"]), "another seed draws another set");
+    assert_eq!(eval_200_csv(&["--seed", "1"]), eval_200_csv(&["--seed", "1"]));
+}
+
+#[test]
+fn sample_json_gives_cells_per_partition() {
+    let out = engine(&["sample", "scenarios/fixed_positions.ron", "-n", "9", "--format", "json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let rows: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("json");
+    let rows = rows.as_array().expect("array");
+    assert_eq!(rows.len(), 9);
+    assert_eq!(rows[0]["x"], 2.2);
+    assert_eq!(rows[0]["cells"]["quadrants"], "upper_left");
+    assert_eq!(rows[8], rows[0], "P1 again after P8");
+}
+
+#[test]
+fn run_says_which_stage_cannot_run_yet() {
+    let out = engine(&["run", "curricula/spatial_adaptive.ron"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = stderr(&out);
+    assert!(err.contains("stage `near_ball` (Train) cannot run yet"), "{err}");
+}
+
+#[test]
+fn run_refuses_an_invalid_curriculum_with_status_2() {
+    let out = engine(&["run", "tests/fixtures/invalid/curriculum_unknown_reference.ron"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+}
+
+#[test]
+fn help_explains_each_command_with_an_example() {
+    for cmd in ["validate", "sample", "run"] {
+        let out = engine(&[cmd, "--help"]);
+        assert!(out.status.success());
+        assert!(stdout(&out).contains(&format!("engine {cmd} ")), "{cmd} --help has an example");
+    }
+}

@@ -1,0 +1,17 @@
+//! The one integration-test crate (every file under `tests/` would otherwise link the whole
+//! dependency tree again).
+
+/// Helpers shared by the test modules.
+mod util;
+
+/// Every shipped scenario and curriculum loads.
+mod shipped;
+
+/// Every invalid fixture fails with the message it expects, at its line and column.
+mod errors;
+
+/// Snapshots of the resolved scenarios, their first points and the resolved curricula.
+mod snapshots;
+
+/// The `engine` command: exit statuses, `sample` output, `--resolved` round trips.
+mod cli;
