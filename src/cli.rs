@@ -165,7 +165,7 @@ fn sample(path: &std::path::Path, seed: Option<u64>, count: Option<usize>, forma
         spec.ball
             .with_frozen_seed(seed)
             .resolve(&scenario.sampling_context())
-            .map_err(|p| p.locate(&crate::config::Source::read(path).expect("read above")))?
+            .map_err(|p| Failure::Usage(format!("{}: with --seed {seed}: {}", path.display(), p.kind)))?
     };
     let n = count
         .or_else(|| scenario.evaluation_trials())

@@ -53,13 +53,13 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
                 let pt = Point::new(p.x_m.get(), p.y_m.get());
                 if !ctx.field.contains_closed(pt) {
                     let label = p.name.clone().unwrap_or_else(|| format!("#{}", i + 1));
-                    let problem = Problem::new(ErrorKind::Invalid(format!(
+                    let kind = ErrorKind::Invalid(format!(
                         "point {label} ({}, {}) lies outside the field's ball bounds x ∈ [{}, {}], y ∈ [{}, {}]",
                         pt.x, pt.y, ctx.field.x.lo, ctx.field.x.hi, ctx.field.y.lo, ctx.field.y.hi
-                    )));
+                    ));
                     return Err(match &p.name {
-                        Some(name) => Problem { near: Problem::at(name, problem.kind.clone()).near, ..problem },
-                        None => problem,
+                        Some(name) => Problem::at(name, kind),
+                        None => Problem::new(kind),
                     });
                 }
                 out.push(pt);
