@@ -3,7 +3,6 @@
 //! Exit status: 0 on success, 2 on bad input (an invalid file or flag), 1 when valid input asks
 //! for something this build cannot do.
 
-use std::collections::BTreeMap;
 use std::io::{self, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -172,54 +171,50 @@ fn sample(path: &std::path::Path, seed: Option<u64>, count: Option<usize>, forma
         .or_else(|| spec.ball.finite_set_len())
         .unwrap_or(20);
     let mut r = rng::stream(seed, rng::BALL_STREAM);
-    let points = sampler.draw(n, &mut r).map_err(|e| Failure::Usage(e.to_string()))?;
 
+    // Rows are written as they are drawn, so a large `-n` needs no memory.
     let partitions = scenario.partitions();
     let mut out = io::BufWriter::new(io::stdout().lock());
-    let mut counts: Vec<BTreeMap<usize, usize>> = vec![BTreeMap::new(); partitions.len()];
-    let cells_of = |p| partitions.iter().map(move |part| part.cell_of(p));
+    let mut counts: Vec<Vec<usize>> = partitions.iter().map(|p| vec![0; p.cells().len()]).collect();
     match format {
         Format::Csv => {
-            write!(out, "x,y")?;
-            for part in partitions {
-                write!(out, ",{}", part.name())?;
-            }
-            writeln!(out)?;
-            for &p in &points {
-                write!(out, "{:.6},{:.6}", p.x, p.y)?;
-                for (k, cell) in cells_of(p).enumerate() {
-                    write!(out, ",{}", partitions[k].cells()[cell].name)?;
-                }
-                writeln!(out)?;
+            let header: Vec<&str> = ["x", "y"].into_iter().chain(partitions.iter().map(|p| p.name())).collect();
+            writeln!(out, "{}", header.join(","))?;
+        }
+        Format::Json => write!(out, "[")?,
+    }
+    for i in 0..n {
+        let p = sampler.sample(&mut r).map_err(|e| Failure::Usage(e.to_string()))?;
+        let cells: Vec<&str> = partitions
+            .iter()
+            .zip(&mut counts)
+            .map(|(part, count)| {
+                let c = part.cell_of(p);
+                count[c] += 1;
+                part.cells()[c].name.as_str()
+            })
+            .collect();
+        match format {
+            Format::Csv => writeln!(out, "{:.6},{:.6},{}", p.x, p.y, cells.join(","))?,
+            Format::Json => {
+                let named: serde_json::Map<String, serde_json::Value> =
+                    partitions.iter().zip(&cells).map(|(part, c)| (part.name().to_owned(), (*c).into())).collect();
+                let row = serde_json::json!({ "x": p.x, "y": p.y, "cells": named });
+                write!(out, "{}\n  {row}", if i == 0 { "" } else { "," })?;
             }
         }
-        Format::Json => {
-            let rows: Vec<serde_json::Value> = points
-                .iter()
-                .map(|&p| {
-                    let cells: serde_json::Map<String, serde_json::Value> = cells_of(p)
-                        .enumerate()
-                        .map(|(k, c)| (partitions[k].name().to_owned(), partitions[k].cells()[c].name.clone().into()))
-                        .collect();
-                    serde_json::json!({ "x": p.x, "y": p.y, "cells": cells })
-                })
-                .collect();
-            serde_json::to_writer_pretty(&mut out, &rows).map_err(io::Error::from)?;
-            writeln!(out)?;
-        }
+    }
+    if format == Format::Json {
+        writeln!(out, "{}]", if n == 0 { "" } else { "\n" })?;
     }
     out.flush()?;
-    for &p in &points {
-        for (k, cell) in cells_of(p).enumerate() {
-            *counts[k].entry(cell).or_default() += 1;
-        }
-    }
+
     let mut err = io::stderr().lock();
-    writeln!(err, "{} points, seed {seed}, scenario `{}`", points.len(), scenario.name())?;
-    for (k, part) in partitions.iter().enumerate() {
+    writeln!(err, "{n} points, seed {seed}, scenario `{}`", scenario.name())?;
+    for (part, count) in partitions.iter().zip(&counts) {
         writeln!(err, "partition `{}`:", part.name())?;
-        for (i, cell) in part.cells().iter().enumerate() {
-            writeln!(err, "  {:<16} {:>6}", cell.name, counts[k].get(&i).copied().unwrap_or(0))?;
+        for (cell, k) in part.cells().iter().zip(count) {
+            writeln!(err, "  {:<16} {k:>6}", cell.name)?;
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -81,6 +81,9 @@ pub struct NamedRect {
     pub y_m: Bounds,
 }
 
+/// Most cells a partition may have (every report lists them all).
+pub const MAX_CELLS: usize = 10_000;
+
 /// A resolved partition: its cells and the rule that finds the cell of a point.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Partition {
@@ -138,6 +141,12 @@ impl Partition {
                 Self::lines_with_names(name, xs, ys, names.as_deref())?
             }
             SplitSpec::Grid { nx, ny, names } => {
+                if nx.get().saturating_mul(ny.get()) > MAX_CELLS {
+                    return Err(Problem::invalid(
+                        name,
+                        format!("partition `{name}` would have {nx} × {ny} cells; at most {MAX_CELLS} are allowed"),
+                    ));
+                }
                 let cuts = |iv: Interval, n: NonZeroUsize| -> Vec<f64> {
                     (1..n.get()).map(|k| iv.lo + iv.width() * k as f64 / n.get() as f64).collect()
                 };
@@ -165,6 +174,12 @@ impl Partition {
         names: Option<&[String]>,
     ) -> Result<Partition, Problem> {
         let (nx, ny) = (xs.len() + 1, ys.len() + 1);
+        if nx.saturating_mul(ny) > MAX_CELLS {
+            return Err(Problem::invalid(
+                name,
+                format!("partition `{name}` would have {nx} × {ny} cells; at most {MAX_CELLS} are allowed"),
+            ));
+        }
         let names = match names {
             Some(given) if given.len() != nx * ny => {
                 return Err(Problem::invalid(

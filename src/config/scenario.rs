@@ -163,6 +163,9 @@ impl Protocol {
     }
 }
 
+/// Most trials one evaluation may run.
+pub const MAX_TRIALS: usize = 1_000_000;
+
 /// A loaded, checked scenario.
 #[derive(Clone, Debug)]
 pub struct Scenario {
@@ -308,6 +311,13 @@ impl Scenario {
         let sampler = spec.ball.resolve(&ctx).map_err(|e| e.or_near("ball:").locate(at(o.ball)))?;
 
         // -- protocol
+        if let Some(n) = Self::trials(&spec).filter(|&n| n > MAX_TRIALS) {
+            return Err(Problem::new(ErrorKind::Invalid(format!(
+                "an evaluation runs at most {MAX_TRIALS} trials, found {n}"
+            )))
+            .or_near("trials:")
+            .locate(at(o.protocol)));
+        }
         if let Protocol::Evaluation { trials: Trials::Rounds(_), .. } = &spec.protocol {
             if spec.ball.finite_set_len().is_none() {
                 return Err(Problem::new(ErrorKind::Invalid(
@@ -371,11 +381,15 @@ impl Scenario {
 
     /// The number of evaluation trials, or `None` for a training scenario.
     pub fn evaluation_trials(&self) -> Option<usize> {
-        match &self.spec.protocol {
+        Self::trials(&self.spec)
+    }
+
+    fn trials(spec: &ScenarioSpec) -> Option<usize> {
+        match &spec.protocol {
             Protocol::Training { .. } => None,
             Protocol::Evaluation { trials: Trials::Count(n), .. } => Some(n.get()),
             Protocol::Evaluation { trials: Trials::Rounds(r), .. } => {
-                Some(r.get() * self.spec.ball.finite_set_len().expect("checked at load"))
+                Some(r.get().saturating_mul(spec.ball.finite_set_len().unwrap_or(0)))
             }
         }
     }

@@ -135,7 +135,8 @@ fn mask_comments(text: &str) -> String {
             i += 1;
         }
     }
-    // Only ASCII bytes outside strings were replaced by ASCII spaces, so this stays valid UTF-8.
+    // Comment bytes (whole characters) became ASCII spaces and the rest is untouched, so this
+    // stays valid UTF-8, and a match outside comments starts on a character boundary.
     String::from_utf8(out).unwrap_or_else(|_| text.to_owned())
 }
 

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::num::{Bounds, Finite, Positive, Share, XY};
 
-pub use resolve::SamplingContext;
+pub use resolve::{MAX_FROZEN_POINTS, SamplingContext};
 pub use sampler::{BallSampler, SampleError, normal_cdf};
 
 /// How ball positions are drawn, in the field frame (metres).

@@ -16,6 +16,9 @@ const SUPPORT_TRIALS: usize = 20_000;
 /// Least share of a gaussian's probability that must lie inside the field.
 const MIN_GAUSSIAN_MASS: f64 = 1e-5;
 
+/// Most points a `Frozen` dataset may hold (it is drawn and kept in memory at load time).
+pub const MAX_FROZEN_POINTS: usize = 1_000_000;
+
 /// What a distribution is resolved against.
 #[derive(Clone, Debug)]
 pub struct SamplingContext<'a> {
@@ -115,6 +118,11 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
             Ok(Node::Difference { from: Box::new(from), minus })
         }
         Distribution::Frozen { n, seed, from } => {
+            if n.get() > MAX_FROZEN_POINTS {
+                return Err(Problem::new(ErrorKind::Invalid(format!(
+                    "`Frozen` holds at most {MAX_FROZEN_POINTS} points, found n: {n}"
+                ))));
+            }
             let mut sampler = BallSampler { root: node(from, ctx)?, field: ctx.field };
             let mut r = rng::stream(*seed, rng::FROZEN_STREAM);
             let points = sampler
