@@ -14,6 +14,7 @@ pub mod geometry;
 pub mod partition;
 pub mod pipeline;
 pub mod reward;
+pub mod robot;
 pub mod rng;
 pub mod sampling;
 

@@ -15,3 +15,6 @@ mod snapshots;
 
 /// The `engine` command: exit statuses, `sample` output, `--resolved` round trips.
 mod cli;
+
+/// The R1 robot file and URDF loading.
+mod robot;
