@@ -16,6 +16,7 @@ pub mod pipeline;
 pub mod reward;
 pub mod robot;
 pub mod rng;
+pub mod sim;
 pub mod sampling;
 
 /// The types most users of the library need.

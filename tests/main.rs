@@ -18,3 +18,6 @@ mod cli;
 
 /// The R1 robot file and URDF loading.
 mod robot;
+
+/// The physics world: standing, the ball, the goal, isolation, determinism.
+mod sim;

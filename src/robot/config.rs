@@ -33,6 +33,8 @@ pub struct JointDrive {
     pub kp: NonNegative,
     /// Velocity gain, N·m·s/rad.
     pub kd: NonNegative,
+    /// Rotor inertia added to the joint, kg·m² (r1.md: 0.01).
+    pub armature: NonNegative,
 }
 
 /// A robot with its drives, in the engine's joint order.
@@ -48,6 +50,8 @@ pub struct Robot {
     pub kp: Vec<f64>,
     /// Velocity gains, engine order.
     pub kd: Vec<f64>,
+    /// Armatures, engine order.
+    pub armature: Vec<f64>,
 }
 
 impl Robot {
@@ -61,7 +65,7 @@ impl Robot {
         })?;
         let names = model.actuated_names();
         let n = names.len();
-        let (mut nominal, mut kp, mut kd) = (vec![f64::NAN; n], vec![0.0; n], vec![0.0; n]);
+        let (mut nominal, mut kp, mut kd, mut armature) = (vec![f64::NAN; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         for d in &file.joints {
             let Some(k) = names.iter().position(|&j| j == d.name) else {
                 return Err(Problem::at(
@@ -87,6 +91,7 @@ impl Robot {
             nominal[k] = q;
             kp[k] = d.kp.get();
             kd[k] = d.kd.get();
+            armature[k] = d.armature.get();
         }
         if let Some(k) = nominal.iter().position(|q| q.is_nan()) {
             return Err(Problem::new(ErrorKind::Invalid(format!(
@@ -96,7 +101,7 @@ impl Robot {
             .or_near("joints:")
             .locate(&source));
         }
-        Ok(Robot { model, urdf, nominal, kp, kd })
+        Ok(Robot { model, urdf, nominal, kp, kd, armature })
     }
 
     /// Height of the root frame above the lowest collision point at the nominal pose: where the

@@ -1,0 +1,531 @@
+//! The simulated field: N independent environments (robot, ball, goal) side by side in one
+//! headless Bevy app with rapier physics, stepped manually in fixed 0.01 s steps.
+//!
+//! The robot is one rapier multibody per environment (reduced coordinates, like Unity's
+//! ArticulationBody): the pelvis is its free-floating root and each actuated joint a revolute
+//! link with its limits. The joint drives are PD controllers with the physical gains of the drive
+//! file, integrated implicitly by rapier's multibody joint springs (stiffness Kp about a rest
+//! angle) and joint damping (Kd), with the drive file's armature; the torque is clamped at the
+//! joint's effort limit by moving the spring's rest angle no further than effort / Kp from the
+//! current angle. Each environment is its own rapier world (context), so environments cannot touch and the
+//! same inputs give the same bits in every slot.
+
+mod params;
+
+use std::f32::consts::PI;
+
+use bevy::app::App;
+use bevy::math::{DQuat, DVec3, Quat, Vec3};
+use bevy::prelude::*;
+use bevy_rapier3d::prelude::*;
+use bevy_rapier3d::rapier::dynamics::{MultibodyJointHandle, RigidBodyHandle};
+use bevy_rapier3d::rapier::geometry::ColliderHandle;
+
+pub use params::{BallPhysics, SimParams};
+
+use crate::robot::{Geometry, Iso, Robot};
+
+/// Goal geometry in the field frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GoalGeometry {
+    /// Centre of the goal line.
+    pub centre: Vec3,
+    /// Direction the mouth opens to (into the field), radians from +x.
+    pub facing_rad: f32,
+    /// Width between the posts, metres.
+    pub width: f32,
+    /// Height under the bar, metres.
+    pub height: f32,
+    /// Depth of the net, metres.
+    pub depth: f32,
+}
+
+impl GoalGeometry {
+    /// The goal of a scenario.
+    pub fn from_scenario(s: &crate::config::ScenarioSpec) -> GoalGeometry {
+        let g = &s.field.goal;
+        GoalGeometry {
+            centre: Vec3::new(g.x_m.get() as f32, g.y_m.get() as f32, 0.0),
+            facing_rad: g.facing_deg.get().to_radians() as f32,
+            width: g.mouth_width_m.get() as f32,
+            height: g.mouth_height_m.get() as f32,
+            depth: g.depth_m.get() as f32,
+        }
+    }
+
+    /// Whether a ball centred at `p` (environment frame) is a goal: past the goal line, between
+    /// the posts and under the bar.
+    pub fn is_goal(&self, p: Vec3) -> bool {
+        let into = -Vec3::new(self.facing_rad.cos(), self.facing_rad.sin(), 0.0);
+        let side = Vec3::new(-into.y, into.x, 0.0);
+        let d = p - self.centre;
+        let depth = d.dot(into);
+        depth > 0.0 && depth <= self.depth && d.dot(side).abs() < self.width / 2.0 && p.z < self.height
+    }
+}
+
+/// Handles of one environment's bodies.
+#[derive(Clone, Debug)]
+struct EnvHandles {
+    /// The environment's rapier world.
+    context: Entity,
+    bodies: Vec<RigidBodyHandle>,
+    joints: Vec<MultibodyJointHandle>,
+    /// The multibody link id of each actuated joint.
+    links: Vec<usize>,
+    feet: [ColliderHandle; 2],
+    ball: RigidBodyHandle,
+    ball_collider: ColliderHandle,
+}
+
+/// The state of every environment, read back after each step into buffers allocated once.
+/// Positions are in each environment's own frame (the field frame of the scenario).
+#[derive(Clone, Debug, Default)]
+pub struct States {
+    /// Base (root body) position, `[n][3]`.
+    pub base_pos: Vec<[f32; 3]>,
+    /// Base orientation quaternion `(x, y, z, w)`, `[n][4]`.
+    pub base_quat: Vec<[f32; 4]>,
+    /// Base linear velocity (world axes), `[n][3]`.
+    pub base_linvel: Vec<[f32; 3]>,
+    /// Base angular velocity (world axes), `[n][3]`.
+    pub base_angvel: Vec<[f32; 3]>,
+    /// Actuated joint angles, `[n][joints]`, engine order.
+    pub q: Vec<f32>,
+    /// Actuated joint velocities, `[n][joints]`.
+    pub qd: Vec<f32>,
+    /// Left and right foot positions, `[n][2][3]`.
+    pub feet_pos: Vec<[[f32; 3]; 2]>,
+    /// Ball position, `[n][3]`.
+    pub ball_pos: Vec<[f32; 3]>,
+    /// Ball linear velocity, `[n][3]`.
+    pub ball_vel: Vec<[f32; 3]>,
+    /// Whether the left / right foot touches the ball.
+    pub foot_contact: Vec<[bool; 2]>,
+    /// Whether the ball is in the goal.
+    pub goal: Vec<bool>,
+    /// Base height above the ground, metres.
+    pub base_height: Vec<f32>,
+    /// Tilt of the base (angle between its z axis and the world's), radians.
+    pub tilt: Vec<f32>,
+}
+
+/// N environments in one headless Bevy + rapier world.
+pub struct SimWorld {
+    app: App,
+    envs: Vec<EnvHandles>,
+    robot: Robot,
+    goal: GoalGeometry,
+    params: SimParams,
+    targets: Vec<f32>,
+    /// The state after the last step or reset.
+    pub states: States,
+    joints: usize,
+    feet_bodies: [usize; 2],
+}
+
+fn dvec(v: DVec3) -> Vec3 {
+    v.as_vec3()
+}
+
+fn dquat(q: DQuat) -> Quat {
+    q.as_quat()
+}
+
+impl SimWorld {
+    /// Builds `n` environments of `robot`, a ball and the goal `goal`.
+    pub fn new(robot: &Robot, goal: GoalGeometry, params: SimParams, n: usize) -> SimWorld {
+        let mut app = App::new();
+        app.add_plugins((MinimalPlugins, TransformPlugin));
+        app.insert_resource(RapierContextInitialization::NoAutomaticRapierContext);
+        app.insert_resource(TimestepMode::Fixed { dt: params.dt, substeps: params.substeps });
+        app.add_plugins(RapierPhysicsPlugin::<NoUserData>::default());
+        app.finish();
+        app.cleanup();
+
+        // One rapier world per environment, each at the origin: environments cannot touch, and
+        // the same inputs give bit-identical results in every slot (offset worlds would lose
+        // f32 precision with the offset).
+        let mut integration = bevy_rapier3d::rapier::dynamics::IntegrationParameters::default();
+        integration.num_solver_iterations = params.solver_iterations;
+        let contexts: Vec<Entity> = (0..n)
+            .map(|_| {
+                let mut simulation = RapierContextSimulation::default();
+                simulation.integration_parameters = integration;
+                let ctx = app
+                    .world_mut()
+                    .spawn((
+                        simulation,
+                        RapierConfiguration { gravity: Vec3::new(0.0, 0.0, params.gravity_z), ..RapierConfiguration::new(1.0) },
+                    ))
+                    .id();
+                app.world_mut().spawn((
+                    RapierContextEntityLink(ctx),
+                    RigidBody::Fixed,
+                    Collider::halfspace(Vec3::Z).expect("unit normal"),
+                    Friction::coefficient(params.ground_friction),
+                    Transform::IDENTITY,
+                ));
+                ctx
+            })
+            .collect();
+
+        let mut spawned = Vec::with_capacity(n);
+        for env in 0..n {
+            spawned.push(Self::spawn_env(&mut app, robot, &goal, &params, contexts[env]));
+        }
+        app.update(); // creates the bodies, colliders and joints
+
+        let envs = {
+            let world = app.world();
+            spawned
+                .iter()
+                .zip(&contexts)
+                .map(|(s, &ctx)| {
+                    let bodies = world.get::<RapierRigidBodySet>(ctx).expect("body set");
+                    let colliders = world.get::<RapierContextColliders>(ctx).expect("collider set");
+                    let joints = world.get::<RapierContextJoints>(ctx).expect("joint set");
+                    let joint_handles: Vec<MultibodyJointHandle> =
+                        s.joints.iter().map(|e| joints.entity2multibody_joint()[e]).collect();
+                    EnvHandles {
+                        context: ctx,
+                        bodies: s.bodies.iter().map(|e| bodies.entity2body()[e]).collect(),
+                        links: joint_handles.iter().map(|h| joints.multibody_joints.get(*h).expect("link").1).collect(),
+                        joints: joint_handles,
+                        feet: [colliders.entity2collider()[&s.feet[0]], colliders.entity2collider()[&s.feet[1]]],
+                        ball: bodies.entity2body()[&s.ball],
+                        ball_collider: colliders.entity2collider()[&s.ball],
+                    }
+                })
+                .collect()
+        };
+        let joints = robot.model.actuated.len();
+        let mut world = SimWorld {
+            app,
+            envs,
+            robot: robot.clone(),
+            goal,
+            params,
+            targets: robot.nominal.iter().map(|&q| q as f32).cycle().take(n * joints).collect(),
+            states: States::default(),
+            joints,
+            feet_bodies: [0, 1].map(|f| {
+                let side = if f == 0 { "left" } else { "right" };
+                robot.model.bodies.iter().position(|b| b.name.contains(side) && b.name.contains("ankle_roll")).unwrap_or(0)
+            }),
+        };
+        world.configure_drives();
+        world.states = States {
+            base_pos: vec![[0.0; 3]; n],
+            base_quat: vec![[0.0; 4]; n],
+            base_linvel: vec![[0.0; 3]; n],
+            base_angvel: vec![[0.0; 3]; n],
+            q: vec![0.0; n * joints],
+            qd: vec![0.0; n * joints],
+            feet_pos: vec![[[0.0; 3]; 2]; n],
+            ball_pos: vec![[0.0; 3]; n],
+            ball_vel: vec![[0.0; 3]; n],
+            foot_contact: vec![[false; 2]; n],
+            goal: vec![false; n],
+            base_height: vec![0.0; n],
+            tilt: vec![0.0; n],
+        };
+        for env in 0..n {
+            world.reset(env, (0.0, 0.0), Vec3::ZERO);
+        }
+        world
+    }
+
+    /// Number of environments.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Whether there are no environments.
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// Number of actuated joints per environment.
+    pub fn joints(&self) -> usize {
+        self.joints
+    }
+
+    fn spawn_env(app: &mut App, robot: &Robot, goal: &GoalGeometry, p: &SimParams, ctx: Entity) -> Spawned {
+        let link = RapierContextEntityLink(ctx);
+        let world = app.world_mut();
+        let model = &robot.model;
+
+        // Robot bodies at the nominal pose, base above the start point.
+        let root_height = robot.standing_root_height();
+        let start = Iso::new(
+            DQuat::from_rotation_z(p.robot_yaw_rad),
+            DVec3::new(p.robot_xy.0, p.robot_xy.1, root_height + p.spawn_clearance_m),
+        );
+        let poses = model.forward_kinematics(&robot.nominal);
+        let mut entities: Vec<Entity> = Vec::with_capacity(model.bodies.len());
+        let mut joint_entities = vec![Entity::PLACEHOLDER; model.actuated.len()];
+        let mut feet = [Entity::PLACEHOLDER; 2];
+        for (b, body) in model.bodies.iter().enumerate() {
+            let pose = start * poses[b];
+            let shapes: Vec<(Vec3, Quat, Collider)> = body
+                .shapes
+                .iter()
+                .filter_map(|s| {
+                    let c = match &s.geometry {
+                        Geometry::Cuboid(h) => Collider::cuboid(h.x as f32, h.y as f32, h.z as f32),
+                        Geometry::Sphere(r) => Collider::ball(*r as f32),
+                        Geometry::Cylinder(r, h) => Collider::cylinder(*h as f32, *r as f32),
+                        Geometry::Capsule(r, h) => Collider::capsule_z(*h as f32, *r as f32),
+                        Geometry::ConvexHull(pts) => {
+                            Collider::convex_hull(&pts.iter().map(|v| v.as_vec3()).collect::<Vec<_>>())?
+                        }
+                    };
+                    // URDF cylinders lie along z; rapier's along y.
+                    let fix = if matches!(s.geometry, Geometry::Cylinder(..)) {
+                        DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)
+                    } else {
+                        DQuat::IDENTITY
+                    };
+                    Some((dvec(s.pose.pos), dquat(s.pose.rot * fix), c))
+                })
+                .collect();
+            let inertia = bevy_rapier3d::rapier::dynamics::MassProperties::with_inertia_matrix(
+                dvec(body.com),
+                body.mass as f32,
+                bevy::math::Mat3::from_cols(
+                    body.inertia.x_axis.as_vec3(),
+                    body.inertia.y_axis.as_vec3(),
+                    body.inertia.z_axis.as_vec3(),
+                ),
+            );
+            let mut e = world.spawn((
+                RigidBody::Dynamic,
+                Transform::from_translation(dvec(pose.pos)).with_rotation(dquat(pose.rot)),
+                AdditionalMassProperties::MassProperties(MassProperties::from_rapier(inertia)),
+                Sleeping::disabled(),
+                link,
+            ));
+            if !shapes.is_empty() {
+                e.insert((
+                    Collider::compound(shapes),
+                    ColliderMassProperties::Density(0.0),
+                    Friction::coefficient(p.foot_friction),
+                ));
+            }
+            if let (Some(parent), Some(j)) = (body.parent, body.joint) {
+                let joint = &model.joints[j];
+                let to_axis = DQuat::from_rotation_arc(DVec3::X, joint.axis);
+                let frame1 = body.joint_in_parent * Iso::rotation(to_axis);
+                let mut generic = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+                    .local_anchor1(dvec(frame1.pos))
+                    .local_basis1(dquat(frame1.rot))
+                    .local_anchor2(Vec3::ZERO)
+                    .local_basis2(dquat(to_axis))
+                    .build();
+                // Links joined by a joint do not collide with each other (the thigh and shank
+                // shapes overlap at the knee).
+                generic.set_contacts_enabled(false);
+                if joint.limits.0.is_finite() {
+                    generic.set_limits(JointAxis::AngX, [joint.limits.0 as f32, joint.limits.1 as f32]);
+                }
+                e.insert(MultibodyJoint::new(entities[parent], TypedJoint::GenericJoint(generic)));
+                let k = model.actuated.iter().position(|&a| a == j).expect("non-fixed joints are actuated");
+                joint_entities[k] = e.id();
+            }
+            let id = e.id();
+            if body.name.contains("left") && body.name.contains("ankle_roll") {
+                feet[0] = id;
+            } else if body.name.contains("right") && body.name.contains("ankle_roll") {
+                feet[1] = id;
+            }
+            entities.push(id);
+        }
+
+        // Ball.
+        let ball = world
+            .spawn((
+                RigidBody::Dynamic,
+                Transform::from_translation(Vec3::new(0.0, 0.0, p.ball.radius_m)),
+                Collider::ball(p.ball.radius_m),
+                ColliderMassProperties::Mass(p.ball.mass_kg),
+                Friction::coefficient(p.ball.friction),
+                Restitution::coefficient(p.ball.restitution),
+                Damping { linear_damping: p.ball.linear_damping, angular_damping: p.ball.angular_damping },
+                Velocity::zero(),
+                Ccd::enabled(),
+                Sleeping::disabled(),
+                link,
+            ))
+            .id();
+
+        // Goal: two posts, the bar, the back, side and top nets.
+        let post_r = p.post_radius_m;
+        let into = Vec2::from_angle(goal.facing_rad + PI);
+        let side = Vec2::new(-into.y, into.x);
+        let centre = goal.centre.truncate();
+        let rot = Quat::from_rotation_z(goal.facing_rad + PI);
+        let at = |along: f32, across: f32, z: f32| {
+            let xy = centre + into * along + side * across;
+            Vec3::new(xy.x, xy.y, z)
+        };
+        let (hw, h, d, t) = (goal.width / 2.0, goal.height, goal.depth, p.net_thickness_m);
+        let mut parts: Vec<(Vec3, Quat, Collider)> = Vec::new();
+        for s in [-1.0, 1.0] {
+            parts.push((at(0.0, s * (hw + post_r), h / 2.0), Quat::from_rotation_x(PI / 2.0), Collider::cylinder(h / 2.0, post_r)));
+            parts.push((at(d / 2.0, s * (hw + post_r + t), h / 2.0), rot, Collider::cuboid(d / 2.0, t, h / 2.0)));
+        }
+        parts.push((at(0.0, 0.0, h + post_r), rot, Collider::cylinder(hw + 2.0 * post_r, post_r)));
+        parts.push((at(d + t, 0.0, h / 2.0), rot, Collider::cuboid(t, hw + post_r, h / 2.0)));
+        parts.push((at(d / 2.0, 0.0, h + t), rot, Collider::cuboid(d / 2.0, hw + post_r, t)));
+        for (pos, r, c) in parts {
+            world.spawn((
+                RigidBody::Fixed,
+                Transform::from_translation(pos).with_rotation(r),
+                c,
+                Restitution::coefficient(p.goal_restitution),
+                link,
+            ));
+        }
+        Spawned { bodies: entities, joints: joint_entities, feet, ball }
+    }
+
+    /// Sets every drive's gains and armature (once, at build time).
+    fn configure_drives(&mut self) {
+        let robot = &self.robot;
+        for env in &self.envs {
+            let mut joints = self.app.world_mut().get_mut::<RapierContextJoints>(env.context).expect("joints");
+            for (k, h) in env.joints.iter().enumerate() {
+                let (mb, link) = joints.multibody_joints.get_mut(*h).expect("multibody link");
+                let dof = mb.link(link).expect("link").assembly_id();
+                mb.damping_mut()[dof] = robot.kd[k] as f32;
+                mb.armature_mut()[dof] = robot.armature[k] as f32;
+                mb.link_mut(link).expect("link").joint.set_spring(3, robot.kp[k] as f32, robot.nominal[k] as f32);
+            }
+        }
+    }
+
+    /// Sets the joint targets (radians, engine order) of environment `env`.
+    pub fn set_targets(&mut self, env: usize, targets: &[f32]) {
+        let n = self.joints;
+        for (k, (t, &v)) in self.targets[env * n..(env + 1) * n].iter_mut().zip(targets).enumerate() {
+            let (lo, hi) = self.robot.model.joints[self.robot.model.actuated[k]].limits;
+            *t = v.clamp(lo as f32, hi as f32);
+        }
+    }
+
+    /// Places environment `env` at its start: robot at the nominal pose with zero velocity, the
+    /// ball at `ball` (x, y on the ground) with velocity `ball_vel`, targets at the nominal pose.
+    pub fn reset(&mut self, env: usize, ball: (f32, f32), ball_vel: Vec3) {
+        let n = self.joints;
+        for k in 0..n {
+            self.targets[env * n + k] = self.robot.nominal[k] as f32;
+        }
+        let robot = &self.robot;
+        let start = Iso::new(
+            DQuat::from_rotation_z(self.params.robot_yaw_rad),
+            DVec3::new(self.params.robot_xy.0, self.params.robot_xy.1, robot.standing_root_height() + self.params.spawn_clearance_m),
+        );
+        let h = &self.envs[env];
+        let mut query = self.app.world_mut().query::<(&mut RapierRigidBodySet, &mut RapierContextJoints)>();
+        let (mut bodies, mut joints) = query.get_mut(self.app.world_mut(), h.context).expect("context");
+        let bodies = &mut bodies.bodies;
+        let root = bodies.get_mut(h.bodies[0]).expect("root body");
+        root.set_position(bevy_rapier3d::rapier::math::Pose::from_parts(dvec(start.pos), dquat(start.rot)), true);
+        if let Some(first) = h.joints.first() {
+            let (mb, _) = joints.multibody_joints.get_mut(*first).expect("multibody");
+            for (k, &link) in h.links.iter().enumerate() {
+                let link = mb.link_mut(link).expect("link");
+                let q = link.joint.coords()[3];
+                link.joint.apply_displacement(&[robot.nominal[k] as f32 - q]);
+                link.joint.set_spring(3, robot.kp[k] as f32, robot.nominal[k] as f32);
+            }
+            mb.generalized_velocity_mut().fill(0.0);
+            mb.forward_kinematics(bodies, true);
+            mb.update_rigid_bodies(bodies, false);
+        }
+        for handle in &h.bodies {
+            let rb = bodies.get_mut(*handle).expect("body");
+            rb.set_linvel(Vec3::ZERO, true);
+            rb.set_angvel(Vec3::ZERO, true);
+        }
+        let ball_rb = bodies.get_mut(h.ball).expect("ball");
+        ball_rb.set_translation(Vec3::new(ball.0, ball.1, self.params.ball.radius_m), true);
+        ball_rb.set_rotation(Quat::IDENTITY, true);
+        ball_rb.set_linvel(ball_vel, true);
+        ball_rb.set_angvel(Vec3::ZERO, true);
+        self.read_states();
+    }
+
+    /// Advances every environment by one physics step (`dt`).
+    pub fn step(&mut self) {
+        self.apply_targets();
+        self.app.update();
+        self.read_states();
+    }
+
+    /// Moves each drive's spring rest angle to its target, no further than effort / Kp from the
+    /// current angle (the torque clamp at the effort limit).
+    fn apply_targets(&mut self) {
+        let n = self.joints;
+        let robot = &self.robot;
+        for (env, h) in self.envs.iter().enumerate() {
+            let mut joints = self.app.world_mut().get_mut::<RapierContextJoints>(h.context).expect("joints");
+            for (k, jh) in h.joints.iter().enumerate() {
+                let (mb, link) = joints.multibody_joints.get_mut(*jh).expect("multibody link");
+                let l = mb.link_mut(link).expect("link");
+                let q = l.joint.coords()[3];
+                let kp = robot.kp[k] as f32;
+                let reach = if kp > 0.0 { robot.model.joints[robot.model.actuated[k]].effort as f32 / kp } else { 0.0 };
+                let target = self.targets[env * n + k];
+                l.joint.set_spring(3, kp, q + (target - q).clamp(-reach, reach));
+            }
+        }
+    }
+
+    fn read_states(&mut self) {
+        let world = self.app.world();
+        let s = &mut self.states;
+        let n = self.joints;
+        for (env, h) in self.envs.iter().enumerate() {
+            let bodies = &world.get::<RapierRigidBodySet>(h.context).expect("bodies").bodies;
+            let joints = &world.get::<RapierContextJoints>(h.context).expect("joints").multibody_joints;
+            let sim = world.get::<RapierContextSimulation>(h.context).expect("simulation");
+            let base = &bodies[h.bodies[0]];
+            let p = base.translation();
+            let r = *base.rotation();
+            s.base_pos[env] = p.to_array();
+            s.base_quat[env] = [r.x, r.y, r.z, r.w];
+            s.base_linvel[env] = base.linvel().to_array();
+            s.base_angvel[env] = base.angvel().to_array();
+            s.base_height[env] = p.z;
+            s.tilt[env] = (r * Vec3::Z).z.clamp(-1.0, 1.0).acos();
+            for (k, jh) in h.joints.iter().enumerate() {
+                let (mb, link) = joints.get(*jh).expect("multibody link");
+                let l = mb.link(link).expect("link");
+                s.q[env * n + k] = l.joint.coords()[3];
+                s.qd[env * n + k] = mb.joint_velocity(l)[0];
+            }
+            for (f, &c) in h.feet.iter().enumerate() {
+                let foot = &bodies[h.bodies[self.feet_bodies[f]]];
+                s.feet_pos[env][f] = foot.translation().to_array();
+                s.foot_contact[env][f] = sim
+                    .narrow_phase
+                    .contact_pair(c, h.ball_collider)
+                    .is_some_and(|pair| pair.has_any_active_contact());
+            }
+            let ball = &bodies[h.ball];
+            let bp = ball.translation();
+            s.ball_pos[env] = bp.to_array();
+            s.ball_vel[env] = ball.linvel().to_array();
+            s.goal[env] = self.goal.is_goal(bp);
+        }
+    }
+}
+
+struct Spawned {
+    bodies: Vec<Entity>,
+    joints: Vec<Entity>,
+    feet: [Entity; 2],
+    ball: Entity,
+}

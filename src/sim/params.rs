@@ -1,0 +1,76 @@
+//! Physical settings of the simulated field.
+
+/// The ball's physical properties.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BallPhysics {
+    /// Radius, metres (size-5-like: 0.11).
+    pub radius_m: f32,
+    /// Mass, kg (0.43).
+    pub mass_kg: f32,
+    /// Friction coefficient.
+    pub friction: f32,
+    /// Restitution coefficient.
+    pub restitution: f32,
+    /// Linear damping, 1/s: a ball rolling at v stops after about v / damping metres.
+    pub linear_damping: f32,
+    /// Angular damping, 1/s.
+    pub angular_damping: f32,
+}
+
+impl Default for BallPhysics {
+    fn default() -> Self {
+        // Damping 0.2 /s: measured, a ball rolling at 3 m/s stops after about 10 m (DESIGN.md: 8-12 m).
+        BallPhysics { radius_m: 0.11, mass_kg: 0.43, friction: 0.6, restitution: 0.6, linear_damping: 0.2, angular_damping: 0.2 }
+    }
+}
+
+/// Settings of the physics world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimParams {
+    /// Physics step, seconds (paper: 0.01).
+    pub dt: f32,
+    /// Rapier substeps per step.
+    pub substeps: usize,
+    /// Gravity along z, m/s² (DESIGN.md: -9.81).
+    pub gravity_z: f32,
+    /// Solver iterations per substep.
+    pub solver_iterations: usize,
+    /// Ground friction coefficient.
+    pub ground_friction: f32,
+    /// Friction coefficient of the robot's shapes.
+    pub foot_friction: f32,
+    /// The ball.
+    pub ball: BallPhysics,
+    /// Radius of the goal posts and bar, metres.
+    pub post_radius_m: f32,
+    /// Half thickness of the goal's nets, metres.
+    pub net_thickness_m: f32,
+    /// Restitution of the posts, bar and nets.
+    pub goal_restitution: f32,
+    /// Robot start position (x, y), metres.
+    pub robot_xy: (f64, f64),
+    /// Robot start heading, radians.
+    pub robot_yaw_rad: f64,
+    /// Height above the ground at which the soles start, metres.
+    pub spawn_clearance_m: f64,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        SimParams {
+            dt: 0.01,
+            substeps: 1,
+            gravity_z: -9.81,
+            solver_iterations: 4,
+            ground_friction: 1.0,
+            foot_friction: 0.8,
+            ball: BallPhysics::default(),
+            post_radius_m: 0.05,
+            net_thickness_m: 0.02,
+            goal_restitution: 0.5,
+            robot_xy: (-1.3, 0.0),
+            robot_yaw_rad: 0.0,
+            spawn_clearance_m: 0.002,
+        }
+    }
+}

@@ -1,0 +1,144 @@
+use bevy::math::Vec3;
+use soccer_engine::robot::Robot;
+use soccer_engine::sim::{GoalGeometry, SimParams, SimWorld};
+
+fn r1() -> Robot {
+    Robot::load("assets/robots/r1/r1.ron".as_ref()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn goal() -> GoalGeometry {
+    GoalGeometry { centre: Vec3::new(7.0, 0.0, 0.0), facing_rad: std::f32::consts::PI, width: 2.6, height: 1.2, depth: 0.6 }
+}
+
+fn world(n: usize) -> SimWorld {
+    // The r1.md gains: the robot is not asked to stand here, only to be present.
+    SimWorld::new(&r1(), goal(), SimParams::default(), n)
+}
+
+/// Steps for `seconds` of simulated time.
+
+/// Steps a lone robot held at the nominal pose for 10 s; returns the largest change of base height
+/// and the largest tilt (degrees).
+fn stand(robot: &Robot) -> (f32, f32) {
+    let mut w = SimWorld::new(robot, goal(), SimParams::default(), 1);
+    let h0 = w.states.base_height[0];
+    let mut worst = (0.0f32, 0.0f32);
+    for _ in 0..1000 {
+        w.step();
+        worst.0 = worst.0.max((w.states.base_height[0] - h0).abs());
+        worst.1 = worst.1.max(w.states.tilt[0].to_degrees());
+    }
+    worst
+}
+
+#[test]
+fn the_robot_stands_for_10_s_on_pd_drives_with_stiff_ankles() {
+    // With r1.md's ankle gain (Kp 40) the PD-held robot topples forward within 2 s: two ankles
+    // give 80 N·m/rad against a gravity toppling stiffness of m·g·h ≈ 185 N·m/rad. With the
+    // ankles at Kp 300 it stands (the other joints keep r1.md's gains).
+    let mut r = r1();
+    for k in [4, 5, 10, 11] {
+        r.kp[k] = 300.0;
+    }
+    let (height, tilt) = stand(&r);
+    assert!(height < 0.03, "base height moved {height} m");
+    assert!(tilt < 5.0, "tilt reached {tilt}°");
+}
+
+#[test]
+fn at_the_r1_md_ankle_gain_the_pd_held_robot_topples() {
+    let (_, tilt) = stand(&r1());
+    assert!(tilt > 45.0, "tilt only reached {tilt}°: the robot should fall without balance feedback");
+}
+
+/// Moves the robot of `env` out of the ball's way (it stands at the start, near the field centre).
+fn ball_world() -> SimWorld {
+    world(2)
+}
+
+#[test]
+fn a_ball_rolling_at_3_m_s_stops_within_8_to_12_m() {
+    let mut w = ball_world();
+    w.reset(0, (-5.0, 3.0), Vec3::new(3.0, 0.0, 0.0));
+    let start = w.states.ball_pos[0];
+    let mut t = 0.0;
+    loop {
+        w.step();
+        t += 0.01;
+        let v = Vec3::from_array(w.states.ball_vel[0]);
+        if (v.length() < 0.05 && t > 0.5) || t > 60.0 {
+            break;
+        }
+    }
+    let end = w.states.ball_pos[0];
+    let d = Vec3::from_array(end).truncate().distance(Vec3::from_array(start).truncate());
+    assert!((8.0..=12.0).contains(&d), "rolled {d} m in {t} s");
+}
+
+/// Shoots a ball from `from` with velocity `v` and reports whether it scores within 3 s, and
+/// its final position.
+fn shoot(from: (f32, f32), v: Vec3) -> (bool, Vec3) {
+    let mut w = ball_world();
+    w.reset(0, from, v);
+    let mut scored = false;
+    for _ in 0..300 {
+        w.step();
+        scored |= w.states.goal[0];
+    }
+    (scored, Vec3::from_array(w.states.ball_pos[0]))
+}
+
+#[test]
+fn shots_into_the_mouth_score_and_shots_wide_or_over_do_not() {
+    assert!(shoot((5.0, 0.0), Vec3::new(6.0, 0.0, 0.0)).0, "straight into the mouth");
+    assert!(!shoot((5.0, 0.0), Vec3::new(6.0, 5.0, 0.0)).0, "wide of the post");
+    assert!(!shoot((5.0, 0.0), Vec3::new(6.0, 0.0, 5.0)).0, "over the bar");
+    // A goal is counted once the ball's centre is past the line, under the bar, between the posts.
+    let g = goal();
+    assert!(g.is_goal(Vec3::new(7.2, 0.5, 0.11)));
+    assert!(!g.is_goal(Vec3::new(6.9, 0.5, 0.11)));
+    assert!(!g.is_goal(Vec3::new(7.2, 1.4, 0.11)));
+    assert!(!g.is_goal(Vec3::new(7.2, 0.0, 1.3)));
+}
+
+#[test]
+fn a_ball_that_hits_a_post_bounces_back() {
+    // Aimed at the centre of the post at y = 1.35.
+    let (scored, end) = shoot((5.0, 1.35), Vec3::new(5.0, 0.0, 0.0));
+    assert!(!scored);
+    assert!(end.x < 6.9, "bounced back into the field, ended at {end}");
+}
+
+#[test]
+fn environments_do_not_interact() {
+    let mut w = world(2);
+    w.reset(0, (-1.0, 0.0), Vec3::new(-4.0, 0.0, 0.0)); // into environment 0's robot
+    let mut quiet = world(1);
+    for _ in 0..200 {
+        w.step();
+        quiet.step();
+    }
+    assert_eq!(w.states.ball_pos[1], quiet.states.ball_pos[0], "environment 1's ball did not move");
+    assert_eq!(w.states.base_pos[1], quiet.states.base_pos[0], "environment 1's robot did as a lone robot");
+}
+
+#[test]
+fn same_start_and_targets_give_bit_identical_states_in_any_slot() {
+    let targets: Vec<f32> = (0..12).map(|k| 0.05 * ((k % 3) as f32 - 1.0)).collect();
+    let trace = |n: usize, slot: usize| {
+        let mut w = world(n);
+        let nominal: Vec<f32> = r1().nominal.iter().map(|&q| q as f32).collect();
+        let moved: Vec<f32> = nominal.iter().zip(&targets).map(|(a, b)| a + b).collect();
+        w.reset(slot, (0.5, 0.2), Vec3::new(-1.0, 0.0, 0.0));
+        let mut out = Vec::new();
+        for i in 0..150 {
+            w.set_targets(slot, if i < 50 { &nominal } else { &moved });
+            w.step();
+            out.push((w.states.base_pos[slot], w.states.q[slot * 12..(slot + 1) * 12].to_vec(), w.states.ball_pos[slot]));
+        }
+        out
+    };
+    let reference = trace(1, 0);
+    assert_eq!(reference, trace(1, 0), "same world, same result");
+    assert_eq!(reference, trace(3, 2), "another slot of a larger world");
+}
