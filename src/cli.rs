@@ -84,6 +84,16 @@ Examples:
         /// The URDF or drive file.
         file: PathBuf,
     },
+    /// Measure the engine's speed.
+    #[command(after_help = "\
+Examples:
+  engine bench physics                       # N = 1 and N = 64, one thread
+  engine bench physics --envs 64 --threads 2 --seconds 5")]
+    Bench {
+        /// What to measure.
+        #[command(subcommand)]
+        what: BenchKind,
+    },
     /// Check a curriculum, then run its stages in order.
     #[command(after_help = "\
 Examples:
@@ -92,6 +102,45 @@ Examples:
         /// The curriculum file.
         curriculum: PathBuf,
     },
+}
+
+/// What `engine bench` measures.
+#[derive(Debug, Subcommand)]
+pub enum BenchKind {
+    /// Environment-steps per second of the physics world: the robot standing, and driven by
+    /// random joint targets; plus the cost of reading every environment's state back.
+    Physics {
+        /// Environments (default: N = 1, then N = 64).
+        #[arg(long)]
+        envs: Option<usize>,
+        /// Simulated seconds per measurement.
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f32,
+        /// Threads, each stepping its own world.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// The robot's drive file.
+        #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+        robot: PathBuf,
+        /// Joint model: reduced-coordinate multibody or impulse joints.
+        #[arg(long, value_enum, default_value_t = Joints::Multibody)]
+        joints: Joints,
+        /// Solver iterations per substep.
+        #[arg(long, default_value_t = 1)]
+        iterations: usize,
+        /// Substeps per 0.01 s step.
+        #[arg(long, default_value_t = 1)]
+        substeps: usize,
+    },
+}
+
+/// Joint model of `engine bench physics`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Joints {
+    /// Reduced-coordinate multibody (implicit joint springs).
+    Multibody,
+    /// Impulse joints with force-based motors.
+    Impulse,
 }
 
 /// Output format of `engine sample`.
@@ -109,6 +158,16 @@ pub fn main(cli: Cli) -> ExitCode {
         Command::Validate { files, resolved } => validate(&files, resolved),
         Command::Sample { scenario, seed, count, format } => sample(&scenario, seed, count, format),
         Command::Robot { file } => robot(&file),
+        Command::Bench { what: BenchKind::Physics { envs, seconds, threads, robot, joints, iterations, substeps } } => {
+            let mut params = crate::sim::SimParams::default();
+            params.joint_model = match joints {
+                Joints::Multibody => crate::sim::JointModel::Multibody,
+                Joints::Impulse => crate::sim::JointModel::Impulse,
+            };
+            params.solver_iterations = iterations.max(1);
+            params.substeps = substeps.max(1);
+            bench_physics(envs, seconds, threads, &robot, params)
+        }
         Command::Run { curriculum } => run(&curriculum),
     };
     match result {
@@ -316,5 +375,56 @@ fn robot(path: &std::path::Path) -> Result<ExitCode, Failure> {
         None => writeln!(out, "nominal pose: no drive file, so the zero pose")?,
     }
     out.flush()?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_physics(
+    envs: Option<usize>,
+    seconds: f32,
+    threads: usize,
+    robot: &std::path::Path,
+    params: crate::sim::SimParams,
+) -> Result<ExitCode, Failure> {
+    use crate::bench::{Load, measure};
+    if !(seconds.is_finite() && seconds > 0.0) || threads == 0 || envs == Some(0) {
+        return Err(Failure::Usage("--seconds must be > 0, --threads and --envs at least 1".into()));
+    }
+    let robot = crate::robot::Robot::load(robot)?;
+    let goal = crate::sim::GoalGeometry {
+        centre: bevy::math::Vec3::new(7.0, 0.0, 0.0),
+        facing_rad: std::f32::consts::PI,
+        width: 2.6,
+        height: 1.2,
+        depth: 0.6,
+    };
+    let sizes = envs.map_or_else(|| vec![1, 64], |n| vec![n]);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut out = io::stdout().lock();
+    writeln!(
+        out,
+        "physics: {:?} joints, dt {} s, {} substep(s), {} solver iterations, {seconds} s simulated per figure, {cores} cores",
+        params.joint_model, params.dt, params.substeps, params.solver_iterations
+    )?;
+    writeln!(
+        out,
+        "{:<7} {:>5} {:>8} {:>14} {:>12} {:>14} {:>8}",
+        "load", "envs", "threads", "env-steps/s", "per thread", "read-back µs", "up"
+    )?;
+    for &n in &sizes {
+        for load in [Load::Stand, Load::Random] {
+            let f = measure(&robot, goal, params, n, threads, seconds, load);
+            writeln!(
+                out,
+                "{:<7} {:>5} {:>8} {:>14.0} {:>12.0} {:>14.1} {:>7.0}%",
+                f.load,
+                f.envs,
+                f.threads,
+                f.steps_per_s,
+                f.steps_per_s / f.threads as f64,
+                f.readback_us,
+                100.0 * f.up_share
+            )?;
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -7,6 +7,7 @@
 //! distribution algebra ([`sampling`]), spatial partitions ([`partition`]), the reward-term
 //! vocabulary ([`reward`]), seeded random streams ([`rng`]) and the `engine` command ([`cli`]).
 
+pub mod bench;
 pub mod cli;
 pub mod config;
 pub mod error;

@@ -18,10 +18,10 @@ use bevy::app::App;
 use bevy::math::{DQuat, DVec3, Quat, Vec3};
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
-use bevy_rapier3d::rapier::dynamics::{MultibodyJointHandle, RigidBodyHandle};
+use bevy_rapier3d::rapier::dynamics::{ImpulseJointHandle, MultibodyJointHandle, RigidBodyHandle};
 use bevy_rapier3d::rapier::geometry::ColliderHandle;
 
-pub use params::{BallPhysics, SimParams};
+pub use params::{BallPhysics, JointModel, SimParams};
 
 use crate::robot::{Geometry, Iso, Robot};
 
@@ -73,6 +73,8 @@ struct EnvHandles {
     joints: Vec<MultibodyJointHandle>,
     /// The multibody link id of each actuated joint.
     links: Vec<usize>,
+    /// The impulse joint of each actuated joint (impulse model).
+    impulse: Vec<ImpulseJointHandle>,
     feet: [ColliderHandle; 2],
     ball: RigidBodyHandle,
     ball_collider: ColliderHandle,
@@ -185,13 +187,17 @@ impl SimWorld {
                     let bodies = world.get::<RapierRigidBodySet>(ctx).expect("body set");
                     let colliders = world.get::<RapierContextColliders>(ctx).expect("collider set");
                     let joints = world.get::<RapierContextJoints>(ctx).expect("joint set");
+                    let multibody = params.joint_model == JointModel::Multibody;
                     let joint_handles: Vec<MultibodyJointHandle> =
-                        s.joints.iter().map(|e| joints.entity2multibody_joint()[e]).collect();
+                        if multibody { s.joints.iter().map(|e| joints.entity2multibody_joint()[e]).collect() } else { Vec::new() };
+                    let impulse: Vec<ImpulseJointHandle> =
+                        if multibody { Vec::new() } else { s.joints.iter().map(|e| joints.entity2impulse_joint()[e]).collect() };
                     EnvHandles {
                         context: ctx,
                         bodies: s.bodies.iter().map(|e| bodies.entity2body()[e]).collect(),
                         links: joint_handles.iter().map(|h| joints.multibody_joints.get(*h).expect("link").1).collect(),
                         joints: joint_handles,
+                        impulse,
                         feet: [colliders.entity2collider()[&s.feet[0]], colliders.entity2collider()[&s.feet[1]]],
                         ball: bodies.entity2body()[&s.ball],
                         ball_collider: colliders.entity2collider()[&s.ball],
@@ -329,7 +335,18 @@ impl SimWorld {
                 if joint.limits.0.is_finite() {
                     generic.set_limits(JointAxis::AngX, [joint.limits.0 as f32, joint.limits.1 as f32]);
                 }
-                e.insert(MultibodyJoint::new(entities[parent], TypedJoint::GenericJoint(generic)));
+                match p.joint_model {
+                    JointModel::Multibody => {
+                        e.insert(MultibodyJoint::new(entities[parent], TypedJoint::GenericJoint(generic)));
+                    }
+                    JointModel::Impulse => {
+                        let k = model.actuated.iter().position(|&a| a == j).expect("actuated");
+                        generic.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
+                        generic.set_motor_position(JointAxis::AngX, robot.nominal[k] as f32, robot.kp[k] as f32, robot.kd[k] as f32);
+                        generic.set_motor_max_force(JointAxis::AngX, joint.effort as f32);
+                        e.insert(ImpulseJoint::new(entities[parent], TypedJoint::GenericJoint(generic)));
+                    }
+                }
                 let k = model.actuated.iter().position(|&a| a == j).expect("non-fixed joints are actuated");
                 joint_entities[k] = e.id();
             }
@@ -352,7 +369,6 @@ impl SimWorld {
                 Friction::coefficient(p.ball.friction),
                 Restitution::coefficient(p.ball.restitution),
                 Damping { linear_damping: p.ball.linear_damping, angular_damping: p.ball.angular_damping },
-                Velocity::zero(),
                 Ccd::enabled(),
                 Sleeping::disabled(),
                 link,
@@ -396,6 +412,7 @@ impl SimWorld {
         for env in &self.envs {
             let mut joints = self.app.world_mut().get_mut::<RapierContextJoints>(env.context).expect("joints");
             for (k, h) in env.joints.iter().enumerate() {
+                // Impulse joints carry their motors from the spawn; only multibodies get here.
                 let (mb, link) = joints.multibody_joints.get_mut(*h).expect("multibody link");
                 let dof = mb.link(link).expect("link").assembly_id();
                 mb.damping_mut()[dof] = robot.kd[k] as f32;
@@ -432,6 +449,16 @@ impl SimWorld {
         let bodies = &mut bodies.bodies;
         let root = bodies.get_mut(h.bodies[0]).expect("root body");
         root.set_position(bevy_rapier3d::rapier::math::Pose::from_parts(dvec(start.pos), dquat(start.rot)), true);
+        if !h.impulse.is_empty() {
+            let poses = robot.model.forward_kinematics(&robot.nominal);
+            for (b, handle) in h.bodies.iter().enumerate() {
+                let pose = start * poses[b];
+                bodies
+                    .get_mut(*handle)
+                    .expect("body")
+                    .set_position(bevy_rapier3d::rapier::math::Pose::from_parts(dvec(pose.pos), dquat(pose.rot)), true);
+            }
+        }
         if let Some(first) = h.joints.first() {
             let (mb, _) = joints.multibody_joints.get_mut(*first).expect("multibody");
             for (k, &link) in h.links.iter().enumerate() {
@@ -471,6 +498,10 @@ impl SimWorld {
         let robot = &self.robot;
         for (env, h) in self.envs.iter().enumerate() {
             let mut joints = self.app.world_mut().get_mut::<RapierContextJoints>(h.context).expect("joints");
+            for (k, jh) in h.impulse.iter().enumerate() {
+                let joint = joints.impulse_joints.get_mut(*jh, false).expect("impulse joint");
+                joint.data.set_motor_position(JointAxis::AngX, self.targets[env * n + k], robot.kp[k] as f32, robot.kd[k] as f32);
+            }
             for (k, jh) in h.joints.iter().enumerate() {
                 let (mb, link) = joints.multibody_joints.get_mut(*jh).expect("multibody link");
                 let l = mb.link_mut(link).expect("link");
@@ -483,7 +514,9 @@ impl SimWorld {
         }
     }
 
-    fn read_states(&mut self) {
+    /// Reads every environment's state into [`SimWorld::states`] (done by every step and reset;
+    /// public so that its cost can be measured alone).
+    pub fn read_states(&mut self) {
         let world = self.app.world();
         let s = &mut self.states;
         let n = self.joints;
@@ -505,6 +538,16 @@ impl SimWorld {
                 let l = mb.link(link).expect("link");
                 s.q[env * n + k] = l.joint.coords()[3];
                 s.qd[env * n + k] = mb.joint_velocity(l)[0];
+            }
+            let impulse = &world.get::<RapierContextJoints>(h.context).expect("joints").impulse_joints;
+            for (k, jh) in h.impulse.iter().enumerate() {
+                let joint = impulse.get(*jh).expect("impulse joint");
+                let (b1, b2) = (&bodies[joint.body1()], &bodies[joint.body2()]);
+                let f1 = *b1.rotation() * joint.data.local_frame1.rotation;
+                let f2 = *b2.rotation() * joint.data.local_frame2.rotation;
+                let rel = f1.inverse() * f2;
+                s.q[env * n + k] = 2.0 * rel.x.atan2(rel.w);
+                s.qd[env * n + k] = (b2.angvel() - b1.angvel()).dot(f1 * Vec3::X);
             }
             for (f, &c) in h.feet.iter().enumerate() {
                 let foot = &bodies[h.bodies[self.feet_bodies[f]]];

@@ -24,6 +24,16 @@ impl Default for BallPhysics {
     }
 }
 
+/// How the robot's joints are simulated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum JointModel {
+    /// One reduced-coordinate multibody per robot; PD drives as implicit joint springs.
+    #[default]
+    Multibody,
+    /// One rigid body per link held by impulse joints; PD drives as force-based joint motors.
+    Impulse,
+}
+
 /// Settings of the physics world.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimParams {
@@ -31,6 +41,8 @@ pub struct SimParams {
     pub dt: f32,
     /// Rapier substeps per step.
     pub substeps: usize,
+    /// How the robot's joints are simulated.
+    pub joint_model: JointModel,
     /// Gravity along z, m/s² (DESIGN.md: -9.81).
     pub gravity_z: f32,
     /// Solver iterations per substep.
@@ -60,8 +72,9 @@ impl Default for SimParams {
         SimParams {
             dt: 0.01,
             substeps: 1,
+            joint_model: JointModel::Multibody,
             gravity_z: -9.81,
-            solver_iterations: 4,
+            solver_iterations: 1,
             ground_friction: 1.0,
             foot_friction: 0.8,
             ball: BallPhysics::default(),
