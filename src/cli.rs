@@ -122,15 +122,18 @@ pub enum BenchKind {
         /// The robot's drive file.
         #[arg(long, default_value = "assets/robots/r1/r1.ron")]
         robot: PathBuf,
+        /// The scenario giving the field, the ball and the physics settings.
+        #[arg(long, default_value = "scenarios/full_region.ron")]
+        scenario: PathBuf,
         /// Joint model: reduced-coordinate multibody or impulse joints.
         #[arg(long, value_enum, default_value_t = Joints::Multibody)]
         joints: Joints,
-        /// Solver iterations per substep.
-        #[arg(long, default_value_t = 1)]
-        iterations: usize,
-        /// Substeps per 0.01 s step.
-        #[arg(long, default_value_t = 1)]
-        substeps: usize,
+        /// Solver iterations per substep (default: the scenario's).
+        #[arg(long)]
+        iterations: Option<usize>,
+        /// Substeps per physics step (default: the scenario's).
+        #[arg(long)]
+        substeps: Option<usize>,
     },
 }
 
@@ -158,15 +161,19 @@ pub fn main(cli: Cli) -> ExitCode {
         Command::Validate { files, resolved } => validate(&files, resolved),
         Command::Sample { scenario, seed, count, format } => sample(&scenario, seed, count, format),
         Command::Robot { file } => robot(&file),
-        Command::Bench { what: BenchKind::Physics { envs, seconds, threads, robot, joints, iterations, substeps } } => {
-            let mut params = crate::sim::SimParams::default();
-            params.joint_model = match joints {
-                Joints::Multibody => crate::sim::JointModel::Multibody,
-                Joints::Impulse => crate::sim::JointModel::Impulse,
-            };
-            params.solver_iterations = iterations.max(1);
-            params.substeps = substeps.max(1);
-            bench_physics(envs, seconds, threads, &robot, params)
+        Command::Bench { what: BenchKind::Physics { envs, seconds, threads, robot, scenario, joints, iterations, substeps } } => {
+            (|| {
+                let scenario = Scenario::load(&scenario)?;
+                let mut params = crate::sim::SimParams::from_scenario(scenario.spec());
+                params.joint_model = match joints {
+                    Joints::Multibody => crate::sim::JointModel::Multibody,
+                    Joints::Impulse => crate::sim::JointModel::Impulse,
+                };
+                params.solver_iterations = iterations.unwrap_or(params.solver_iterations).max(1);
+                params.substeps = substeps.unwrap_or(params.substeps).max(1);
+                let goal = crate::sim::GoalGeometry::from_scenario(scenario.spec());
+                bench_physics(envs, seconds, threads, &robot, params, goal)
+            })()
         }
         Command::Run { curriculum } => run(&curriculum),
     };
@@ -384,19 +391,13 @@ fn bench_physics(
     threads: usize,
     robot: &std::path::Path,
     params: crate::sim::SimParams,
+    goal: crate::sim::GoalGeometry,
 ) -> Result<ExitCode, Failure> {
     use crate::bench::{Load, measure};
     if !(seconds.is_finite() && seconds > 0.0) || threads == 0 || envs == Some(0) {
         return Err(Failure::Usage("--seconds must be > 0, --threads and --envs at least 1".into()));
     }
     let robot = crate::robot::Robot::load(robot)?;
-    let goal = crate::sim::GoalGeometry {
-        centre: bevy::math::Vec3::new(7.0, 0.0, 0.0),
-        facing_rad: std::f32::consts::PI,
-        width: 2.6,
-        height: 1.2,
-        depth: 0.6,
-    };
     let sizes = envs.map_or_else(|| vec![1, 64], |n| vec![n]);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut out = io::stdout().lock();

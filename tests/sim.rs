@@ -142,3 +142,16 @@ fn same_start_and_targets_give_bit_identical_states_in_any_slot() {
     assert_eq!(reference, trace(1, 0), "same world, same result");
     assert_eq!(reference, trace(3, 2), "another slot of a larger world");
 }
+
+#[test]
+fn the_scenario_gives_the_physics_and_the_start() {
+    let s = soccer_engine::config::Scenario::load("scenarios/full_region.ron".as_ref()).expect("loads");
+    let p = SimParams::from_scenario(s.spec());
+    assert_eq!((p.dt, p.substeps, p.solver_iterations), (0.01, 1, 1));
+    assert_eq!((p.ball.radius_m, p.ball.mass_kg, p.ball.linear_damping), (0.11, 0.43, 0.2));
+    assert_eq!(p.robot_xy, (-1.3, 0.0));
+    let g = GoalGeometry::from_scenario(s.spec());
+    assert_eq!(g, goal());
+    let w = SimWorld::new(&r1(), g, p, 1);
+    assert!((w.states.base_pos[0][0] + 1.3).abs() < 1e-3, "robot at its start: {:?}", w.states.base_pos[0]);
+}

@@ -13,7 +13,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use super::num::{Bounds, Finite, Positive};
+use super::num::{Bounds, Finite, NonNegative, Positive, Share};
 use super::source::Source;
 use crate::error::{ConfigError, ErrorKind, Problem};
 use crate::geometry::{Point, Rect};
@@ -51,6 +51,9 @@ pub struct ScenarioFile {
     /// Weighted reward terms (Table II); required without `base`.
     #[serde(default)]
     pub rewards: Option<Vec<RewardEntry>>,
+    /// Physics step, solver and ball; required without `base`.
+    #[serde(default)]
+    pub physics: Option<PhysicsSpec>,
 }
 
 /// A scenario with every section filled in, as `engine validate --resolved` prints it (it parses
@@ -74,6 +77,40 @@ pub struct ScenarioSpec {
     pub protocol: Protocol,
     /// Weighted reward terms.
     pub rewards: Vec<RewardEntry>,
+    /// Physics step, solver and ball.
+    pub physics: PhysicsSpec,
+}
+
+/// The physics of the field: time step, solver and the ball.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsSpec {
+    /// Physics step, seconds (paper: 0.01).
+    pub dt_s: Positive,
+    /// Substeps per physics step.
+    pub substeps: NonZeroUsize,
+    /// Solver iterations per substep (1 measured fastest and stable; see the README).
+    pub solver_iterations: NonZeroUsize,
+    /// The ball.
+    pub ball: BallSpec,
+}
+
+/// The ball's physical properties.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BallSpec {
+    /// Radius, metres.
+    pub radius_m: Positive,
+    /// Mass, kg.
+    pub mass_kg: Positive,
+    /// Friction coefficient.
+    pub friction: NonNegative,
+    /// Restitution coefficient, in [0, 1].
+    pub restitution: Share,
+    /// Linear damping, 1/s: a ball rolling at v m/s stops after roughly v / damping metres.
+    pub linear_damping_per_s: NonNegative,
+    /// Angular damping, 1/s.
+    pub angular_damping_per_s: NonNegative,
 }
 
 /// The field: where balls may be placed, and the goal.
@@ -245,6 +282,7 @@ impl Scenario {
         let o_limits = find(&|f| f.limits.is_some(), "limits", false)?.unwrap_or(0);
         let o_protocol = find(&|f| f.protocol.is_some(), "protocol", false)?.unwrap_or(0);
         let o_rewards = find(&|f| f.rewards.is_some(), "rewards", false)?.unwrap_or(0);
+        let o_physics = find(&|f| f.physics.is_some(), "physics", false)?.unwrap_or(0);
         let origins = Origins {
             sources,
             ball: o_ball,
@@ -262,6 +300,7 @@ impl Scenario {
             limits: take(o_limits).limits.clone().expect("found above"),
             protocol: take(o_protocol).protocol.clone().expect("found above"),
             rewards: take(o_rewards).rewards.clone().expect("found above"),
+            physics: take(o_physics).physics.clone().expect("found above"),
         };
         Self::check(spec, &origins, sources.iter().map(|s| s.path.clone()).collect())
     }

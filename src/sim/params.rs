@@ -87,3 +87,27 @@ impl Default for SimParams {
         }
     }
 }
+
+impl SimParams {
+    /// The physics settings, ball and robot start of a scenario (other fields at their defaults).
+    pub fn from_scenario(s: &crate::config::ScenarioSpec) -> SimParams {
+        let p = &s.physics;
+        let b = &p.ball;
+        SimParams {
+            dt: p.dt_s.get() as f32,
+            substeps: p.substeps.get(),
+            solver_iterations: p.solver_iterations.get(),
+            ball: BallPhysics {
+                radius_m: b.radius_m.get() as f32,
+                mass_kg: b.mass_kg.get() as f32,
+                friction: b.friction.get() as f32,
+                restitution: b.restitution.get() as f32,
+                linear_damping: b.linear_damping_per_s.get() as f32,
+                angular_damping: b.angular_damping_per_s.get() as f32,
+            },
+            robot_xy: (s.robot.x_m.get(), s.robot.y_m.get()),
+            robot_yaw_rad: s.robot.yaw_deg.get().to_radians(),
+            ..SimParams::default()
+        }
+    }
+}
