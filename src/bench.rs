@@ -10,8 +10,8 @@ use std::time::Instant;
 use bevy::math::Vec3;
 use rand::RngExt;
 
-use crate::robot::Robot;
 use crate::rng;
+use crate::robot::Robot;
 use crate::sim::{GoalGeometry, SimParams, SimWorld};
 
 /// One measured figure.
@@ -54,7 +54,15 @@ fn robot_for(robot: &Robot, load: Load) -> Robot {
 
 /// Steps one world of `envs` environments for `seconds` of simulated time; returns (steps,
 /// wall seconds, read-back microseconds, environments up at the end).
-fn run_world(robot: &Robot, goal: GoalGeometry, params: SimParams, envs: usize, seconds: f32, load: Load, seed: u64) -> (usize, f64, f64, usize) {
+fn run_world(
+    robot: &Robot,
+    goal: GoalGeometry,
+    params: SimParams,
+    envs: usize,
+    seconds: f32,
+    load: Load,
+    seed: u64,
+) -> (usize, f64, f64, usize) {
     let mut w = SimWorld::new(&robot_for(robot, load), goal, params, envs);
     let mut r = rng::stream(seed, "bench");
     let nominal: Vec<f32> = robot.nominal.iter().map(|&q| q as f32).collect();
@@ -87,7 +95,15 @@ fn run_world(robot: &Robot, goal: GoalGeometry, params: SimParams, envs: usize, 
 }
 
 /// Measures `load` with `envs` environments over `threads` threads.
-pub fn measure(robot: &Robot, goal: GoalGeometry, params: SimParams, envs: usize, threads: usize, seconds: f32, load: Load) -> Figure {
+pub fn measure(
+    robot: &Robot,
+    goal: GoalGeometry,
+    params: SimParams,
+    envs: usize,
+    threads: usize,
+    seconds: f32,
+    load: Load,
+) -> Figure {
     let threads = threads.clamp(1, envs.max(1));
     let per = envs.div_ceil(threads);
     let results: Vec<(usize, f64, f64, usize)> = std::thread::scope(|s| {
@@ -97,12 +113,19 @@ pub fn measure(robot: &Robot, goal: GoalGeometry, params: SimParams, envs: usize
                 s.spawn(move || run_world(robot, goal, params, n.max(1), seconds, load, t as u64))
             })
             .collect();
-        handles.into_iter().map(|h| h.join().expect("bench thread")).collect()
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("bench thread"))
+            .collect()
     });
     let steps: usize = results.iter().map(|r| r.0).sum();
     let wall = results.iter().map(|r| r.1).fold(0.0, f64::max);
     Figure {
-        load: if load == Load::Stand { "stand" } else { "random" },
+        load: if load == Load::Stand {
+            "stand"
+        } else {
+            "random"
+        },
         envs,
         threads,
         steps_per_s: steps as f64 / wall,

@@ -159,22 +159,37 @@ pub enum Format {
 pub fn main(cli: Cli) -> ExitCode {
     let result = match cli.command {
         Command::Validate { files, resolved } => validate(&files, resolved),
-        Command::Sample { scenario, seed, count, format } => sample(&scenario, seed, count, format),
+        Command::Sample {
+            scenario,
+            seed,
+            count,
+            format,
+        } => sample(&scenario, seed, count, format),
         Command::Robot { file } => robot(&file),
-        Command::Bench { what: BenchKind::Physics { envs, seconds, threads, robot, scenario, joints, iterations, substeps } } => {
-            (|| {
-                let scenario = Scenario::load(&scenario)?;
-                let mut params = crate::sim::SimParams::from_scenario(scenario.spec());
-                params.joint_model = match joints {
-                    Joints::Multibody => crate::sim::JointModel::Multibody,
-                    Joints::Impulse => crate::sim::JointModel::Impulse,
-                };
-                params.solver_iterations = iterations.unwrap_or(params.solver_iterations).max(1);
-                params.substeps = substeps.unwrap_or(params.substeps).max(1);
-                let goal = crate::sim::GoalGeometry::from_scenario(scenario.spec());
-                bench_physics(envs, seconds, threads, &robot, params, goal)
-            })()
-        }
+        Command::Bench {
+            what:
+                BenchKind::Physics {
+                    envs,
+                    seconds,
+                    threads,
+                    robot,
+                    scenario,
+                    joints,
+                    iterations,
+                    substeps,
+                },
+        } => (|| {
+            let scenario = Scenario::load(&scenario)?;
+            let mut params = crate::sim::SimParams::from_scenario(scenario.spec());
+            params.joint_model = match joints {
+                Joints::Multibody => crate::sim::JointModel::Multibody,
+                Joints::Impulse => crate::sim::JointModel::Impulse,
+            };
+            params.solver_iterations = iterations.unwrap_or(params.solver_iterations).max(1);
+            params.substeps = substeps.unwrap_or(params.substeps).max(1);
+            let goal = crate::sim::GoalGeometry::from_scenario(scenario.spec());
+            bench_physics(envs, seconds, threads, &robot, params, goal)
+        })(),
         Command::Run { curriculum } => run(&curriculum),
     };
     match result {
@@ -205,7 +220,10 @@ enum Failure {
 impl Failure {
     fn status(&self) -> u8 {
         match self {
-            Failure::Config(_) | Failure::Usage(_) | Failure::Robot(_) | Failure::Run(RunError::Config(_)) => 2,
+            Failure::Config(_)
+            | Failure::Usage(_)
+            | Failure::Robot(_)
+            | Failure::Run(RunError::Config(_)) => 2,
             Failure::Run(RunError::NotRunnable { .. }) | Failure::Io(_) => 1,
         }
     }
@@ -232,10 +250,19 @@ fn validate(files: &[PathBuf], resolved: bool) -> Result<ExitCode, Failure> {
             }
         }
     }
-    Ok(if failed { ExitCode::from(2) } else { ExitCode::SUCCESS })
+    Ok(if failed {
+        ExitCode::from(2)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
-fn sample(path: &std::path::Path, seed: Option<u64>, count: Option<usize>, format: Format) -> Result<ExitCode, Failure> {
+fn sample(
+    path: &std::path::Path,
+    seed: Option<u64>,
+    count: Option<usize>,
+    format: Format,
+) -> Result<ExitCode, Failure> {
     let scenario = Scenario::load(path)?;
     let spec = scenario.spec();
     let seed = seed.unwrap_or_else(|| spec.protocol.seed());
@@ -245,7 +272,13 @@ fn sample(path: &std::path::Path, seed: Option<u64>, count: Option<usize>, forma
         spec.ball
             .with_frozen_seed(seed)
             .resolve(&scenario.sampling_context())
-            .map_err(|p| Failure::Usage(format!("{}: with --seed {seed}: {}", path.display(), p.kind)))?
+            .map_err(|p| {
+                Failure::Usage(format!(
+                    "{}: with --seed {seed}: {}",
+                    path.display(),
+                    p.kind
+                ))
+            })?
     };
     let n = count
         .or_else(|| scenario.evaluation_trials())
@@ -256,16 +289,24 @@ fn sample(path: &std::path::Path, seed: Option<u64>, count: Option<usize>, forma
     // Rows are written as they are drawn, so a large `-n` needs no memory.
     let partitions = scenario.partitions();
     let mut out = io::BufWriter::new(io::stdout().lock());
-    let mut counts: Vec<Vec<usize>> = partitions.iter().map(|p| vec![0; p.cells().len()]).collect();
+    let mut counts: Vec<Vec<usize>> = partitions
+        .iter()
+        .map(|p| vec![0; p.cells().len()])
+        .collect();
     match format {
         Format::Csv => {
-            let header: Vec<&str> = ["x", "y"].into_iter().chain(partitions.iter().map(|p| p.name())).collect();
+            let header: Vec<&str> = ["x", "y"]
+                .into_iter()
+                .chain(partitions.iter().map(|p| p.name()))
+                .collect();
             writeln!(out, "{}", header.join(","))?;
         }
         Format::Json => write!(out, "[")?,
     }
     for i in 0..n {
-        let p = sampler.sample(&mut r).map_err(|e| Failure::Usage(e.to_string()))?;
+        let p = sampler
+            .sample(&mut r)
+            .map_err(|e| Failure::Usage(e.to_string()))?;
         let cells: Vec<&str> = partitions
             .iter()
             .zip(&mut counts)
@@ -278,8 +319,11 @@ fn sample(path: &std::path::Path, seed: Option<u64>, count: Option<usize>, forma
         match format {
             Format::Csv => writeln!(out, "{:.6},{:.6},{}", p.x, p.y, cells.join(","))?,
             Format::Json => {
-                let named: serde_json::Map<String, serde_json::Value> =
-                    partitions.iter().zip(&cells).map(|(part, c)| (part.name().to_owned(), (*c).into())).collect();
+                let named: serde_json::Map<String, serde_json::Value> = partitions
+                    .iter()
+                    .zip(&cells)
+                    .map(|(part, c)| (part.name().to_owned(), (*c).into()))
+                    .collect();
                 let row = serde_json::json!({ "x": p.x, "y": p.y, "cells": named });
                 write!(out, "{}\n  {row}", if i == 0 { "" } else { "," })?;
             }
@@ -291,7 +335,11 @@ fn sample(path: &std::path::Path, seed: Option<u64>, count: Option<usize>, forma
     out.flush()?;
 
     let mut err = io::stderr().lock();
-    writeln!(err, "{n} points, seed {seed}, scenario `{}`", scenario.name())?;
+    writeln!(
+        err,
+        "{n} points, seed {seed}, scenario `{}`",
+        scenario.name()
+    )?;
     for (part, count) in partitions.iter().zip(&counts) {
         writeln!(err, "partition `{}`:", part.name())?;
         for (cell, k) in part.cells().iter().zip(count) {
@@ -304,7 +352,11 @@ fn sample(path: &std::path::Path, seed: Option<u64>, count: Option<usize>, forma
 fn run(path: &std::path::Path) -> Result<ExitCode, Failure> {
     match pipeline::run(path) {
         Ok(c) => {
-            println!("curriculum `{}`: {} stages done", c.file().name, c.stages().len());
+            println!(
+                "curriculum `{}`: {} stages done",
+                c.file().name,
+                c.stages().len()
+            );
             Ok(ExitCode::SUCCESS)
         }
         Err(e) => Err(Failure::Run(e)),
@@ -313,7 +365,9 @@ fn run(path: &std::path::Path) -> Result<ExitCode, Failure> {
 
 fn robot(path: &std::path::Path) -> Result<ExitCode, Failure> {
     use crate::robot::{JointKind, Robot, RobotModel};
-    let is_urdf = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+    let is_urdf = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
     let sibling = path.with_extension("ron");
     let (model, drives) = if !is_urdf {
         let r = Robot::load(path)?;
@@ -321,7 +375,11 @@ fn robot(path: &std::path::Path) -> Result<ExitCode, Failure> {
     } else if sibling.is_file() {
         let r = Robot::load(&sibling)?;
         let same = std::fs::canonicalize(&r.urdf).ok() == std::fs::canonicalize(path).ok();
-        if same { (r.model.clone(), Some((sibling, r))) } else { (RobotModel::load(path)?, None) }
+        if same {
+            (r.model.clone(), Some((sibling, r)))
+        } else {
+            (RobotModel::load(path)?, None)
+        }
     } else {
         (RobotModel::load(path)?, None)
     };
@@ -337,7 +395,11 @@ fn robot(path: &std::path::Path) -> Result<ExitCode, Failure> {
         model.total_mass()
     )?;
     writeln!(out, "\njoints:")?;
-    writeln!(out, "  {:<28} {:<10} {:<22} {:>9} {:>9} {:>7} {:>7}", "name", "type", "axis (child frame)", "lower", "upper", "N·m", "rad/s")?;
+    writeln!(
+        out,
+        "  {:<28} {:<10} {:<22} {:>9} {:>9} {:>7} {:>7}",
+        "name", "type", "axis (child frame)", "lower", "upper", "N·m", "rad/s"
+    )?;
     for j in &model.joints {
         let kind = match j.kind {
             JointKind::Revolute => "revolute",
@@ -345,7 +407,11 @@ fn robot(path: &std::path::Path) -> Result<ExitCode, Failure> {
             JointKind::Fixed => "fixed",
         };
         if j.kind == JointKind::Fixed {
-            writeln!(out, "  {:<28} {kind:<10} {} -> {}", j.name, model.links[j.parent].name, model.links[j.child].name)?;
+            writeln!(
+                out,
+                "  {:<28} {kind:<10} {} -> {}",
+                j.name, model.links[j.parent].name, model.links[j.child].name
+            )?;
         } else {
             let axis = format!("({:.4}, {:.4}, {:.4})", j.axis.x, j.axis.y, j.axis.z);
             writeln!(
@@ -357,13 +423,28 @@ fn robot(path: &std::path::Path) -> Result<ExitCode, Failure> {
     }
     writeln!(out, "\nbodies:")?;
     for b in &model.bodies {
-        let merged = model.links.iter().filter(|l| model.bodies[l.body].name == b.name).count() - 1;
-        writeln!(out, "  {:<28} {:>8.4} kg  {} shapes  {merged} fixed links merged", b.name, b.mass, b.shapes.len())?;
+        let merged = model
+            .links
+            .iter()
+            .filter(|l| model.bodies[l.body].name == b.name)
+            .count()
+            - 1;
+        writeln!(
+            out,
+            "  {:<28} {:>8.4} kg  {} shapes  {merged} fixed links merged",
+            b.name,
+            b.mass,
+            b.shapes.len()
+        )?;
     }
     writeln!(out, "\njoint order (actions, observations, targets):")?;
     for (k, name) in model.actuated_names().iter().enumerate() {
         match &drives {
-            Some((_, r)) => writeln!(out, "  {k:>2} {name:<28} nominal {:>7.4} rad  kp {:>6.1}  kd {:>4.1}", r.nominal[k], r.kp[k], r.kd[k])?,
+            Some((_, r)) => writeln!(
+                out,
+                "  {k:>2} {name:<28} nominal {:>7.4} rad  kp {:>6.1}  kd {:>4.1}",
+                r.nominal[k], r.kp[k], r.kd[k]
+            )?,
             None => writeln!(out, "  {k:>2} {name}")?,
         }
     }
@@ -373,11 +454,18 @@ fn robot(path: &std::path::Path) -> Result<ExitCode, Failure> {
         (-lo, hi - lo)
     };
     let (root0, height0) = describe(&zero);
-    writeln!(out, "\nzero pose: root {root0:.4} m above the lowest point, overall height {height0:.4} m")?;
+    writeln!(
+        out,
+        "\nzero pose: root {root0:.4} m above the lowest point, overall height {height0:.4} m"
+    )?;
     match &drives {
         Some((file, r)) => {
             let (root, height) = describe(&r.nominal);
-            writeln!(out, "nominal pose ({}): root {root:.4} m above the soles, overall height {height:.4} m", file.display())?;
+            writeln!(
+                out,
+                "nominal pose ({}): root {root:.4} m above the soles, overall height {height:.4} m",
+                file.display()
+            )?;
         }
         None => writeln!(out, "nominal pose: no drive file, so the zero pose")?,
     }
@@ -395,7 +483,9 @@ fn bench_physics(
 ) -> Result<ExitCode, Failure> {
     use crate::bench::{Load, measure};
     if !(seconds.is_finite() && seconds > 0.0) || threads == 0 || envs == Some(0) {
-        return Err(Failure::Usage("--seconds must be > 0, --threads and --envs at least 1".into()));
+        return Err(Failure::Usage(
+            "--seconds must be > 0, --threads and --envs at least 1".into(),
+        ));
     }
     let robot = crate::robot::Robot::load(robot)?;
     let sizes = envs.map_or_else(|| vec![1, 64], |n| vec![n]);

@@ -71,7 +71,11 @@ fn list(names: &[String]) -> String {
     if names.is_empty() {
         "(none defined)".to_owned()
     } else {
-        names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+        names
+            .iter()
+            .map(|n| format!("`{n}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 }
 
@@ -125,13 +129,22 @@ impl Problem {
 
     /// A problem located at the `nth` quoted occurrence of `name`.
     pub fn at_nth(name: &str, nth: usize, kind: ErrorKind) -> Problem {
-        Problem { kind, near: Some(Near::Text(format!("\"{name}\""), nth)) }
+        Problem {
+            kind,
+            near: Some(Near::Text(format!("\"{name}\""), nth)),
+        }
     }
 
     /// A problem located at the quoted `name` inside the stage (or entry) whose quoted name is
     /// `owner`.
     pub fn in_owner(owner: &str, name: &str, kind: ErrorKind) -> Problem {
-        Problem { kind, near: Some(Near::After { anchor: format!("\"{owner}\""), text: format!("\"{name}\"") }) }
+        Problem {
+            kind,
+            near: Some(Near::After {
+                anchor: format!("\"{owner}\""),
+                text: format!("\"{name}\""),
+            }),
+        }
     }
 
     /// An invalid value near `name`.
@@ -151,7 +164,9 @@ impl Problem {
     pub fn locate(self, source: &crate::config::source::Source) -> ConfigError {
         match self.near {
             Some(Near::Text(text, nth)) => source.error(source.locate(&text, nth), self.kind),
-            Some(Near::After { anchor, text }) => source.error(source.locate_after(&anchor, &text), self.kind),
+            Some(Near::After { anchor, text }) => {
+                source.error(source.locate_after(&anchor, &text), self.kind)
+            }
             None => source.error(None, self.kind),
         }
     }

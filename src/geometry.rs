@@ -89,7 +89,10 @@ impl Rect {
 
     /// Intersection with `other`, or `None` when it has no area.
     pub fn intersect(&self, other: &Rect) -> Option<Rect> {
-        Some(Rect::new(self.x.intersect(other.x)?, self.y.intersect(other.y)?))
+        Some(Rect::new(
+            self.x.intersect(other.x)?,
+            self.y.intersect(other.y)?,
+        ))
     }
 
     /// Whether `p` lies in the closed rectangle.
@@ -138,7 +141,10 @@ mod tests {
         for a in [-7.0, -PI, -1.0, 0.0, 1.0, PI, 4.0, 10.0] {
             let w = wrap_angle(a);
             assert!(w > -PI && w <= PI, "{a} wrapped to {w}");
-            assert!(((a - w) / (2.0 * PI)).fract().abs() < 1e-9 || ((a - w) / (2.0 * PI)).fract().abs() > 1.0 - 1e-9);
+            assert!(
+                ((a - w) / (2.0 * PI)).fract().abs() < 1e-9
+                    || ((a - w) / (2.0 * PI)).fract().abs() > 1.0 - 1e-9
+            );
         }
         assert_eq!(wrap_angle(-PI), PI);
     }

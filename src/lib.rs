@@ -15,10 +15,10 @@ pub mod geometry;
 pub mod partition;
 pub mod pipeline;
 pub mod reward;
-pub mod robot;
 pub mod rng;
-pub mod sim;
+pub mod robot;
 pub mod sampling;
+pub mod sim;
 
 /// The types most users of the library need.
 pub mod prelude {

@@ -113,7 +113,11 @@ pub enum CellRegion {
 #[derive(Clone, Debug, PartialEq)]
 enum Layout {
     /// Split lines; `index[i * (ys.len() + 1) + j]` is the cell of band i on x and band j on y.
-    Lines { xs: Vec<f64>, ys: Vec<f64>, index: Vec<usize> },
+    Lines {
+        xs: Vec<f64>,
+        ys: Vec<f64>,
+        index: Vec<usize>,
+    },
     /// Rectangles first, then the rest cell.
     Rects,
 }
@@ -131,7 +135,13 @@ impl Partition {
                 // Band order: (x<, y<), (x<, y≥), (x≥, y<), (x≥, y≥); cells in the paper's order.
                 let names = ["upper_left", "upper_right", "lower_left", "lower_right"];
                 let index = vec![3, 2, 1, 0];
-                Self::from_lines(name, xs, ys, index, names.iter().map(|s| s.to_string()).collect())
+                Self::from_lines(
+                    name,
+                    xs,
+                    ys,
+                    index,
+                    names.iter().map(|s| s.to_string()).collect(),
+                )
             }
             SplitSpec::Lines { x_m, y_m, names } => {
                 let xs: Vec<f64> = x_m.iter().map(|v| v.get()).collect();
@@ -144,13 +154,22 @@ impl Partition {
                 if nx.get().saturating_mul(ny.get()) > MAX_CELLS {
                     return Err(Problem::invalid(
                         name,
-                        format!("partition `{name}` would have {nx} × {ny} cells; at most {MAX_CELLS} are allowed"),
+                        format!(
+                            "partition `{name}` would have {nx} × {ny} cells; at most {MAX_CELLS} are allowed"
+                        ),
                     ));
                 }
                 let cuts = |iv: Interval, n: NonZeroUsize| -> Vec<f64> {
-                    (1..n.get()).map(|k| iv.lo + iv.width() * k as f64 / n.get() as f64).collect()
+                    (1..n.get())
+                        .map(|k| iv.lo + iv.width() * k as f64 / n.get() as f64)
+                        .collect()
                 };
-                Self::lines_with_names(name, cuts(field.x, *nx), cuts(field.y, *ny), names.as_deref())?
+                Self::lines_with_names(
+                    name,
+                    cuts(field.x, *nx),
+                    cuts(field.y, *ny),
+                    names.as_deref(),
+                )?
             }
             SplitSpec::Rects { cells, rest } => Self::from_rects(name, cells, rest, field)?,
         };
@@ -160,7 +179,10 @@ impl Partition {
             if !seen.insert(cell.name.as_str()) {
                 return Err(Problem::at(
                     &cell.name,
-                    ErrorKind::Duplicate { what: format!("cell of partition `{name}`"), name: cell.name.clone() },
+                    ErrorKind::Duplicate {
+                        what: format!("cell of partition `{name}`"),
+                        name: cell.name.clone(),
+                    },
                 ));
             }
         }
@@ -177,7 +199,9 @@ impl Partition {
         if nx.saturating_mul(ny) > MAX_CELLS {
             return Err(Problem::invalid(
                 name,
-                format!("partition `{name}` would have {nx} × {ny} cells; at most {MAX_CELLS} are allowed"),
+                format!(
+                    "partition `{name}` would have {nx} × {ny} cells; at most {MAX_CELLS} are allowed"
+                ),
             ));
         }
         let names = match names {
@@ -196,12 +220,28 @@ impl Partition {
                 .flat_map(|i| (0..ny).map(move |j| default_cell_name(i, j, nx, ny)))
                 .collect(),
         };
-        Ok(Self::from_lines(name, xs, ys, (0..nx * ny).collect(), names))
+        Ok(Self::from_lines(
+            name,
+            xs,
+            ys,
+            (0..nx * ny).collect(),
+            names,
+        ))
     }
 
-    fn from_lines(name: &str, xs: Vec<f64>, ys: Vec<f64>, index: Vec<usize>, names: Vec<String>) -> Partition {
+    fn from_lines(
+        name: &str,
+        xs: Vec<f64>,
+        ys: Vec<f64>,
+        index: Vec<usize>,
+        names: Vec<String>,
+    ) -> Partition {
         let band = |cuts: &[f64], i: usize| {
-            let lo = if i == 0 { f64::NEG_INFINITY } else { cuts[i - 1] };
+            let lo = if i == 0 {
+                f64::NEG_INFINITY
+            } else {
+                cuts[i - 1]
+            };
             let hi = cuts.get(i).copied().unwrap_or(f64::INFINITY);
             Interval::new(lo, hi)
         };
@@ -214,15 +254,35 @@ impl Partition {
         let cells = names
             .into_iter()
             .zip(regions)
-            .map(|(name, r)| Cell { name, region: CellRegion::Rect(r.expect("every cell has a band")) })
+            .map(|(name, r)| Cell {
+                name,
+                region: CellRegion::Rect(r.expect("every cell has a band")),
+            })
             .collect();
-        Partition { name: name.to_owned(), cells, layout: Layout::Lines { xs, ys, index } }
+        Partition {
+            name: name.to_owned(),
+            cells,
+            layout: Layout::Lines { xs, ys, index },
+        }
     }
 
-    fn from_rects(name: &str, specs: &[NamedRect], rest: &str, field: &Rect) -> Result<Partition, Problem> {
+    fn from_rects(
+        name: &str,
+        specs: &[NamedRect],
+        rest: &str,
+        field: &Rect,
+    ) -> Result<Partition, Problem> {
         let extend = |b: Bounds, f: Interval| {
-            let lo = if b.lo() <= f.lo { f64::NEG_INFINITY } else { b.lo() };
-            let hi = if b.hi() >= f.hi { f64::INFINITY } else { b.hi() };
+            let lo = if b.lo() <= f.lo {
+                f64::NEG_INFINITY
+            } else {
+                b.lo()
+            };
+            let hi = if b.hi() >= f.hi {
+                f64::INFINITY
+            } else {
+                b.hi()
+            };
             Interval::new(lo, hi)
         };
         let mut rects: Vec<Rect> = Vec::with_capacity(specs.len());
@@ -231,10 +291,17 @@ impl Partition {
             if rect.intersect(field).is_none() {
                 return Err(Problem::invalid(
                     &spec.name,
-                    format!("cell `{}` of partition `{name}` lies outside the field's ball bounds", spec.name),
+                    format!(
+                        "cell `{}` of partition `{name}` lies outside the field's ball bounds",
+                        spec.name
+                    ),
                 ));
             }
-            if let Some(other) = specs.iter().zip(&rects).find(|(_, r)| r.intersect(&rect).is_some()) {
+            if let Some(other) = specs
+                .iter()
+                .zip(&rects)
+                .find(|(_, r)| r.intersect(&rect).is_some())
+            {
                 return Err(Problem::invalid(
                     &spec.name,
                     format!(
@@ -248,10 +315,20 @@ impl Partition {
         let mut cells: Vec<Cell> = specs
             .iter()
             .zip(&rects)
-            .map(|(s, r)| Cell { name: s.name.clone(), region: CellRegion::Rect(*r) })
+            .map(|(s, r)| Cell {
+                name: s.name.clone(),
+                region: CellRegion::Rect(*r),
+            })
             .collect();
-        cells.push(Cell { name: rest.to_owned(), region: CellRegion::Rest(rects) });
-        Ok(Partition { name: name.to_owned(), cells, layout: Layout::Rects })
+        cells.push(Cell {
+            name: rest.to_owned(),
+            region: CellRegion::Rest(rects),
+        });
+        Ok(Partition {
+            name: name.to_owned(),
+            cells,
+            layout: Layout::Rects,
+        })
     }
 
     /// The partition's label.
@@ -301,7 +378,12 @@ impl Partition {
         match &self.cells[index].region {
             CellRegion::Rect(r) => r.intersect(field).map_or(0.0, |r| r.area()),
             CellRegion::Rest(holes) => {
-                field.area() - holes.iter().filter_map(|h| h.intersect(field)).map(|r| r.area()).sum::<f64>()
+                field.area()
+                    - holes
+                        .iter()
+                        .filter_map(|h| h.intersect(field))
+                        .map(|r| r.area())
+                        .sum::<f64>()
             }
         }
     }
@@ -320,7 +402,10 @@ fn check_lines(name: &str, axis: &str, cuts: &[f64], field: Interval) -> Result<
     if let Some(w) = cuts.windows(2).find(|w| w[0] >= w[1]) {
         return Err(Problem::invalid(
             name,
-            format!("partition `{name}`: `{axis}` split lines must be strictly increasing, found {} then {}", w[0], w[1]),
+            format!(
+                "partition `{name}`: `{axis}` split lines must be strictly increasing, found {} then {}",
+                w[0], w[1]
+            ),
         ));
     }
     if let Some(c) = cuts.iter().find(|&&c| c <= field.lo || c >= field.hi) {
@@ -338,13 +423,18 @@ fn check_lines(name: &str, axis: &str, cuts: &[f64], field: Interval) -> Result<
 /// Checks that a label can be used in CSV headers, file names and references: letters, digits,
 /// `_`, `-` and `.`.
 pub fn check_label(label: &str, what: &str) -> Result<(), Problem> {
-    let ok = !label.is_empty() && label.chars().all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c));
+    let ok = !label.is_empty()
+        && label
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c));
     if ok {
         Ok(())
     } else {
         Err(Problem::invalid(
             label,
-            format!("{what} `{label}` must be non-empty and use only letters, digits, `_`, `-` and `.`"),
+            format!(
+                "{what} `{label}` must be non-empty and use only letters, digits, `_`, `-` and `.`"
+            ),
         ))
     }
 }
@@ -358,7 +448,13 @@ mod tests {
     }
 
     fn resolve(split: SplitSpec) -> Result<Partition, Problem> {
-        Partition::resolve(&PartitionSpec { name: "p".into(), split }, &field())
+        Partition::resolve(
+            &PartitionSpec {
+                name: "p".into(),
+                split,
+            },
+            &field(),
+        )
     }
 
     fn f(v: f64) -> Finite {
@@ -366,13 +462,20 @@ mod tests {
     }
 
     fn quadrants() -> Partition {
-        resolve(SplitSpec::Quadrants { x_m: f(0.0), y_m: f(0.0) }).unwrap()
+        resolve(SplitSpec::Quadrants {
+            x_m: f(0.0),
+            y_m: f(0.0),
+        })
+        .unwrap()
     }
 
     #[test]
     fn quadrants_follow_the_paper_names_and_boundary_rule() {
         let q = quadrants();
-        assert_eq!(q.cell_names(), ["upper_left", "upper_right", "lower_left", "lower_right"]);
+        assert_eq!(
+            q.cell_names(),
+            ["upper_left", "upper_right", "lower_left", "lower_right"]
+        );
         assert_eq!(q.cell_name_of(Point::new(3.0, 2.0)), "upper_left");
         assert_eq!(q.cell_name_of(Point::new(3.0, -2.0)), "upper_right");
         assert_eq!(q.cell_name_of(Point::new(-3.0, 2.0)), "lower_left");
@@ -388,17 +491,44 @@ mod tests {
     fn every_point_lies_in_exactly_one_cell() {
         let partitions = [
             quadrants(),
-            resolve(SplitSpec::Grid { nx: NonZeroUsize::new(3).unwrap(), ny: NonZeroUsize::new(4).unwrap(), names: None }).unwrap(),
+            resolve(SplitSpec::Grid {
+                nx: NonZeroUsize::new(3).unwrap(),
+                ny: NonZeroUsize::new(4).unwrap(),
+                names: None,
+            })
+            .unwrap(),
             resolve(SplitSpec::Rects {
                 cells: vec![
-                    NamedRect { name: "a".into(), x_m: Bounds::new(0.0, 5.5).unwrap(), y_m: Bounds::new(-1.0, 1.0).unwrap() },
-                    NamedRect { name: "b".into(), x_m: Bounds::new(-2.0, 0.0).unwrap(), y_m: Bounds::new(-1.0, 1.0).unwrap() },
+                    NamedRect {
+                        name: "a".into(),
+                        x_m: Bounds::new(0.0, 5.5).unwrap(),
+                        y_m: Bounds::new(-1.0, 1.0).unwrap(),
+                    },
+                    NamedRect {
+                        name: "b".into(),
+                        x_m: Bounds::new(-2.0, 0.0).unwrap(),
+                        y_m: Bounds::new(-1.0, 1.0).unwrap(),
+                    },
                 ],
                 rest: "rest".into(),
             })
             .unwrap(),
         ];
-        let coords = [-9.0, -5.5, -4.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 11.0 / 3.0 - 5.5, 4.0, 5.5, 9.0];
+        let coords = [
+            -9.0,
+            -5.5,
+            -4.0,
+            -2.0,
+            -1.0,
+            -0.5,
+            0.0,
+            0.5,
+            1.0,
+            11.0 / 3.0 - 5.5,
+            4.0,
+            5.5,
+            9.0,
+        ];
         for p in &partitions {
             for &x in &coords {
                 for &y in &coords {
@@ -408,10 +538,17 @@ mod tests {
                         .iter()
                         .filter(|c| match &c.region {
                             CellRegion::Rect(r) => r.contains_half_open(pt),
-                            CellRegion::Rest(holes) => !holes.iter().any(|h| h.contains_half_open(pt)),
+                            CellRegion::Rest(holes) => {
+                                !holes.iter().any(|h| h.contains_half_open(pt))
+                            }
                         })
                         .count();
-                    assert_eq!(holders, 1, "{pt:?} in {holders} cells of {:?}", p.cell_names());
+                    assert_eq!(
+                        holders,
+                        1,
+                        "{pt:?} in {holders} cells of {:?}",
+                        p.cell_names()
+                    );
                     let c = &p.cells()[p.cell_of(pt)];
                     assert!(match &c.region {
                         CellRegion::Rect(r) => r.contains_half_open(pt),
@@ -425,7 +562,11 @@ mod tests {
     #[test]
     fn a_rect_touching_the_field_edge_holds_the_edge() {
         let p = resolve(SplitSpec::Rects {
-            cells: vec![NamedRect { name: "front".into(), x_m: Bounds::new(0.0, 5.5).unwrap(), y_m: Bounds::new(-4.0, 4.0).unwrap() }],
+            cells: vec![NamedRect {
+                name: "front".into(),
+                x_m: Bounds::new(0.0, 5.5).unwrap(),
+                y_m: Bounds::new(-4.0, 4.0).unwrap(),
+            }],
             rest: "back".into(),
         })
         .unwrap();
@@ -436,38 +577,86 @@ mod tests {
 
     #[test]
     fn grid_names_cells_and_splits_evenly() {
-        let g = resolve(SplitSpec::Grid { nx: NonZeroUsize::new(1).unwrap(), ny: NonZeroUsize::new(4).unwrap(), names: None }).unwrap();
+        let g = resolve(SplitSpec::Grid {
+            nx: NonZeroUsize::new(1).unwrap(),
+            ny: NonZeroUsize::new(4).unwrap(),
+            names: None,
+        })
+        .unwrap();
         assert_eq!(g.cell_names(), ["y0", "y1", "y2", "y3"]);
         assert_eq!(g.cell_name_of(Point::new(0.0, 2.0)), "y3");
         assert_eq!(g.cell_name_of(Point::new(0.0, 1.999)), "y2");
         for i in 0..4 {
             assert!((g.cell_area_in(i, &field()) - 22.0).abs() < 1e-12);
         }
-        let g = resolve(SplitSpec::Grid { nx: NonZeroUsize::new(2).unwrap(), ny: NonZeroUsize::new(2).unwrap(), names: None }).unwrap();
+        let g = resolve(SplitSpec::Grid {
+            nx: NonZeroUsize::new(2).unwrap(),
+            ny: NonZeroUsize::new(2).unwrap(),
+            names: None,
+        })
+        .unwrap();
         assert_eq!(g.cell_names(), ["x0_y0", "x0_y1", "x1_y0", "x1_y1"]);
     }
 
     #[test]
     fn lines_take_names_x_major_and_check_their_count() {
-        let p = resolve(SplitSpec::Lines { x_m: vec![f(-1.3)], y_m: vec![], names: Some(vec!["behind".into(), "front".into()]) }).unwrap();
+        let p = resolve(SplitSpec::Lines {
+            x_m: vec![f(-1.3)],
+            y_m: vec![],
+            names: Some(vec!["behind".into(), "front".into()]),
+        })
+        .unwrap();
         assert_eq!(p.cell_name_of(Point::new(-1.3, 0.0)), "front");
         assert_eq!(p.cell_name_of(Point::new(-1.31, 0.0)), "behind");
-        let err = resolve(SplitSpec::Lines { x_m: vec![f(0.0)], y_m: vec![], names: Some(vec!["one".into()]) }).unwrap_err();
-        assert!(matches!(err.kind, ErrorKind::Invalid(ref m) if m.contains("2 cells")), "{err:?}");
+        let err = resolve(SplitSpec::Lines {
+            x_m: vec![f(0.0)],
+            y_m: vec![],
+            names: Some(vec!["one".into()]),
+        })
+        .unwrap_err();
+        assert!(
+            matches!(err.kind, ErrorKind::Invalid(ref m) if m.contains("2 cells")),
+            "{err:?}"
+        );
     }
 
     #[test]
     fn bad_partitions_are_refused() {
-        let outside = resolve(SplitSpec::Lines { x_m: vec![f(6.0)], y_m: vec![], names: None }).unwrap_err();
+        let outside = resolve(SplitSpec::Lines {
+            x_m: vec![f(6.0)],
+            y_m: vec![],
+            names: None,
+        })
+        .unwrap_err();
         assert!(matches!(outside.kind, ErrorKind::Invalid(ref m) if m.contains("not inside")));
-        let unsorted = resolve(SplitSpec::Lines { x_m: vec![f(1.0), f(0.0)], y_m: vec![], names: None }).unwrap_err();
-        assert!(matches!(unsorted.kind, ErrorKind::Invalid(ref m) if m.contains("strictly increasing")));
-        let dup = resolve(SplitSpec::Lines { x_m: vec![f(0.0)], y_m: vec![], names: Some(vec!["a".into(), "a".into()]) }).unwrap_err();
+        let unsorted = resolve(SplitSpec::Lines {
+            x_m: vec![f(1.0), f(0.0)],
+            y_m: vec![],
+            names: None,
+        })
+        .unwrap_err();
+        assert!(
+            matches!(unsorted.kind, ErrorKind::Invalid(ref m) if m.contains("strictly increasing"))
+        );
+        let dup = resolve(SplitSpec::Lines {
+            x_m: vec![f(0.0)],
+            y_m: vec![],
+            names: Some(vec!["a".into(), "a".into()]),
+        })
+        .unwrap_err();
         assert!(matches!(dup.kind, ErrorKind::Duplicate { .. }));
         let overlap = resolve(SplitSpec::Rects {
             cells: vec![
-                NamedRect { name: "a".into(), x_m: Bounds::new(0.0, 2.0).unwrap(), y_m: Bounds::new(0.0, 2.0).unwrap() },
-                NamedRect { name: "b".into(), x_m: Bounds::new(1.0, 3.0).unwrap(), y_m: Bounds::new(1.0, 3.0).unwrap() },
+                NamedRect {
+                    name: "a".into(),
+                    x_m: Bounds::new(0.0, 2.0).unwrap(),
+                    y_m: Bounds::new(0.0, 2.0).unwrap(),
+                },
+                NamedRect {
+                    name: "b".into(),
+                    x_m: Bounds::new(1.0, 3.0).unwrap(),
+                    y_m: Bounds::new(1.0, 3.0).unwrap(),
+                },
             ],
             rest: "r".into(),
         })

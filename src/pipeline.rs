@@ -37,8 +37,12 @@ pub fn missing_capability(stage: &Stage) -> Option<&'static str> {
         Stage::Evaluate { .. } => {
             "evaluation needs the physics world, the shooting task and a controller, which this build does not have yet"
         }
-        Stage::Diagnose { .. } => "diagnosis needs the per-trial results of an evaluation, which this build cannot produce yet",
-        Stage::Compare { .. } => "comparison needs the per-trial results of two evaluations, which this build cannot produce yet",
+        Stage::Diagnose { .. } => {
+            "diagnosis needs the per-trial results of an evaluation, which this build cannot produce yet"
+        }
+        Stage::Compare { .. } => {
+            "comparison needs the per-trial results of two evaluations, which this build cannot produce yet"
+        }
     })
 }
 
@@ -48,7 +52,11 @@ pub fn run(path: &Path) -> Result<Curriculum, RunError> {
     let curriculum = Curriculum::load(path)?;
     for stage in curriculum.stages() {
         if let Some(reason) = missing_capability(stage) {
-            return Err(RunError::NotRunnable { stage: stage.name().to_owned(), kind: stage.kind(), reason });
+            return Err(RunError::NotRunnable {
+                stage: stage.name().to_owned(),
+                kind: stage.kind(),
+                reason,
+            });
         }
     }
     Ok(curriculum)

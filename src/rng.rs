@@ -23,7 +23,9 @@ pub fn stream(seed: u64, name: &str) -> ChaCha8Rng {
 
 /// FNV-1a hash of the stream name: stable across builds and platforms, unlike `std`'s hasher.
 fn stream_id(name: &str) -> u64 {
-    name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+    name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 #[cfg(test)]
@@ -33,14 +35,18 @@ mod tests {
 
     #[test]
     fn same_seed_and_name_give_the_same_draws() {
-        let a: Vec<u64> = (0..8).map({
-            let mut r = stream(7, "ball");
-            move |_| r.random()
-        }).collect();
-        let b: Vec<u64> = (0..8).map({
-            let mut r = stream(7, "ball");
-            move |_| r.random()
-        }).collect();
+        let a: Vec<u64> = (0..8)
+            .map({
+                let mut r = stream(7, "ball");
+                move |_| r.random()
+            })
+            .collect();
+        let b: Vec<u64> = (0..8)
+            .map({
+                let mut r = stream(7, "ball");
+                move |_| r.random()
+            })
+            .collect();
         assert_eq!(a, b);
     }
 

@@ -4,7 +4,11 @@ use crate::util::{engine, stderr, stdout};
 fn validate_prints_ok_for_every_shipped_file() {
     let mut args = vec!["validate".to_owned()];
     for dir in ["scenarios", "curricula"] {
-        args.extend(crate::util::ron_files(dir).iter().map(|p| crate::util::display(p)));
+        args.extend(
+            crate::util::ron_files(dir)
+                .iter()
+                .map(|p| crate::util::display(p)),
+        );
     }
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let out = engine(&args);
@@ -19,8 +23,19 @@ fn validate_resolved_prints_ron_with_every_section() {
     let out = engine(&["validate", "--resolved", "scenarios/near_ball.ron"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let text = stdout(&out);
-    assert!(text.starts_with("// resolved from scenarios/near_ball.ron (sha256 "), "{text}");
-    for section in ["field:", "robot:", "ball:", "partitions:", "limits:", "protocol:", "rewards:"] {
+    assert!(
+        text.starts_with("// resolved from scenarios/near_ball.ron (sha256 "),
+        "{text}"
+    );
+    for section in [
+        "field:",
+        "robot:",
+        "ball:",
+        "partitions:",
+        "limits:",
+        "protocol:",
+        "rewards:",
+    ] {
         assert!(text.contains(section), "missing {section} in\n{text}");
     }
     assert!(!text.contains("base:"), "the base is merged in");
@@ -32,7 +47,10 @@ fn eval_200_csv(extra: &[&str]) -> String {
     args.extend_from_slice(extra);
     let out = engine(&args);
     assert!(out.status.success(), "{}", stderr(&out));
-    assert!(stderr(&out).contains("partition `quadrants`:"), "counts table on stderr");
+    assert!(
+        stderr(&out).contains("partition `quadrants`:"),
+        "counts table on stderr"
+    );
     stdout(&out)
 }
 
@@ -45,7 +63,10 @@ fn sample_eval_200_gives_the_same_200_points_inside_the_field() {
     assert_eq!(rows.len(), 200);
     for r in &rows {
         let (x, y): (f64, f64) = (r[0].parse().unwrap(), r[1].parse().unwrap());
-        assert!((-5.5..=5.5).contains(&x) && (-4.0..=4.0).contains(&y), "{r:?}");
+        assert!(
+            (-5.5..=5.5).contains(&x) && (-4.0..=4.0).contains(&y),
+            "{r:?}"
+        );
         let quadrant = match (x >= 0.0, y >= 0.0) {
             (true, true) => "upper_left",
             (true, false) => "upper_right",
@@ -56,13 +77,27 @@ fn sample_eval_200_gives_the_same_200_points_inside_the_field() {
         assert_eq!(r[3], if x >= -1.3 { "front" } else { "behind" }, "{r:?}");
     }
     assert_eq!(a, eval_200_csv(&[]), "identical on every run");
-    assert_ne!(a, eval_200_csv(&["--seed", "1"]), "another seed draws another set");
-    assert_eq!(eval_200_csv(&["--seed", "1"]), eval_200_csv(&["--seed", "1"]));
+    assert_ne!(
+        a,
+        eval_200_csv(&["--seed", "1"]),
+        "another seed draws another set"
+    );
+    assert_eq!(
+        eval_200_csv(&["--seed", "1"]),
+        eval_200_csv(&["--seed", "1"])
+    );
 }
 
 #[test]
 fn sample_json_gives_cells_per_partition() {
-    let out = engine(&["sample", "scenarios/fixed_positions.ron", "-n", "9", "--format", "json"]);
+    let out = engine(&[
+        "sample",
+        "scenarios/fixed_positions.ron",
+        "-n",
+        "9",
+        "--format",
+        "json",
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let rows: serde_json::Value = serde_json::from_str(&stdout(&out)).expect("json");
     let rows = rows.as_array().expect("array");
@@ -77,12 +112,18 @@ fn run_says_which_stage_cannot_run_yet() {
     let out = engine(&["run", "curricula/spatial_adaptive.ron"]);
     assert_eq!(out.status.code(), Some(1));
     let err = stderr(&out);
-    assert!(err.contains("stage `near_ball` (Train) cannot run yet"), "{err}");
+    assert!(
+        err.contains("stage `near_ball` (Train) cannot run yet"),
+        "{err}"
+    );
 }
 
 #[test]
 fn run_refuses_an_invalid_curriculum_with_status_2() {
-    let out = engine(&["run", "tests/fixtures/invalid/curriculum_unknown_reference.ron"]);
+    let out = engine(&[
+        "run",
+        "tests/fixtures/invalid/curriculum_unknown_reference.ron",
+    ]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
 }
 
@@ -91,6 +132,9 @@ fn help_explains_each_command_with_an_example() {
     for cmd in ["validate", "sample", "run"] {
         let out = engine(&[cmd, "--help"]);
         assert!(out.status.success());
-        assert!(stdout(&out).contains(&format!("engine {cmd} ")), "{cmd} --help has an example");
+        assert!(
+            stdout(&out).contains(&format!("engine {cmd} ")),
+            "{cmd} --help has an example"
+        );
     }
 }

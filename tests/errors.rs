@@ -19,14 +19,21 @@ fn every_invalid_fixture_fails_with_its_message_file_line_and_column() {
     let mut messages = String::new();
     for path in ron_files("tests/fixtures/invalid") {
         let text = std::fs::read_to_string(&path).expect("fixture");
-        let err = match ConfigFile::load(&path) {
-            Ok(_) => panic!("{} should fail", display(&path)),
-            Err(e) => e,
+        let Err(err) = ConfigFile::load(&path) else {
+            panic!("{} should fail", display(&path))
         };
         let message = err.to_string();
-        assert!(message.contains(expectation(&text)), "{}: got `{message}`", display(&path));
+        assert!(
+            message.contains(expectation(&text)),
+            "{}: got `{message}`",
+            display(&path)
+        );
         if has_position(&text) {
-            assert!(err.position.is_some(), "{}: no line and column in `{message}`", display(&path));
+            assert!(
+                err.position.is_some(),
+                "{}: no line and column in `{message}`",
+                display(&path)
+            );
         }
         messages.push_str(&display(&path));
         messages.push_str("\n  ");

@@ -22,10 +22,14 @@ fn resolved_files_parse_back_to_the_same_resolution() {
     let dir = std::env::temp_dir().join(format!("soccer_engine_roundtrip_{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     for path in ron_files("scenarios") {
-        let first = ConfigFile::load(&path).unwrap_or_else(|e| panic!("{e}")).to_ron();
+        let first = ConfigFile::load(&path)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .to_ron();
         let copy = dir.join(path.file_name().expect("file name"));
         std::fs::write(&copy, &first).expect("write copy");
-        let second = ConfigFile::load(&copy).unwrap_or_else(|e| panic!("{}: {e}\n{first}", display(&path))).to_ron();
+        let second = ConfigFile::load(&copy)
+            .unwrap_or_else(|e| panic!("{}: {e}\n{first}", display(&path)))
+            .to_ron();
         assert_eq!(first, second, "{}", display(&path));
     }
     std::fs::remove_dir_all(&dir).ok();
@@ -34,11 +38,21 @@ fn resolved_files_parse_back_to_the_same_resolution() {
 #[test]
 fn the_paper_sets_have_the_paper_sizes() {
     let eval = Scenario::load("scenarios/eval_200.ron".as_ref()).expect("loads");
-    let positions = eval.evaluation_positions().expect("evaluation").expect("draws");
+    let positions = eval
+        .evaluation_positions()
+        .expect("evaluation")
+        .expect("draws");
     assert_eq!(positions.len(), 200);
-    assert!(positions.iter().all(|p| (-5.5..=5.5).contains(&p.x) && (-4.0..=4.0).contains(&p.y)));
+    assert!(
+        positions
+            .iter()
+            .all(|p| (-5.5..=5.5).contains(&p.x) && (-4.0..=4.0).contains(&p.y))
+    );
     let fixed = Scenario::load("scenarios/fixed_positions.ron".as_ref()).expect("loads");
-    let positions = fixed.evaluation_positions().expect("evaluation").expect("draws");
+    let positions = fixed
+        .evaluation_positions()
+        .expect("evaluation")
+        .expect("draws");
     assert_eq!(positions.len(), 40, "P1..P8 × 5 rounds");
     assert_eq!(positions[0], positions[8], "round two starts again at P1");
     assert_eq!((positions[7].x, positions[7].y), (-2.81, -2.88), "P8");
@@ -46,7 +60,16 @@ fn the_paper_sets_have_the_paper_sizes() {
     let cells: Vec<&str> = positions[..8].iter().map(|&p| q.cell_name_of(p)).collect();
     assert_eq!(
         cells,
-        ["upper_left", "upper_left", "upper_right", "lower_right", "lower_left", "lower_left", "lower_left", "lower_right"]
+        [
+            "upper_left",
+            "upper_left",
+            "upper_right",
+            "lower_right",
+            "lower_left",
+            "lower_left",
+            "lower_left",
+            "lower_right"
+        ]
     );
 }
 

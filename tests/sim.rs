@@ -7,15 +7,19 @@ fn r1() -> Robot {
 }
 
 fn goal() -> GoalGeometry {
-    GoalGeometry { centre: Vec3::new(7.0, 0.0, 0.0), facing_rad: std::f32::consts::PI, width: 2.6, height: 1.2, depth: 0.6 }
+    GoalGeometry {
+        centre: Vec3::new(7.0, 0.0, 0.0),
+        facing_rad: std::f32::consts::PI,
+        width: 2.6,
+        height: 1.2,
+        depth: 0.6,
+    }
 }
 
 fn world(n: usize) -> SimWorld {
     // The r1.md gains: the robot is not asked to stand here, only to be present.
     SimWorld::new(&r1(), goal(), SimParams::default(), n)
 }
-
-/// Steps for `seconds` of simulated time.
 
 /// Steps a lone robot held at the nominal pose for 10 s; returns the largest change of base height
 /// and the largest tilt (degrees).
@@ -48,7 +52,10 @@ fn the_robot_stands_for_10_s_on_pd_drives_with_stiff_ankles() {
 #[test]
 fn at_the_r1_md_ankle_gain_the_pd_held_robot_topples() {
     let (_, tilt) = stand(&r1());
-    assert!(tilt > 45.0, "tilt only reached {tilt}°: the robot should fall without balance feedback");
+    assert!(
+        tilt > 45.0,
+        "tilt only reached {tilt}°: the robot should fall without balance feedback"
+    );
 }
 
 /// Moves the robot of `env` out of the ball's way (it stands at the start, near the field centre).
@@ -71,7 +78,9 @@ fn a_ball_rolling_at_3_m_s_stops_within_8_to_12_m() {
         }
     }
     let end = w.states.ball_pos[0];
-    let d = Vec3::from_array(end).truncate().distance(Vec3::from_array(start).truncate());
+    let d = Vec3::from_array(end)
+        .truncate()
+        .distance(Vec3::from_array(start).truncate());
     assert!((8.0..=12.0).contains(&d), "rolled {d} m in {t} s");
 }
 
@@ -90,9 +99,18 @@ fn shoot(from: (f32, f32), v: Vec3) -> (bool, Vec3) {
 
 #[test]
 fn shots_into_the_mouth_score_and_shots_wide_or_over_do_not() {
-    assert!(shoot((5.0, 0.0), Vec3::new(6.0, 0.0, 0.0)).0, "straight into the mouth");
-    assert!(!shoot((5.0, 0.0), Vec3::new(6.0, 5.0, 0.0)).0, "wide of the post");
-    assert!(!shoot((5.0, 0.0), Vec3::new(6.0, 0.0, 5.0)).0, "over the bar");
+    assert!(
+        shoot((5.0, 0.0), Vec3::new(6.0, 0.0, 0.0)).0,
+        "straight into the mouth"
+    );
+    assert!(
+        !shoot((5.0, 0.0), Vec3::new(6.0, 5.0, 0.0)).0,
+        "wide of the post"
+    );
+    assert!(
+        !shoot((5.0, 0.0), Vec3::new(6.0, 0.0, 5.0)).0,
+        "over the bar"
+    );
     // A goal is counted once the ball's centre is past the line, under the bar, between the posts.
     let g = goal();
     assert!(g.is_goal(Vec3::new(7.2, 0.5, 0.11)));
@@ -118,8 +136,14 @@ fn environments_do_not_interact() {
         w.step();
         quiet.step();
     }
-    assert_eq!(w.states.ball_pos[1], quiet.states.ball_pos[0], "environment 1's ball did not move");
-    assert_eq!(w.states.base_pos[1], quiet.states.base_pos[0], "environment 1's robot did as a lone robot");
+    assert_eq!(
+        w.states.ball_pos[1], quiet.states.ball_pos[0],
+        "environment 1's ball did not move"
+    );
+    assert_eq!(
+        w.states.base_pos[1], quiet.states.base_pos[0],
+        "environment 1's robot did as a lone robot"
+    );
 }
 
 #[test]
@@ -134,7 +158,11 @@ fn same_start_and_targets_give_bit_identical_states_in_any_slot() {
         for i in 0..150 {
             w.set_targets(slot, if i < 50 { &nominal } else { &moved });
             w.step();
-            out.push((w.states.base_pos[slot], w.states.q[slot * 12..(slot + 1) * 12].to_vec(), w.states.ball_pos[slot]));
+            out.push((
+                w.states.base_pos[slot],
+                w.states.q[slot * 12..(slot + 1) * 12].to_vec(),
+                w.states.ball_pos[slot],
+            ));
         }
         out
     };
@@ -145,13 +173,52 @@ fn same_start_and_targets_give_bit_identical_states_in_any_slot() {
 
 #[test]
 fn the_scenario_gives_the_physics_and_the_start() {
-    let s = soccer_engine::config::Scenario::load("scenarios/full_region.ron".as_ref()).expect("loads");
+    let s =
+        soccer_engine::config::Scenario::load("scenarios/full_region.ron".as_ref()).expect("loads");
     let p = SimParams::from_scenario(s.spec());
     assert_eq!((p.dt, p.substeps, p.solver_iterations), (0.01, 1, 1));
-    assert_eq!((p.ball.radius_m, p.ball.mass_kg, p.ball.linear_damping), (0.11, 0.43, 0.2));
+    assert_eq!(
+        (p.ball.radius_m, p.ball.mass_kg, p.ball.linear_damping),
+        (0.11, 0.43, 0.2)
+    );
     assert_eq!(p.robot_xy, (-1.3, 0.0));
     let g = GoalGeometry::from_scenario(s.spec());
     assert_eq!(g, goal());
     let w = SimWorld::new(&r1(), g, p, 1);
-    assert!((w.states.base_pos[0][0] + 1.3).abs() < 1e-3, "robot at its start: {:?}", w.states.base_pos[0]);
+    assert!(
+        (w.states.base_pos[0][0] + 1.3).abs() < 1e-3,
+        "robot at its start: {:?}",
+        w.states.base_pos[0]
+    );
+}
+
+#[test]
+fn targets_beyond_the_limits_leave_the_joints_inside_them() {
+    let p = SimParams {
+        gravity_z: 0.0,
+        spawn_clearance_m: 0.5,
+        ..SimParams::default()
+    };
+    let r = r1();
+    let mut w = SimWorld::new(&r, goal(), p, 1);
+    let beyond: Vec<f32> = (0..12)
+        .map(|k| if k % 2 == 0 { 10.0 } else { -10.0 })
+        .collect();
+    w.set_targets(0, &beyond);
+    for _ in 0..200 {
+        w.step();
+    }
+    for k in 0..12 {
+        let (lo, hi) = r.model.joints[r.model.actuated[k]].limits;
+        let q = f64::from(w.states.q[k]);
+        assert!(
+            q >= lo - 0.02 && q <= hi + 0.02,
+            "{}: {q} outside [{lo}, {hi}]",
+            r.model.joints[r.model.actuated[k]].name
+        );
+        // The ankle rolls (range ±0.26 rad) are driven onto their stops.
+        if k == 5 || k == 11 {
+            assert!((q - lo).abs() < 0.02, "ankle roll {k}: {q} did not reach its stop {lo}");
+        }
+    }
 }

@@ -13,8 +13,15 @@ fn resolved_scenarios_and_their_first_points() {
         let mut text = s.to_ron();
         let seed = s.spec().protocol.seed();
         let n = FIRST_POINTS.min(s.evaluation_trials().unwrap_or(FIRST_POINTS));
-        let points = s.sampler().draw(n, &mut rng::stream(seed, rng::BALL_STREAM)).expect("draws");
-        writeln!(text, "\n// first {n} points, seed {seed}: x, y, then the cell in each partition").unwrap();
+        let points = s
+            .sampler()
+            .draw(n, &mut rng::stream(seed, rng::BALL_STREAM))
+            .expect("draws");
+        writeln!(
+            text,
+            "\n// first {n} points, seed {seed}: x, y, then the cell in each partition"
+        )
+        .unwrap();
         for p in points {
             write!(text, "{:.4}, {:.4}", p.x, p.y).unwrap();
             for part in s.partitions() {

@@ -152,9 +152,17 @@ impl Curriculum {
         let source = Source::read(path)?;
         check_kind(&source, "Curriculum")?;
         let file: CurriculumFile = source.parse()?;
-        let mut checker = Checker { source: &source, path, scenarios: HashMap::new() };
+        let mut checker = Checker {
+            source: &source,
+            path,
+            scenarios: HashMap::new(),
+        };
         let file = checker.check(file)?;
-        Ok(Curriculum { file, path: path.to_owned(), scenarios: checker.scenarios })
+        Ok(Curriculum {
+            file,
+            path: path.to_owned(),
+            scenarios: checker.scenarios,
+        })
     }
 
     /// The curriculum with every default filled in.
@@ -205,9 +213,11 @@ impl Checker<'_> {
         let src = self.source;
         check_label(&file.name, "curriculum name").map_err(|p| p.locate(src))?;
         if file.stages.is_empty() {
-            return Err(Problem::new(ErrorKind::Invalid("the curriculum has no stages".into()))
-                .or_near("stages:")
-                .locate(src));
+            return Err(
+                Problem::new(ErrorKind::Invalid("the curriculum has no stages".into()))
+                    .or_near("stages:")
+                    .locate(src),
+            );
         }
         for k in 0..file.stages.len() {
             let (earlier, rest) = file.stages.split_at_mut(k);
@@ -217,7 +227,10 @@ impl Checker<'_> {
                 return Err(Problem::at_nth(
                     stage.name(),
                     1,
-                    ErrorKind::Duplicate { what: "stage name".into(), name: stage.name().to_owned() },
+                    ErrorKind::Duplicate {
+                        what: "stage name".into(),
+                        name: stage.name().to_owned(),
+                    },
                 )
                 .locate(src));
             }
@@ -229,9 +242,16 @@ impl Checker<'_> {
     fn check_stage(&mut self, earlier: &[Stage], stage: &mut Stage) -> Result<(), ConfigError> {
         let src = self.source;
         let owner = stage.name().to_owned();
-        let refer = |name: &str, kind: &str| find_stage(earlier, &owner, name, kind).map_err(|p| p.locate(src));
+        let refer = |name: &str, kind: &str| {
+            find_stage(earlier, &owner, name, kind).map_err(|p| p.locate(src))
+        };
         match stage {
-            Stage::Train { scenario, init_from, ball, .. } => {
+            Stage::Train {
+                scenario,
+                init_from,
+                ball,
+                ..
+            } => {
                 let s = self.scenario(&owner, scenario, false)?;
                 if let Some(from) = init_from {
                     refer(from, "Train")?;
@@ -244,7 +264,12 @@ impl Checker<'_> {
                         .map_err(|p| p.or_near("ball:").locate(src))?;
                 }
             }
-            Stage::Evaluate { scenario, controller, time_limit_s, .. } => {
+            Stage::Evaluate {
+                scenario,
+                controller,
+                time_limit_s,
+                ..
+            } => {
                 let s = self.scenario(&owner, scenario, true)?;
                 match controller {
                     Controller::Policy(from) => {
@@ -256,7 +281,10 @@ impl Checker<'_> {
                             return Err(Problem::in_owner(
                                 &owner,
                                 file,
-                                ErrorKind::Invalid(format!("checkpoint `{}` does not exist", p.display())),
+                                ErrorKind::Invalid(format!(
+                                    "checkpoint `{}` does not exist",
+                                    p.display()
+                                )),
                             )
                             .locate(src));
                         }
@@ -267,7 +295,12 @@ impl Checker<'_> {
                     *time_limit_s = Some(self.scenarios[s.as_str()].spec().limits.episode_s);
                 }
             }
-            Stage::Diagnose { evaluation, partition, rule, .. } => {
+            Stage::Diagnose {
+                evaluation,
+                partition,
+                rule,
+                ..
+            } => {
                 let Stage::Evaluate { scenario, .. } = refer(evaluation, "Evaluate")? else {
                     unreachable!("find_stage checks the kind")
                 };
@@ -279,29 +312,37 @@ impl Checker<'_> {
                         ErrorKind::UnknownName {
                             what: format!("partition of scenario `{}`", scenario.name()),
                             found: partition.clone(),
-                            known: scenario.partitions().iter().map(|p| p.name().to_owned()).collect(),
+                            known: scenario
+                                .partitions()
+                                .iter()
+                                .map(|p| p.name().to_owned())
+                                .collect(),
                         },
                     )
                     .locate(src));
                 };
-                if let SelectionRule::Named(cell) = rule {
-                    if part.cell_index(cell).is_none() {
-                        return Err(Problem::in_owner(
-                            &owner,
-                            cell,
-                            ErrorKind::UnknownName {
-                                what: format!("cell of partition `{partition}`"),
-                                found: cell.clone(),
-                                known: part.cell_names(),
-                            },
-                        )
-                        .locate(src));
-                    }
+                if let SelectionRule::Named(cell) = rule
+                    && part.cell_index(cell).is_none()
+                {
+                    return Err(Problem::in_owner(
+                        &owner,
+                        cell,
+                        ErrorKind::UnknownName {
+                            what: format!("cell of partition `{partition}`"),
+                            found: cell.clone(),
+                            known: part.cell_names(),
+                        },
+                    )
+                    .locate(src));
                 }
             }
             Stage::Compare { a, b, .. } => {
-                let Stage::Evaluate { scenario: sa, .. } = refer(a, "Evaluate")? else { unreachable!() };
-                let Stage::Evaluate { scenario: sb, .. } = refer(b, "Evaluate")? else { unreachable!() };
+                let Stage::Evaluate { scenario: sa, .. } = refer(a, "Evaluate")? else {
+                    unreachable!()
+                };
+                let Stage::Evaluate { scenario: sb, .. } = refer(b, "Evaluate")? else {
+                    unreachable!()
+                };
                 if a == b {
                     return Err(Problem::in_owner(
                         &owner,
@@ -310,7 +351,11 @@ impl Checker<'_> {
                     )
                     .locate(src));
                 }
-                let positions = |s: &str| self.scenarios[s].evaluation_positions().and_then(Result::ok);
+                let positions = |s: &str| {
+                    self.scenarios[s]
+                        .evaluation_positions()
+                        .and_then(Result::ok)
+                };
                 if positions(sa) != positions(sb) {
                     return Err(Problem::in_owner(
                         &owner,
@@ -327,18 +372,27 @@ impl Checker<'_> {
     }
 
     /// Loads the scenario a stage names (once per path) and checks its protocol.
-    fn scenario(&mut self, owner: &str, written: &str, evaluation: bool) -> Result<String, ConfigError> {
+    fn scenario(
+        &mut self,
+        owner: &str,
+        written: &str,
+        evaluation: bool,
+    ) -> Result<String, ConfigError> {
         let path = super::relative_to(self.path, written);
         if !self.scenarios.contains_key(written) {
             if !path.is_file() {
                 return Err(Problem::in_owner(
                     owner,
                     written,
-                    ErrorKind::Invalid(format!("scenario file `{}` does not exist", path.display())),
+                    ErrorKind::Invalid(format!(
+                        "scenario file `{}` does not exist",
+                        path.display()
+                    )),
                 )
                 .locate(self.source));
             }
-            self.scenarios.insert(written.to_owned(), Scenario::load(&path)?);
+            self.scenarios
+                .insert(written.to_owned(), Scenario::load(&path)?);
         }
         let s = &self.scenarios[written];
         let ok = matches!(s.spec().protocol, Protocol::Evaluation { .. }) == evaluation;
@@ -390,7 +444,10 @@ impl Checker<'_> {
                     )
                     .locate(src));
                 };
-                Distribution::Uniform(Region::Cells { partition: partition.clone(), cells: part.cell_names() })
+                Distribution::Uniform(Region::Cells {
+                    partition: partition.clone(),
+                    cells: part.cell_names(),
+                })
             }
             Distribution::Mixture(parts) => Distribution::Mixture(
                 parts
@@ -418,7 +475,12 @@ impl Checker<'_> {
 }
 
 /// The earlier stage `name` of kind `kind`, referred to from stage `owner`.
-fn find_stage<'s>(earlier: &'s [Stage], owner: &str, name: &str, kind: &str) -> Result<&'s Stage, Problem> {
+fn find_stage<'s>(
+    earlier: &'s [Stage],
+    owner: &str,
+    name: &str,
+    kind: &str,
+) -> Result<&'s Stage, Problem> {
     match earlier.iter().find(|s| s.name() == name) {
         Some(s) if s.kind() == kind => Ok(s),
         Some(s) => Err(Problem::in_owner(
@@ -427,7 +489,11 @@ fn find_stage<'s>(earlier: &'s [Stage], owner: &str, name: &str, kind: &str) -> 
             ErrorKind::Invalid(format!(
                 "stage `{owner}` refers to `{name}`, a {} stage, where {} {kind} stage is expected",
                 s.kind(),
-                if kind.starts_with(['A', 'E', 'I', 'O', 'U']) { "an" } else { "a" }
+                if kind.starts_with(['A', 'E', 'I', 'O', 'U']) {
+                    "an"
+                } else {
+                    "a"
+                }
             )),
         )),
         None => Err(Problem::in_owner(
@@ -436,7 +502,11 @@ fn find_stage<'s>(earlier: &'s [Stage], owner: &str, name: &str, kind: &str) -> 
             ErrorKind::UnknownName {
                 what: format!("{kind} stage (stages may only refer to earlier stages)"),
                 found: name.to_owned(),
-                known: earlier.iter().filter(|s| s.kind() == kind).map(|s| s.name().to_owned()).collect(),
+                known: earlier
+                    .iter()
+                    .filter(|s| s.kind() == kind)
+                    .map(|s| s.name().to_owned())
+                    .collect(),
             },
         )),
     }

@@ -35,7 +35,9 @@ impl ConfigFile {
             Some("Scenario") => Ok(ConfigFile::Scenario(Box::new(Scenario::load(path)?))),
             Some("Curriculum") => Ok(ConfigFile::Curriculum(Box::new(Curriculum::load(path)?))),
             found => Err(source.error(
-                found.and_then(|n| source.locate(n, 0)).or(Some(crate::error::Position { line: 1, col: 1 })),
+                found
+                    .and_then(|n| source.locate(n, 0))
+                    .or(Some(crate::error::Position { line: 1, col: 1 })),
                 ErrorKind::UnknownName {
                     what: "file kind".into(),
                     found: found.unwrap_or("(none)").to_owned(),
@@ -75,13 +77,18 @@ pub fn relative_to(file: &Path, relative: &str) -> PathBuf {
 /// top-level value carries its name, as files are written).
 pub fn to_ron<T: Serialize>(top: &str, value: &T) -> String {
     let pretty = ron::ser::PrettyConfig::new().indentor("    ".to_owned());
-    let body = source::ron_options().to_string_pretty(value, pretty).expect("resolved configs serialise");
+    let body = source::ron_options()
+        .to_string_pretty(value, pretty)
+        .expect("resolved configs serialise");
     format!("{top}{body}\n")
 }
 
 /// SHA-256 of `text` in lowercase hex.
 pub fn sha256_hex(text: &str) -> String {
-    Sha256::digest(text.as_bytes()).iter().map(|b| format!("{b:02x}")).collect()
+    Sha256::digest(text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 #[cfg(test)]
@@ -90,9 +97,21 @@ mod tests {
 
     #[test]
     fn relative_paths_are_read_from_the_file_folder_and_normalised() {
-        assert_eq!(relative_to(Path::new("curricula/a.ron"), "../scenarios/b.ron"), PathBuf::from("scenarios/b.ron"));
-        assert_eq!(relative_to(Path::new("scenarios/a.ron"), "./b.ron"), PathBuf::from("scenarios/b.ron"));
-        assert_eq!(relative_to(Path::new("a.ron"), "b.ron"), PathBuf::from("b.ron"));
-        assert_eq!(relative_to(Path::new("x/a.ron"), "/abs/b.ron"), PathBuf::from("/abs/b.ron"));
+        assert_eq!(
+            relative_to(Path::new("curricula/a.ron"), "../scenarios/b.ron"),
+            PathBuf::from("scenarios/b.ron")
+        );
+        assert_eq!(
+            relative_to(Path::new("scenarios/a.ron"), "./b.ron"),
+            PathBuf::from("scenarios/b.ron")
+        );
+        assert_eq!(
+            relative_to(Path::new("a.ron"), "b.ron"),
+            PathBuf::from("b.ron")
+        );
+        assert_eq!(
+            relative_to(Path::new("x/a.ron"), "/abs/b.ron"),
+            PathBuf::from("/abs/b.ron")
+        );
     }
 }

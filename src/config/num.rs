@@ -70,9 +70,13 @@ impl Bounds {
     /// Checks `(lo, hi)`; `Err` says what was expected.
     pub fn new(lo: f64, hi: f64) -> Result<Self, String> {
         if !(lo.is_finite() && hi.is_finite()) {
-            Err(format!("expected a range of finite numbers, found ({lo}, {hi})"))
+            Err(format!(
+                "expected a range of finite numbers, found ({lo}, {hi})"
+            ))
         } else if lo >= hi {
-            Err(format!("expected a non-empty range (lo, hi) with lo < hi, found ({lo}, {hi})"))
+            Err(format!(
+                "expected a non-empty range (lo, hi) with lo < hi, found ({lo}, {hi})"
+            ))
         } else {
             Ok(Self { lo, hi })
         }
@@ -125,7 +129,9 @@ impl TryFrom<(f64, f64)> for XY {
         if x.is_finite() && y.is_finite() {
             Ok(Self(crate::geometry::Point::new(x, y)))
         } else {
-            Err(format!("expected a point of finite coordinates, found ({x}, {y})"))
+            Err(format!(
+                "expected a point of finite coordinates, found ({x}, {y})"
+            ))
         }
     }
 }
@@ -151,7 +157,10 @@ mod tests {
         assert!(Bounds::new(1.0, 1.0).is_err());
         assert!(Bounds::new(2.0, 1.0).is_err());
         assert!(Bounds::new(-1.0, f64::INFINITY).is_err());
-        assert_eq!(Bounds::new(-5.5, 5.5).map(|b| b.interval().width()), Ok(11.0));
+        assert_eq!(
+            Bounds::new(-5.5, 5.5).map(|b| b.interval().width()),
+            Ok(11.0)
+        );
     }
 
     #[test]
@@ -160,6 +169,10 @@ mod tests {
             .parse::<(Finite, Positive)>()
             .unwrap_err();
         assert_eq!(err.position.map(|p| p.line), Some(3));
-        assert!(err.to_string().contains("expected a finite number greater than 0, found -1"), "{err}");
+        assert!(
+            err.to_string()
+                .contains("expected a finite number greater than 0, found -1"),
+            "{err}"
+        );
     }
 }

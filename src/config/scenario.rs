@@ -231,10 +231,16 @@ impl Scenario {
         while let Some(p) = next.take() {
             let canonical = std::fs::canonicalize(&p).unwrap_or_else(|_| p.clone());
             if seen.contains(&canonical) {
-                let mut chain: Vec<String> = sources.iter().map(|s: &Source| s.path.display().to_string()).collect();
+                let mut chain: Vec<String> = sources
+                    .iter()
+                    .map(|s: &Source| s.path.display().to_string())
+                    .collect();
                 chain.push(p.display().to_string());
                 let last = sources.last().expect("a loop needs a file before it");
-                let base = files.last().and_then(|f| f.base.clone()).unwrap_or_default();
+                let base = files
+                    .last()
+                    .and_then(|f| f.base.clone())
+                    .unwrap_or_default();
                 return Err(Problem::at(&base, ErrorKind::BaseCycle(chain)).locate(last));
             }
             let source = match Source::read(&p) {
@@ -242,11 +248,19 @@ impl Scenario {
                 Err(e) => match sources.last() {
                     // A missing base: report it where the `base` is written.
                     Some(child) => {
-                        let base = files.last().and_then(|f| f.base.clone()).unwrap_or_default();
-                        let ErrorKind::Io(why) = e.kind else { return Err(e) };
+                        let base = files
+                            .last()
+                            .and_then(|f| f.base.clone())
+                            .unwrap_or_default();
+                        let ErrorKind::Io(why) = e.kind else {
+                            return Err(e);
+                        };
                         return Err(Problem::at(
                             &base,
-                            ErrorKind::Invalid(format!("cannot read base scenario `{}`: {why}", p.display())),
+                            ErrorKind::Invalid(format!(
+                                "cannot read base scenario `{}`: {why}",
+                                p.display()
+                            )),
                         )
                         .locate(child));
                     }
@@ -268,11 +282,17 @@ impl Scenario {
     fn resolve(sources: &[Source], files: Vec<ScenarioFile>) -> Result<Scenario, ConfigError> {
         let top = &sources[0];
         // For each section, the nearest file in the chain that gives it.
-        let find = |get: &dyn Fn(&ScenarioFile) -> bool, field: &str, default: bool| -> Result<Option<usize>, ConfigError> {
+        let find = |get: &dyn Fn(&ScenarioFile) -> bool,
+                    field: &str,
+                    default: bool|
+         -> Result<Option<usize>, ConfigError> {
             match files.iter().position(get) {
                 Some(i) => Ok(Some(i)),
                 None if default => Ok(None),
-                None => Err(top.error(top.locate("Scenario", 0), ErrorKind::Missing(field.to_owned()))),
+                None => Err(top.error(
+                    top.locate("Scenario", 0),
+                    ErrorKind::Missing(field.to_owned()),
+                )),
             }
         };
         let o_field = find(&|f| f.field.is_some(), "field", false)?.unwrap_or(0);
@@ -296,16 +316,26 @@ impl Scenario {
             field: take(o_field).field.clone().expect("found above"),
             robot: take(o_robot).robot.clone().expect("found above"),
             ball: take(o_ball).ball.clone().expect("found above"),
-            partitions: o_partitions.map(|i| take(i).partitions.clone().expect("found above")).unwrap_or_default(),
+            partitions: o_partitions
+                .map(|i| take(i).partitions.clone().expect("found above"))
+                .unwrap_or_default(),
             limits: take(o_limits).limits.clone().expect("found above"),
             protocol: take(o_protocol).protocol.clone().expect("found above"),
             rewards: take(o_rewards).rewards.clone().expect("found above"),
             physics: take(o_physics).physics.clone().expect("found above"),
         };
-        Self::check(spec, &origins, sources.iter().map(|s| s.path.clone()).collect())
+        Self::check(
+            spec,
+            &origins,
+            sources.iter().map(|s| s.path.clone()).collect(),
+        )
     }
 
-    fn check(spec: ScenarioSpec, o: &Origins<'_>, files: Vec<PathBuf>) -> Result<Scenario, ConfigError> {
+    fn check(
+        spec: ScenarioSpec,
+        o: &Origins<'_>,
+        files: Vec<PathBuf>,
+    ) -> Result<Scenario, ConfigError> {
         let at = |i: usize| &o.sources[i];
         check_label(&spec.name, "scenario name").map_err(|p| p.locate(at(0)))?;
 
@@ -317,25 +347,36 @@ impl Scenario {
                 return Err(Problem::at_nth(
                     &entry.name,
                     1,
-                    ErrorKind::Duplicate { what: "reward term label".into(), name: entry.name.clone() },
+                    ErrorKind::Duplicate {
+                        what: "reward term label".into(),
+                        name: entry.name.clone(),
+                    },
                 )
                 .locate(at(o.rewards)));
             }
         }
 
         // -- partitions
-        let field = Rect::new(spec.field.ball_x_m.interval(), spec.field.ball_y_m.interval());
+        let field = Rect::new(
+            spec.field.ball_x_m.interval(),
+            spec.field.ball_y_m.interval(),
+        );
         let mut partitions: Vec<Arc<Partition>> = Vec::new();
         for p in &spec.partitions {
             if partitions.iter().any(|q| q.name() == p.name) {
                 return Err(Problem::at_nth(
                     &p.name,
                     1,
-                    ErrorKind::Duplicate { what: "partition name".into(), name: p.name.clone() },
+                    ErrorKind::Duplicate {
+                        what: "partition name".into(),
+                        name: p.name.clone(),
+                    },
                 )
                 .locate(at(o.partitions)));
             }
-            partitions.push(Arc::new(Partition::resolve(p, &field).map_err(|e| e.locate(at(o.partitions)))?));
+            partitions.push(Arc::new(
+                Partition::resolve(p, &field).map_err(|e| e.locate(at(o.partitions)))?,
+            ));
         }
 
         // -- ball
@@ -347,7 +388,10 @@ impl Scenario {
             goal_facing_rad: spec.field.goal.facing_deg.get().to_radians(),
             partitions: &partitions,
         };
-        let sampler = spec.ball.resolve(&ctx).map_err(|e| e.or_near("ball:").locate(at(o.ball)))?;
+        let sampler = spec
+            .ball
+            .resolve(&ctx)
+            .map_err(|e| e.or_near("ball:").locate(at(o.ball)))?;
 
         // -- protocol
         if let Some(n) = Self::trials(&spec).filter(|&n| n > MAX_TRIALS) {
@@ -357,16 +401,24 @@ impl Scenario {
             .or_near("trials:")
             .locate(at(o.protocol)));
         }
-        if let Protocol::Evaluation { trials: Trials::Rounds(_), .. } = &spec.protocol {
-            if spec.ball.finite_set_len().is_none() {
-                return Err(Problem::new(ErrorKind::Invalid(
+        if let Protocol::Evaluation {
+            trials: Trials::Rounds(_),
+            ..
+        } = &spec.protocol
+            && spec.ball.finite_set_len().is_none()
+        {
+            return Err(Problem::new(ErrorKind::Invalid(
                     "`Rounds` repeats a finite ordered set of positions: the ball must be `Points` in order or `Frozen`; use `Count(n)` for other distributions".into(),
                 ))
                 .or_near("Rounds")
                 .locate(at(o.protocol)));
-            }
         }
-        Ok(Scenario { spec, partitions, sampler, files })
+        Ok(Scenario {
+            spec,
+            partitions,
+            sampler,
+            files,
+        })
     }
 
     /// The scenario with every section filled in.
@@ -402,7 +454,10 @@ impl Scenario {
 
     /// The field's ball-sampling bounds.
     pub fn field_bounds(&self) -> Rect {
-        Rect::new(self.spec.field.ball_x_m.interval(), self.spec.field.ball_y_m.interval())
+        Rect::new(
+            self.spec.field.ball_x_m.interval(),
+            self.spec.field.ball_y_m.interval(),
+        )
     }
 
     /// The sampling context of this scenario (to resolve another distribution against it).
@@ -426,10 +481,17 @@ impl Scenario {
     fn trials(spec: &ScenarioSpec) -> Option<usize> {
         match &spec.protocol {
             Protocol::Training { .. } => None,
-            Protocol::Evaluation { trials: Trials::Count(n), .. } => Some(n.get()),
-            Protocol::Evaluation { trials: Trials::Rounds(r), .. } => {
-                Some(r.get().saturating_mul(spec.ball.finite_set_len().unwrap_or(0)))
-            }
+            Protocol::Evaluation {
+                trials: Trials::Count(n),
+                ..
+            } => Some(n.get()),
+            Protocol::Evaluation {
+                trials: Trials::Rounds(r),
+                ..
+            } => Some(
+                r.get()
+                    .saturating_mul(spec.ball.finite_set_len().unwrap_or(0)),
+            ),
         }
     }
 
@@ -458,10 +520,16 @@ pub(super) fn check_kind(source: &Source, expected: &str) -> Result<(), ConfigEr
     match source.top_level_name() {
         Some(name) if name == expected => Ok(()),
         found => Err(source.error(
-            found.as_deref().and_then(|n| source.locate(n, 0)).or(Some(crate::error::Position { line: 1, col: 1 })),
+            found
+                .as_deref()
+                .and_then(|n| source.locate(n, 0))
+                .or(Some(crate::error::Position { line: 1, col: 1 })),
             ErrorKind::Invalid(format!(
                 "expected a `{expected}(..)` file, found {}",
-                found.map_or_else(|| "no named top-level value".to_owned(), |n| format!("`{n}(..)`"))
+                found.map_or_else(
+                    || "no named top-level value".to_owned(),
+                    |n| format!("`{n}(..)`")
+                )
             )),
         )),
     }

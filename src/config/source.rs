@@ -31,25 +31,38 @@ impl Source {
             position: None,
             kind: ErrorKind::Io(e.to_string()),
         })?;
-        Ok(Source { path: path.to_owned(), text })
+        Ok(Source {
+            path: path.to_owned(),
+            text,
+        })
     }
 
     /// Builds a source from text in memory (tests, embedded files).
     pub fn from_text(path: impl Into<PathBuf>, text: impl Into<String>) -> Source {
-        Source { path: path.into(), text: text.into() }
+        Source {
+            path: path.into(),
+            text: text.into(),
+        }
     }
 
     /// Parses the whole text as `T`.
     pub fn parse<T: DeserializeOwned>(&self) -> Result<T, ConfigError> {
         ron_options().from_str(&self.text).map_err(|e| {
-            let position = Position { line: e.span.start.line, col: e.span.start.col };
+            let position = Position {
+                line: e.span.start.line,
+                col: e.span.start.col,
+            };
             self.error(Some(position), ErrorKind::Parse(e.code.to_string()))
         })
     }
 
     /// An error in this file at `position`.
     pub fn error(&self, position: Option<Position>, kind: ErrorKind) -> ConfigError {
-        ConfigError { path: self.path.clone(), position, kind }
+        ConfigError {
+            path: self.path.clone(),
+            position,
+            kind,
+        }
     }
 
     /// An error located at the `nth` (from 0) quoted occurrence of `name` in the file, or at no
@@ -91,8 +104,10 @@ impl Source {
             let end = after.find(']')?;
             rest = after[end + 1..].trim_start();
         }
-        let name: String =
-            rest.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+        let name: String = rest
+            .chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect();
         (!name.is_empty()).then_some(name)
     }
 }
@@ -156,13 +171,19 @@ mod tests {
     #[test]
     fn locate_skips_comments_and_counts_lines_from_one() {
         let src = Source::from_text("x.ron", "// \"a\" in a comment\n(\n  name: \"a\",\n)\n");
-        assert_eq!(src.locate_quoted("a", 0), Some(Position { line: 3, col: 9 }));
+        assert_eq!(
+            src.locate_quoted("a", 0),
+            Some(Position { line: 3, col: 9 })
+        );
         assert_eq!(src.locate_quoted("a", 1), None);
     }
 
     #[test]
     fn top_level_name_skips_attributes_and_comments() {
-        let src = Source::from_text("x.ron", "/* c */ #![enable(implicit_some)]\n// hi\nScenario(");
+        let src = Source::from_text(
+            "x.ron",
+            "/* c */ #![enable(implicit_some)]\n// hi\nScenario(",
+        );
         assert_eq!(src.top_level_name().as_deref(), Some("Scenario"));
         assert_eq!(Source::from_text("x", "(a: 1)").top_level_name(), None);
     }
@@ -175,7 +196,9 @@ mod tests {
             #[expect(dead_code, reason = "only parsed")]
             a: u32,
         }
-        let err = Source::from_text("t.ron", "(\n  b: 1,\n)").parse::<T>().unwrap_err();
+        let err = Source::from_text("t.ron", "(\n  b: 1,\n)")
+            .parse::<T>()
+            .unwrap_err();
         assert_eq!(err.position, Some(Position { line: 2, col: 3 }));
         assert!(err.to_string().starts_with("t.ron:2:3: "), "{err}");
     }

@@ -61,11 +61,16 @@ impl Robot {
         let file: RobotFile = source.parse()?;
         let urdf = crate::config::relative_to(path, &file.urdf);
         let model = RobotModel::load(&urdf).map_err(|e| {
-            Problem::at(&file.urdf, ErrorKind::Invalid(format!("cannot load the URDF: {e}"))).locate(&source)
+            Problem::at(
+                &file.urdf,
+                ErrorKind::Invalid(format!("cannot load the URDF: {e}")),
+            )
+            .locate(&source)
         })?;
         let names = model.actuated_names();
         let n = names.len();
-        let (mut nominal, mut kp, mut kd, mut armature) = (vec![f64::NAN; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let (mut nominal, mut kp, mut kd, mut armature) =
+            (vec![f64::NAN; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         for d in &file.joints {
             let Some(k) = names.iter().position(|&j| j == d.name) else {
                 return Err(Problem::at(
@@ -79,14 +84,27 @@ impl Robot {
                 .locate(&source));
             };
             if !nominal[k].is_nan() {
-                return Err(Problem::at_nth(&d.name, 1, ErrorKind::Duplicate { what: "joint".into(), name: d.name.clone() })
-                    .locate(&source));
+                return Err(Problem::at_nth(
+                    &d.name,
+                    1,
+                    ErrorKind::Duplicate {
+                        what: "joint".into(),
+                        name: d.name.clone(),
+                    },
+                )
+                .locate(&source));
             }
             let (lo, hi) = model.joints[model.actuated[k]].limits;
             let q = d.nominal_rad.get();
             if !(lo..=hi).contains(&q) {
-                return Err(Problem::invalid(&d.name, format!("nominal angle {q} rad of `{}` is outside its limits [{lo}, {hi}]", d.name))
-                    .locate(&source));
+                return Err(Problem::invalid(
+                    &d.name,
+                    format!(
+                        "nominal angle {q} rad of `{}` is outside its limits [{lo}, {hi}]",
+                        d.name
+                    ),
+                )
+                .locate(&source));
             }
             nominal[k] = q;
             kp[k] = d.kp.get();
@@ -101,7 +119,14 @@ impl Robot {
             .or_near("joints:")
             .locate(&source));
         }
-        Ok(Robot { model, urdf, nominal, kp, kd, armature })
+        Ok(Robot {
+            model,
+            urdf,
+            nominal,
+            kp,
+            kd,
+            armature,
+        })
     }
 
     /// Height of the root frame above the lowest collision point at the nominal pose: where the

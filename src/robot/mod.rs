@@ -139,9 +139,14 @@ pub struct RobotModel {
 impl RobotModel {
     /// Loads and checks the URDF at `path`.
     pub fn load(path: &Path) -> Result<RobotModel, RobotError> {
-        let fail = |message: String| RobotError { path: path.to_owned(), message };
-        let text = std::fs::read_to_string(path).map_err(|e| fail(format!("cannot read the file: {e}")))?;
-        let urdf = urdf_rs::read_from_string(&text).map_err(|e| fail(format!("not a valid URDF: {e}")))?;
+        let fail = |message: String| RobotError {
+            path: path.to_owned(),
+            message,
+        };
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| fail(format!("cannot read the file: {e}")))?;
+        let urdf =
+            urdf_rs::read_from_string(&text).map_err(|e| fail(format!("not a valid URDF: {e}")))?;
         build(&urdf, path.parent().unwrap_or(Path::new(""))).map_err(fail)
     }
 
@@ -152,7 +157,10 @@ impl RobotModel {
 
     /// Names of the actuated joints, in the engine's order.
     pub fn actuated_names(&self) -> Vec<&str> {
-        self.actuated.iter().map(|&j| self.joints[j].name.as_str()).collect()
+        self.actuated
+            .iter()
+            .map(|&j| self.joints[j].name.as_str())
+            .collect()
     }
 
     /// Total mass, kg.
@@ -167,9 +175,17 @@ impl RobotModel {
         for body in &self.bodies {
             let pose = match (body.parent, body.joint) {
                 (Some(parent), Some(j)) => {
-                    let q = self.actuated.iter().position(|&a| a == j).and_then(|k| angles.get(k)).copied().unwrap_or(0.0);
+                    let q = self
+                        .actuated
+                        .iter()
+                        .position(|&a| a == j)
+                        .and_then(|k| angles.get(k))
+                        .copied()
+                        .unwrap_or(0.0);
                     let joint = &self.joints[j];
-                    poses[parent] * body.joint_in_parent * Iso::rotation(DQuat::from_axis_angle(joint.axis, q))
+                    poses[parent]
+                        * body.joint_in_parent
+                        * Iso::rotation(DQuat::from_axis_angle(joint.axis, q))
                 }
                 _ => Iso::IDENTITY,
             };
@@ -211,7 +227,9 @@ impl Shape {
             Geometry::Capsule(r, h) => axis_z * h + r,
             Geometry::ConvexHull(points) => {
                 let zs = points.iter().map(|p| world.transform_point(*p).z);
-                let (lo, hi) = zs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| (a.min(z), b.max(z)));
+                let (lo, hi) = zs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
+                    (a.min(z), b.max(z))
+                });
                 return (lo, hi);
             }
         };
@@ -227,7 +245,10 @@ fn finite3(v: &urdf_rs::Vec3) -> Option<DVec3> {
 fn pose_of(p: &urdf_rs::Pose, what: &str) -> Result<Iso, String> {
     let xyz = finite3(&p.xyz).ok_or_else(|| format!("{what}: origin xyz is not finite"))?;
     let rpy = finite3(&p.rpy).ok_or_else(|| format!("{what}: origin rpy is not finite"))?;
-    Ok(Iso::new(DQuat::from_euler(bevy::math::EulerRot::ZYX, rpy.z, rpy.y, rpy.x), xyz))
+    Ok(Iso::new(
+        DQuat::from_euler(bevy::math::EulerRot::ZYX, rpy.z, rpy.y, rpy.x),
+        xyz,
+    ))
 }
 
 fn build(urdf: &urdf_rs::Robot, dir: &Path) -> Result<RobotModel, String> {
@@ -249,7 +270,10 @@ fn build(urdf: &urdf_rs::Robot, dir: &Path) -> Result<RobotModel, String> {
             return Err(format!("two joints are named `{}`", j.name));
         }
         let find = |l: &str, role: &str| {
-            index.get(l).copied().ok_or_else(|| format!("{what}: its {role} link `{l}` is not defined"))
+            index
+                .get(l)
+                .copied()
+                .ok_or_else(|| format!("{what}: its {role} link `{l}` is not defined"))
         };
         let parent = find(&j.parent.link, "parent")?;
         let child = find(&j.child.link, "child")?;
@@ -279,7 +303,9 @@ fn build(urdf: &urdf_rs::Robot, dir: &Path) -> Result<RobotModel, String> {
             JointKind::Revolute => {
                 let (lo, hi) = (j.limit.lower, j.limit.upper);
                 if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                    return Err(format!("{what}: a revolute joint needs finite limits lower < upper, found {lo} and {hi}"));
+                    return Err(format!(
+                        "{what}: a revolute joint needs finite limits lower < upper, found {lo} and {hi}"
+                    ));
                 }
                 (lo, hi)
             }
@@ -297,16 +323,26 @@ fn build(urdf: &urdf_rs::Robot, dir: &Path) -> Result<RobotModel, String> {
             parent,
             child,
             origin: pose_of(&j.origin, &what)?,
-            axis: if axis.length() > 0.0 { axis.normalize() } else { DVec3::X },
+            axis: if axis.length() > 0.0 {
+                axis.normalize()
+            } else {
+                DVec3::X
+            },
             limits,
             effort: j.limit.effort,
             velocity: j.limit.velocity,
         });
     }
-    let roots: Vec<usize> = (0..urdf.links.len()).filter(|&l| parent_joint[l].is_none()).collect();
+    let roots: Vec<usize> = (0..urdf.links.len())
+        .filter(|&l| parent_joint[l].is_none())
+        .collect();
     let [root] = roots[..] else {
         let names: Vec<&str> = roots.iter().map(|&l| urdf.links[l].name.as_str()).collect();
-        return Err(format!("a URDF must have exactly one root link, found {}: {}", names.len(), names.join(", ")));
+        return Err(format!(
+            "a URDF must have exactly one root link, found {}: {}",
+            names.len(),
+            names.join(", ")
+        ));
     };
 
     // Visit links from the root (parents first); links never reached sit on a cycle.
@@ -353,7 +389,11 @@ fn build(urdf: &urdf_rs::Robot, dir: &Path) -> Result<RobotModel, String> {
             }
         };
         parts[body].push((l, in_body));
-        links[l] = Some(Link { name: urdf.links[l].name.clone(), body, in_body });
+        links[l] = Some(Link {
+            name: urdf.links[l].name.clone(),
+            body,
+            in_body,
+        });
     }
 
     for (b, body) in bodies.iter_mut().enumerate() {
@@ -364,23 +404,35 @@ fn build(urdf: &urdf_rs::Robot, dir: &Path) -> Result<RobotModel, String> {
             let inertial = &link.inertial;
             let m = inertial.mass.value;
             if !(m.is_finite() && m >= 0.0) {
-                return Err(format!("{what}: mass must be finite and 0 or more, found {m}"));
+                return Err(format!(
+                    "{what}: mass must be finite and 0 or more, found {m}"
+                ));
             }
             let i = &inertial.inertia;
-            let tensor = DMat3::from_cols_array(&[i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz]);
+            let tensor = DMat3::from_cols_array(&[
+                i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+            ]);
             if !tensor.is_finite() || (m > 0.0 && (i.ixx < 0.0 || i.iyy < 0.0 || i.izz < 0.0)) {
-                return Err(format!("{what}: the inertia must be finite with non-negative diagonal"));
+                return Err(format!(
+                    "{what}: the inertia must be finite with non-negative diagonal"
+                ));
             }
             let frame = in_body * pose_of(&inertial.origin, &what)?;
             pieces.push((m, frame, tensor));
             for c in &link.collision {
                 let pose = in_body * pose_of(&c.origin, &what)?;
-                body.shapes.push(Shape { pose, geometry: geometry(&c.geometry, &what, dir)? });
+                body.shapes.push(Shape {
+                    pose,
+                    geometry: geometry(&c.geometry, &what, dir)?,
+                });
             }
         }
         let mass: f64 = pieces.iter().map(|p| p.0).sum();
         if mass <= 0.0 {
-            return Err(format!("body `{}` (with the links fixed to it) has no mass", body.name));
+            return Err(format!(
+                "body `{}` (with the links fixed to it) has no mass",
+                body.name
+            ));
         }
         let com = pieces.iter().map(|(m, f, _)| *m * f.pos).sum::<DVec3>() / mass;
         let mut inertia = DMat3::ZERO;
@@ -388,17 +440,26 @@ fn build(urdf: &urdf_rs::Robot, dir: &Path) -> Result<RobotModel, String> {
             let r = DMat3::from_quat(f.rot);
             let d = f.pos - com;
             // Rotate into the body frame, then move to the common centre (parallel axis).
-            inertia += r * *tensor * r.transpose() + *m * (DMat3::from_diagonal(DVec3::splat(d.length_squared())) - outer(d, d));
+            inertia += r * *tensor * r.transpose()
+                + *m * (DMat3::from_diagonal(DVec3::splat(d.length_squared())) - outer(d, d));
         }
         body.mass = mass;
         body.com = com;
         body.inertia = inertia;
     }
 
-    let actuated = joints.iter().enumerate().filter(|(_, j)| j.kind != JointKind::Fixed).map(|(i, _)| i).collect();
+    let actuated = joints
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| j.kind != JointKind::Fixed)
+        .map(|(i, _)| i)
+        .collect();
     Ok(RobotModel {
         name: urdf.name.clone(),
-        links: links.into_iter().map(|l| l.expect("every link visited")).collect(),
+        links: links
+            .into_iter()
+            .map(|l| l.expect("every link visited"))
+            .collect(),
         joints,
         bodies,
         actuated,
@@ -411,23 +472,35 @@ fn outer(a: DVec3, b: DVec3) -> DMat3 {
 
 fn geometry(g: &urdf_rs::Geometry, what: &str, dir: &Path) -> Result<Geometry, String> {
     let positive = |v: f64, name: &str| {
-        if v.is_finite() && v > 0.0 { Ok(v) } else { Err(format!("{what}: collision {name} must be greater than 0, found {v}")) }
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(format!(
+                "{what}: collision {name} must be greater than 0, found {v}"
+            ))
+        }
     };
     Ok(match g {
         urdf_rs::Geometry::Box { size } => {
             let s = finite3(size).ok_or_else(|| format!("{what}: box size is not finite"))?;
             if s.min_element() <= 0.0 {
-                return Err(format!("{what}: box size must be greater than 0 on every axis, found {s}"));
+                return Err(format!(
+                    "{what}: box size must be greater than 0 on every axis, found {s}"
+                ));
             }
             Geometry::Cuboid(s / 2.0)
         }
-        urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere(positive(*radius, "sphere radius")?),
-        urdf_rs::Geometry::Cylinder { radius, length } => {
-            Geometry::Cylinder(positive(*radius, "cylinder radius")?, positive(*length, "cylinder length")? / 2.0)
+        urdf_rs::Geometry::Sphere { radius } => {
+            Geometry::Sphere(positive(*radius, "sphere radius")?)
         }
-        urdf_rs::Geometry::Capsule { radius, length } => {
-            Geometry::Capsule(positive(*radius, "capsule radius")?, positive(*length, "capsule length")? / 2.0)
-        }
+        urdf_rs::Geometry::Cylinder { radius, length } => Geometry::Cylinder(
+            positive(*radius, "cylinder radius")?,
+            positive(*length, "cylinder length")? / 2.0,
+        ),
+        urdf_rs::Geometry::Capsule { radius, length } => Geometry::Capsule(
+            positive(*radius, "capsule radius")?,
+            positive(*length, "capsule length")? / 2.0,
+        ),
         urdf_rs::Geometry::Mesh { filename, scale } => {
             if filename.starts_with("package://") {
                 return Err(format!(
@@ -436,10 +509,17 @@ fn geometry(g: &urdf_rs::Geometry, what: &str, dir: &Path) -> Result<Geometry, S
             }
             let file = dir.join(filename.strip_prefix("file://").unwrap_or(filename));
             if !file.is_file() {
-                return Err(format!("{what}: collision mesh `{}` is missing", file.display()));
+                return Err(format!(
+                    "{what}: collision mesh `{}` is missing",
+                    file.display()
+                ));
             }
-            let scale = scale.as_ref().map_or(Some(DVec3::ONE), finite3).ok_or_else(|| format!("{what}: mesh scale is not finite"))?;
-            let points = mesh::read_vertices(&file, scale).map_err(|e| format!("{what}: collision mesh `{}`: {e}", file.display()))?;
+            let scale = scale
+                .as_ref()
+                .map_or(Some(DVec3::ONE), finite3)
+                .ok_or_else(|| format!("{what}: mesh scale is not finite"))?;
+            let points = mesh::read_vertices(&file, scale)
+                .map_err(|e| format!("{what}: collision mesh `{}`: {e}", file.display()))?;
             Geometry::ConvexHull(points)
         }
     })

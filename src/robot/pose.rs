@@ -15,7 +15,10 @@ pub struct Iso {
 
 impl Iso {
     /// The identity.
-    pub const IDENTITY: Iso = Iso { rot: DQuat::IDENTITY, pos: DVec3::ZERO };
+    pub const IDENTITY: Iso = Iso {
+        rot: DQuat::IDENTITY,
+        pos: DVec3::ZERO,
+    };
 
     /// Builds a transform.
     pub fn new(rot: DQuat, pos: DVec3) -> Iso {
@@ -24,7 +27,10 @@ impl Iso {
 
     /// A pure rotation.
     pub fn rotation(rot: DQuat) -> Iso {
-        Iso { rot, pos: DVec3::ZERO }
+        Iso {
+            rot,
+            pos: DVec3::ZERO,
+        }
     }
 
     /// Applies the transform to a point.
@@ -36,6 +42,9 @@ impl Iso {
 impl Mul for Iso {
     type Output = Iso;
     fn mul(self, rhs: Iso) -> Iso {
-        Iso { rot: (self.rot * rhs.rot).normalize(), pos: self.rot * rhs.pos + self.pos }
+        Iso {
+            rot: (self.rot * rhs.rot).normalize(),
+            pos: self.rot * rhs.pos + self.pos,
+        }
     }
 }

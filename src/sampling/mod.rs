@@ -157,7 +157,10 @@ impl Distribution {
     /// in order or `Frozen`), which is what `Rounds` of an evaluation repeat.
     pub fn finite_set_len(&self) -> Option<usize> {
         match self {
-            Distribution::Points { points, order: PointOrder::InOrder } => Some(points.len()),
+            Distribution::Points {
+                points,
+                order: PointOrder::InOrder,
+            } => Some(points.len()),
             Distribution::Frozen { n, .. } => Some(n.get()),
             _ => None,
         }
@@ -168,7 +171,9 @@ impl Distribution {
         match self {
             Distribution::Chosen { diagnosis, .. } => vec![diagnosis.as_str()],
             Distribution::Mixture(parts) => parts.iter().flat_map(|c| c.of.chosen_refs()).collect(),
-            Distribution::Difference { from, .. } | Distribution::Frozen { from, .. } => from.chosen_refs(),
+            Distribution::Difference { from, .. } | Distribution::Frozen { from, .. } => {
+                from.chosen_refs()
+            }
             _ => Vec::new(),
         }
     }
@@ -177,7 +182,11 @@ impl Distribution {
     /// (`engine sample --seed`); other distributions are unchanged.
     pub fn with_frozen_seed(&self, seed: u64) -> Distribution {
         match self {
-            Distribution::Frozen { n, from, .. } => Distribution::Frozen { n: *n, seed, from: from.clone() },
+            Distribution::Frozen { n, from, .. } => Distribution::Frozen {
+                n: *n,
+                seed,
+                from: from.clone(),
+            },
             other => other.clone(),
         }
     }

@@ -40,7 +40,10 @@ impl Distribution {
     /// Checks the distribution and builds its sampler. `Chosen` is refused: a curriculum
     /// replaces it with the diagnosed cells before it resolves the distribution.
     pub fn resolve(&self, ctx: &SamplingContext<'_>) -> Result<BallSampler, Problem> {
-        Ok(BallSampler { root: node(self, ctx)?, field: ctx.field })
+        Ok(BallSampler {
+            root: node(self, ctx)?,
+            field: ctx.field,
+        })
     }
 }
 
@@ -49,7 +52,9 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
         Distribution::Uniform(region) => Ok(Node::Uniform(shape(region, ctx, true)?)),
         Distribution::Points { points, order } => {
             if points.is_empty() {
-                return Err(Problem::new(ErrorKind::Invalid("`Points` lists no points".into())));
+                return Err(Problem::new(ErrorKind::Invalid(
+                    "`Points` lists no points".into(),
+                )));
             }
             let mut out = Vec::with_capacity(points.len());
             for (i, p) in points.iter().enumerate() {
@@ -67,7 +72,11 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
                 }
                 out.push(pt);
             }
-            Ok(Node::Points { points: out, random: *order == super::PointOrder::Random, next: 0 })
+            Ok(Node::Points {
+                points: out,
+                random: *order == super::PointOrder::Random,
+                next: 0,
+            })
         }
         Distribution::Gaussian { mean_m, std_m } => {
             let (m, s) = (mean_m.point(), (std_m.0.get(), std_m.1.get()));
@@ -86,7 +95,9 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
         }
         Distribution::Mixture(parts) => {
             if parts.is_empty() {
-                return Err(Problem::new(ErrorKind::Invalid("`Mixture` has no components".into())));
+                return Err(Problem::new(ErrorKind::Invalid(
+                    "`Mixture` has no components".into(),
+                )));
             }
             let mut total = 0.0;
             let mut cumulative = Vec::with_capacity(parts.len());
@@ -96,7 +107,10 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
                 cumulative.push(total);
                 nodes.push(node(&part.of, ctx)?);
             }
-            Ok(Node::Mixture { cumulative, parts: nodes })
+            Ok(Node::Mixture {
+                cumulative,
+                parts: nodes,
+            })
         }
         Distribution::Difference { from, minus } => {
             let from = node(from, ctx)?;
@@ -105,7 +119,9 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
             let mut r = rng::stream(0, rng::SUPPORT_CHECK_STREAM);
             let mut kept = 0;
             for _ in 0..SUPPORT_TRIALS {
-                let p = trial.sample(&mut r, &ctx.field).map_err(|e| Problem::new(ErrorKind::Invalid(e.to_string())))?;
+                let p = trial
+                    .sample(&mut r, &ctx.field)
+                    .map_err(|e| Problem::new(ErrorKind::Invalid(e.to_string())))?;
                 if !minus.contains(p) {
                     kept += 1;
                 }
@@ -115,7 +131,10 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
                     "`Difference` removes everything: none of {SUPPORT_TRIALS} trial draws of `from` lies outside `minus`"
                 ))));
             }
-            Ok(Node::Difference { from: Box::new(from), minus })
+            Ok(Node::Difference {
+                from: Box::new(from),
+                minus,
+            })
         }
         Distribution::Frozen { n, seed, from } => {
             if n.get() > MAX_FROZEN_POINTS {
@@ -123,12 +142,19 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
                     "`Frozen` holds at most {MAX_FROZEN_POINTS} points, found n: {n}"
                 ))));
             }
-            let mut sampler = BallSampler { root: node(from, ctx)?, field: ctx.field };
+            let mut sampler = BallSampler {
+                root: node(from, ctx)?,
+                field: ctx.field,
+            };
             let mut r = rng::stream(*seed, rng::FROZEN_STREAM);
             let points = sampler
                 .draw(n.get(), &mut r)
                 .map_err(|e| Problem::new(ErrorKind::Invalid(e.to_string())))?;
-            Ok(Node::Points { points, random: false, next: 0 })
+            Ok(Node::Points {
+                points,
+                random: false,
+                next: 0,
+            })
         }
         Distribution::Chosen { diagnosis, .. } => Err(Problem::at(
             diagnosis,
@@ -153,7 +179,11 @@ fn shape(region: &Region, ctx: &SamplingContext<'_>, sampled: bool) -> Result<Sh
                 )))),
             }
         }
-        Region::Ring { around, radius_m, bearing_deg } => {
+        Region::Ring {
+            around,
+            radius_m,
+            bearing_deg,
+        } => {
             let (centre, forward) = match around {
                 Anchor::Robot => (ctx.robot, ctx.robot_yaw_rad),
                 Anchor::Goal => (ctx.goal, ctx.goal_facing_rad),
@@ -174,9 +204,18 @@ fn shape(region: &Region, ctx: &SamplingContext<'_>, sampled: bool) -> Result<Sh
                         b.hi()
                     ))));
                 }
-                Some(b) => (forward + b.lo().to_radians(), (b.hi() - b.lo()).to_radians()),
+                Some(b) => (
+                    forward + b.lo().to_radians(),
+                    (b.hi() - b.lo()).to_radians(),
+                ),
             };
-            let ring = Ring { centre, r0: radius_m.lo(), r1: radius_m.hi(), start, width };
+            let ring = Ring {
+                centre,
+                r0: radius_m.lo(),
+                r1: radius_m.hi(),
+                start,
+                width,
+            };
             if sampled {
                 let mut r = rng::stream(0, rng::SUPPORT_CHECK_STREAM);
                 if !(0..SUPPORT_TRIALS).any(|_| f.contains_closed(ring.sample(&mut r))) {
@@ -200,7 +239,10 @@ fn shape(region: &Region, ctx: &SamplingContext<'_>, sampled: bool) -> Result<Sh
                 ));
             };
             if cells.is_empty() {
-                return Err(Problem::at(partition, ErrorKind::Invalid("`Cells` lists no cells".into())));
+                return Err(Problem::at(
+                    partition,
+                    ErrorKind::Invalid("`Cells` lists no cells".into()),
+                ));
             }
             let mut indices = Vec::with_capacity(cells.len());
             let mut cumulative_area = Vec::with_capacity(cells.len());
@@ -220,21 +262,30 @@ fn shape(region: &Region, ctx: &SamplingContext<'_>, sampled: bool) -> Result<Sh
                     return Err(Problem::at_nth(
                         cell,
                         1,
-                        ErrorKind::Duplicate { what: "cell in `cells`".into(), name: cell.clone() },
+                        ErrorKind::Duplicate {
+                            what: "cell in `cells`".into(),
+                            name: cell.clone(),
+                        },
                     ));
                 }
                 let area = part.cell_area_in(i, f);
                 if sampled && area <= 0.0 {
                     return Err(Problem::at(
                         cell,
-                        ErrorKind::Invalid(format!("cell `{cell}` of partition `{partition}` has no area inside the field")),
+                        ErrorKind::Invalid(format!(
+                            "cell `{cell}` of partition `{partition}` has no area inside the field"
+                        )),
                     ));
                 }
                 total += area;
                 indices.push(i);
                 cumulative_area.push(total);
             }
-            Ok(Shape::Cells { partition: Arc::clone(part), cells: indices, cumulative_area })
+            Ok(Shape::Cells {
+                partition: Arc::clone(part),
+                cells: indices,
+                cumulative_area,
+            })
         }
     }
 }

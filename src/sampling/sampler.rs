@@ -29,10 +29,23 @@ pub struct BallSampler {
 #[derive(Clone, Debug)]
 pub(super) enum Node {
     Uniform(Shape),
-    Points { points: Vec<Point>, random: bool, next: usize },
-    Gaussian { mean: Point, std: (f64, f64) },
-    Mixture { cumulative: Vec<f64>, parts: Vec<Node> },
-    Difference { from: Box<Node>, minus: Shape },
+    Points {
+        points: Vec<Point>,
+        random: bool,
+        next: usize,
+    },
+    Gaussian {
+        mean: Point,
+        std: (f64, f64),
+    },
+    Mixture {
+        cumulative: Vec<f64>,
+        parts: Vec<Node>,
+    },
+    Difference {
+        from: Box<Node>,
+        minus: Shape,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -40,7 +53,11 @@ pub(super) enum Shape {
     /// Already clipped to the field.
     Rect(Rect),
     Ring(Ring),
-    Cells { partition: Arc<Partition>, cells: Vec<usize>, cumulative_area: Vec<f64> },
+    Cells {
+        partition: Arc<Partition>,
+        cells: Vec<usize>,
+        cumulative_area: Vec<f64>,
+    },
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -61,7 +78,11 @@ impl BallSampler {
     }
 
     /// The next `n` ball positions.
-    pub fn draw<R: Rng + ?Sized>(&mut self, n: usize, rng: &mut R) -> Result<Vec<Point>, SampleError> {
+    pub fn draw<R: Rng + ?Sized>(
+        &mut self,
+        n: usize,
+        rng: &mut R,
+    ) -> Result<Vec<Point>, SampleError> {
         (0..n).map(|_| self.sample(rng)).collect()
     }
 }
@@ -78,7 +99,9 @@ fn uniform_in<R: Rng + ?Sized>(rng: &mut R, r: &Rect) -> Point {
 fn pick<R: Rng + ?Sized>(rng: &mut R, cumulative: &[f64]) -> usize {
     let total = *cumulative.last().expect("non-empty weights");
     let u = total * rng.random::<f64>();
-    cumulative.partition_point(|&c| c <= u).min(cumulative.len() - 1)
+    cumulative
+        .partition_point(|&c| c <= u)
+        .min(cumulative.len() - 1)
 }
 
 /// A standard normal draw (Box–Muller, one of the pair).
@@ -101,14 +124,24 @@ fn reject<R: Rng + ?Sized>(
             return Ok(p);
         }
     }
-    Err(SampleError(format!("{what}: no acceptable point in {MAX_ATTEMPTS} draws")))
+    Err(SampleError(format!(
+        "{what}: no acceptable point in {MAX_ATTEMPTS} draws"
+    )))
 }
 
 impl Node {
-    pub(super) fn sample<R: Rng + ?Sized>(&mut self, rng: &mut R, field: &Rect) -> Result<Point, SampleError> {
+    pub(super) fn sample<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        field: &Rect,
+    ) -> Result<Point, SampleError> {
         match self {
             Node::Uniform(shape) => shape.sample(rng, field),
-            Node::Points { points, random, next } => {
+            Node::Points {
+                points,
+                random,
+                next,
+            } => {
                 let i = if *random {
                     (rng.random::<u64>() % points.len() as u64) as usize
                 } else {
@@ -123,7 +156,12 @@ impl Node {
                 reject(
                     rng,
                     "gaussian",
-                    |r| Ok(Point::new(m.x + s.0 * standard_normal(r), m.y + s.1 * standard_normal(r))),
+                    |r| {
+                        Ok(Point::new(
+                            m.x + s.0 * standard_normal(r),
+                            m.y + s.1 * standard_normal(r),
+                        ))
+                    },
                     |p| field.contains_closed(p),
                 )
             }
@@ -133,7 +171,12 @@ impl Node {
             }
             Node::Difference { from, minus } => {
                 let minus = &*minus;
-                reject(rng, "difference", |r| from.sample(r, field), |p| !minus.contains(p))
+                reject(
+                    rng,
+                    "difference",
+                    |r| from.sample(r, field),
+                    |p| !minus.contains(p),
+                )
             }
         }
     }
@@ -145,20 +188,37 @@ impl Shape {
         match self {
             Shape::Rect(r) => r.contains_closed(p),
             Shape::Ring(ring) => ring.contains(p),
-            Shape::Cells { partition, cells, .. } => cells.contains(&partition.cell_of(p)),
+            Shape::Cells {
+                partition, cells, ..
+            } => cells.contains(&partition.cell_of(p)),
         }
     }
 
     /// A uniform draw inside the shape and the field.
-    pub(super) fn sample<R: Rng + ?Sized>(&self, rng: &mut R, field: &Rect) -> Result<Point, SampleError> {
+    pub(super) fn sample<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+        field: &Rect,
+    ) -> Result<Point, SampleError> {
         match self {
             Shape::Rect(r) => Ok(uniform_in(rng, r)),
-            Shape::Ring(ring) => reject(rng, "ring", |r| Ok(ring.sample(r)), |p| field.contains_closed(p)),
-            Shape::Cells { partition, cells, cumulative_area } => {
+            Shape::Ring(ring) => reject(
+                rng,
+                "ring",
+                |r| Ok(ring.sample(r)),
+                |p| field.contains_closed(p),
+            ),
+            Shape::Cells {
+                partition,
+                cells,
+                cumulative_area,
+            } => {
                 let cell = &partition.cells()[cells[pick(rng, cumulative_area)]];
                 match &cell.region {
                     CellRegion::Rect(r) => {
-                        let clipped = r.intersect(field).ok_or_else(|| SampleError(format!("cell `{}` is empty", cell.name)))?;
+                        let clipped = r
+                            .intersect(field)
+                            .ok_or_else(|| SampleError(format!("cell `{}` is empty", cell.name)))?;
                         Ok(uniform_in(rng, &clipped))
                     }
                     CellRegion::Rest(holes) => reject(
@@ -206,7 +266,8 @@ pub fn normal_cdf(z: f64) -> f64 {
                 + t * (0.096_784_18
                     + t * (-0.186_288_06
                         + t * (0.278_868_07
-                            + t * (-1.135_203_98 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
     let erfc = t * poly.exp();
     0.5 * if x >= 0.0 { erfc } else { 2.0 - erfc }
 }

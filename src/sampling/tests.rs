@@ -18,13 +18,23 @@ fn field() -> Rect {
 fn partitions() -> Vec<Arc<Partition>> {
     let q = PartitionSpec {
         name: "quadrants".into(),
-        split: SplitSpec::Quadrants { x_m: Finite::new(0.0).unwrap(), y_m: Finite::new(0.0).unwrap() },
+        split: SplitSpec::Quadrants {
+            x_m: Finite::new(0.0).unwrap(),
+            y_m: Finite::new(0.0).unwrap(),
+        },
     };
     let g = PartitionSpec {
         name: "grid".into(),
-        split: SplitSpec::Grid { nx: NonZeroUsize::new(4).unwrap(), ny: NonZeroUsize::new(1).unwrap(), names: None },
+        split: SplitSpec::Grid {
+            nx: NonZeroUsize::new(4).unwrap(),
+            ny: NonZeroUsize::new(1).unwrap(),
+            names: None,
+        },
     };
-    vec![Arc::new(Partition::resolve(&q, &field()).unwrap()), Arc::new(Partition::resolve(&g, &field()).unwrap())]
+    vec![
+        Arc::new(Partition::resolve(&q, &field()).unwrap()),
+        Arc::new(Partition::resolve(&g, &field()).unwrap()),
+    ]
 }
 
 fn with_ctx<T>(robot_yaw_deg: f64, f: impl FnOnce(&SamplingContext<'_>) -> T) -> T {
@@ -43,7 +53,8 @@ fn with_ctx<T>(robot_yaw_deg: f64, f: impl FnOnce(&SamplingContext<'_>) -> T) ->
 fn draw(d: &Distribution, n: usize, seed: u64) -> Vec<Point> {
     with_ctx(0.0, |ctx| {
         let mut s = d.resolve(ctx).expect("resolves");
-        s.draw(n, &mut rng::stream(seed, rng::BALL_STREAM)).expect("draws")
+        s.draw(n, &mut rng::stream(seed, rng::BALL_STREAM))
+            .expect("draws")
     })
 }
 
@@ -59,15 +70,25 @@ fn b(lo: f64, hi: f64) -> Bounds {
 }
 
 fn rect(x: (f64, f64), y: (f64, f64)) -> Region {
-    Region::Rect { x_m: b(x.0, x.1), y_m: b(y.0, y.1) }
+    Region::Rect {
+        x_m: b(x.0, x.1),
+        y_m: b(y.0, y.1),
+    }
 }
 
 fn ring(around: Anchor, r: (f64, f64), bearing: Option<(f64, f64)>) -> Region {
-    Region::Ring { around, radius_m: b(r.0, r.1), bearing_deg: bearing.map(|(l, h)| b(l, h)) }
+    Region::Ring {
+        around,
+        radius_m: b(r.0, r.1),
+        bearing_deg: bearing.map(|(l, h)| b(l, h)),
+    }
 }
 
 fn cells(partition: &str, names: &[&str]) -> Region {
-    Region::Cells { partition: partition.into(), cells: names.iter().map(|s| s.to_string()).collect() }
+    Region::Cells {
+        partition: partition.into(),
+        cells: names.iter().map(|s| s.to_string()).collect(),
+    }
 }
 
 fn pos(v: f64) -> Positive {
@@ -82,7 +103,11 @@ fn in_field(points: &[Point]) -> bool {
 fn assert_share(hits: usize, n: usize, p: f64, what: &str) {
     let share = hits as f64 / n as f64;
     let se = (p * (1.0 - p) / n as f64).sqrt();
-    assert!((share - p).abs() < 4.5 * se, "{what}: share {share:.4}, expected {p} ± {:.4}", 4.5 * se);
+    assert!(
+        (share - p).abs() < 4.5 * se,
+        "{what}: share {share:.4}, expected {p} ± {:.4}",
+        4.5 * se
+    );
 }
 
 #[test]
@@ -93,15 +118,26 @@ fn uniform_field_stays_in_bounds_and_is_reproducible() {
     assert_eq!(a, draw(&d, 2000, 1), "same seed, same points");
     assert_ne!(a, draw(&d, 2000, 2), "another seed, other points");
     // Uniform: the x < 0 half holds half of the draws.
-    assert_share(a.iter().filter(|p| p.x < 0.0).count(), a.len(), 0.5, "x < 0");
+    assert_share(
+        a.iter().filter(|p| p.x < 0.0).count(),
+        a.len(),
+        0.5,
+        "x < 0",
+    );
 }
 
 #[test]
 fn uniform_rect_is_clipped_to_the_field() {
     let d = Distribution::Uniform(rect((4.0, 9.0), (-1.0, 1.0)));
     let pts = draw(&d, 1000, 3);
-    assert!(pts.iter().all(|p| (4.0..=5.5).contains(&p.x) && (-1.0..=1.0).contains(&p.y)));
-    assert!(refusal(&Distribution::Uniform(rect((6.0, 8.0), (-1.0, 1.0)))).contains("no area inside the field"));
+    assert!(
+        pts.iter()
+            .all(|p| (4.0..=5.5).contains(&p.x) && (-1.0..=1.0).contains(&p.y))
+    );
+    assert!(
+        refusal(&Distribution::Uniform(rect((6.0, 8.0), (-1.0, 1.0))))
+            .contains("no area inside the field")
+    );
 }
 
 #[test]
@@ -109,14 +145,20 @@ fn ring_in_front_of_the_robot_follows_its_heading() {
     let d = Distribution::Uniform(ring(Anchor::Robot, (0.4, 1.2), Some((-30.0, 30.0))));
     for yaw in [0.0_f64, 90.0] {
         let pts = with_ctx(yaw, |ctx| {
-            d.resolve(ctx).unwrap().draw(2000, &mut rng::stream(4, rng::BALL_STREAM)).unwrap()
+            d.resolve(ctx)
+                .unwrap()
+                .draw(2000, &mut rng::stream(4, rng::BALL_STREAM))
+                .unwrap()
         });
         for p in &pts {
             let (dx, dy) = (p.x + 1.3, p.y);
             let r = dx.hypot(dy);
             assert!((0.4 - 1e-9..=1.2 + 1e-9).contains(&r), "radius {r}");
             let bearing = dy.atan2(dx).to_degrees() - yaw;
-            assert!(bearing.abs() <= 30.0 + 1e-9, "bearing {bearing} at yaw {yaw}");
+            assert!(
+                bearing.abs() <= 30.0 + 1e-9,
+                "bearing {bearing} at yaw {yaw}"
+            );
         }
         // Uniform in area: the inner half of the radius range, (0.4, 0.8), holds
         // (0.8² - 0.4²) / (1.2² - 0.4²) = 0.375 of the draws.
@@ -131,10 +173,22 @@ fn ring_around_the_goal_points_into_the_field() {
     let pts = draw(&d, 2000, 5);
     assert!(in_field(&pts));
     assert!(pts.iter().all(|p| p.x <= 5.5 && p.x >= 7.0 - 4.0 - 1e-9));
-    let disc = Distribution::Uniform(ring(Anchor::At { x_m: Finite::new(0.0).unwrap(), y_m: Finite::new(0.0).unwrap() }, (0.0, 1.0), None));
+    let disc = Distribution::Uniform(ring(
+        Anchor::At {
+            x_m: Finite::new(0.0).unwrap(),
+            y_m: Finite::new(0.0).unwrap(),
+        },
+        (0.0, 1.0),
+        None,
+    ));
     let pts = draw(&disc, 2000, 6);
     assert!(pts.iter().all(|p| p.x.hypot(p.y) <= 1.0 + 1e-12));
-    assert_share(pts.iter().filter(|p| p.y >= 0.0).count(), pts.len(), 0.5, "disc upper half");
+    assert_share(
+        pts.iter().filter(|p| p.y >= 0.0).count(),
+        pts.len(),
+        0.5,
+        "disc upper half",
+    );
     let outside = Distribution::Uniform(ring(Anchor::Goal, (0.0, 1.0), None));
     assert!(refusal(&outside).contains("no area inside the field"));
 }
@@ -143,71 +197,154 @@ fn ring_around_the_goal_points_into_the_field() {
 fn cells_are_sampled_uniformly_over_their_union() {
     let d = Distribution::Uniform(cells("quadrants", &["lower_right"]));
     let pts = draw(&d, 1000, 7);
-    assert!(pts.iter().all(|p| p.x < 0.0 && p.y < 0.0 && field().contains_closed(*p)));
+    assert!(
+        pts.iter()
+            .all(|p| p.x < 0.0 && p.y < 0.0 && field().contains_closed(*p))
+    );
     // Two cells of equal area: each holds half.
     let d = Distribution::Uniform(cells("grid", &["x0", "x3"]));
     let pts = draw(&d, 4000, 8);
     assert!(pts.iter().all(|p| p.x < -2.75 || p.x >= 2.75));
-    assert_share(pts.iter().filter(|p| p.x < 0.0).count(), pts.len(), 0.5, "x0 of x0+x3");
-    assert!(refusal(&Distribution::Uniform(cells("quadrants", &["middle"]))).contains("unknown cell"));
-    assert!(refusal(&Distribution::Uniform(cells("quadrnts", &["upper_left"]))).contains("unknown partition: `quadrnts`"));
+    assert_share(
+        pts.iter().filter(|p| p.x < 0.0).count(),
+        pts.len(),
+        0.5,
+        "x0 of x0+x3",
+    );
+    assert!(
+        refusal(&Distribution::Uniform(cells("quadrants", &["middle"]))).contains("unknown cell")
+    );
+    assert!(
+        refusal(&Distribution::Uniform(cells("quadrnts", &["upper_left"])))
+            .contains("unknown partition: `quadrnts`")
+    );
 }
 
 #[test]
 fn fixed_points_come_in_order_or_at_random() {
     let pts: Vec<NamedPoint> = [(2.2, 0.0), (3.39, 2.23), (-1.06, -3.15)]
         .iter()
-        .map(|&(x, y)| NamedPoint { name: None, x_m: Finite::new(x).unwrap(), y_m: Finite::new(y).unwrap() })
+        .map(|&(x, y)| NamedPoint {
+            name: None,
+            x_m: Finite::new(x).unwrap(),
+            y_m: Finite::new(y).unwrap(),
+        })
         .collect();
-    let d = Distribution::Points { points: pts.clone(), order: PointOrder::InOrder };
+    let d = Distribution::Points {
+        points: pts.clone(),
+        order: PointOrder::InOrder,
+    };
     let got = draw(&d, 7, 9);
     assert_eq!(got[0], Point::new(2.2, 0.0));
     assert_eq!(got[3], got[0], "cycles round after round");
     assert_eq!(got[5], Point::new(-1.06, -3.15));
-    let r = Distribution::Points { points: pts.clone(), order: PointOrder::Random };
+    let r = Distribution::Points {
+        points: pts.clone(),
+        order: PointOrder::Random,
+    };
     let got = draw(&r, 3000, 10);
-    assert_share(got.iter().filter(|p| p.x == 2.2).count(), got.len(), 1.0 / 3.0, "first point");
+    assert_share(
+        got.iter().filter(|p| p.x == 2.2).count(),
+        got.len(),
+        1.0 / 3.0,
+        "first point",
+    );
     let mut out = pts;
-    out.push(NamedPoint { name: Some("P9".into()), x_m: Finite::new(6.0).unwrap(), y_m: Finite::new(0.0).unwrap() });
-    assert!(refusal(&Distribution::Points { points: out, order: PointOrder::InOrder }).contains("point P9 (6, 0) lies outside"));
+    out.push(NamedPoint {
+        name: Some("P9".into()),
+        x_m: Finite::new(6.0).unwrap(),
+        y_m: Finite::new(0.0).unwrap(),
+    });
+    assert!(
+        refusal(&Distribution::Points {
+            points: out,
+            order: PointOrder::InOrder
+        })
+        .contains("point P9 (6, 0) lies outside")
+    );
 }
 
 #[test]
 fn gaussian_is_truncated_to_the_field() {
-    let d = Distribution::Gaussian { mean_m: (1.0, -1.0).try_into().unwrap(), std_m: (pos(0.5), pos(0.25)) };
+    let d = Distribution::Gaussian {
+        mean_m: (1.0, -1.0).try_into().unwrap(),
+        std_m: (pos(0.5), pos(0.25)),
+    };
     let pts = draw(&d, 4000, 11);
     assert!(in_field(&pts));
     let mean_x = pts.iter().map(|p| p.x).sum::<f64>() / pts.len() as f64;
-    assert!((mean_x - 1.0).abs() < 4.5 * 0.5 / (pts.len() as f64).sqrt(), "mean x {mean_x}");
+    assert!(
+        (mean_x - 1.0).abs() < 4.5 * 0.5 / (pts.len() as f64).sqrt(),
+        "mean x {mean_x}"
+    );
     // Within one standard deviation: Φ(1) - Φ(-1) = 0.6827.
-    assert_share(pts.iter().filter(|p| (p.x - 1.0).abs() < 0.5).count(), pts.len(), 0.6827, "±1σ on x");
+    assert_share(
+        pts.iter().filter(|p| (p.x - 1.0).abs() < 0.5).count(),
+        pts.len(),
+        0.6827,
+        "±1σ on x",
+    );
     // Far outside the field: refused, not looped on.
-    let far = Distribution::Gaussian { mean_m: (40.0, 0.0).try_into().unwrap(), std_m: (pos(1.0), pos(1.0)) };
+    let far = Distribution::Gaussian {
+        mean_m: (40.0, 0.0).try_into().unwrap(),
+        std_m: (pos(1.0), pos(1.0)),
+    };
     assert!(refusal(&far).contains("lies inside the field"));
 }
 
 #[test]
 fn normal_cdf_matches_tabulated_values() {
-    for (z, phi) in [(0.0, 0.5), (1.0, 0.841_344_746), (-1.96, 0.024_997_895), (3.0, 0.998_650_102)] {
-        assert!((normal_cdf(z) - phi).abs() < 1e-6, "Φ({z}) = {} vs {phi}", normal_cdf(z));
+    for (z, phi) in [
+        (0.0, 0.5),
+        (1.0, 0.841_344_746),
+        (-1.96, 0.024_997_895),
+        (3.0, 0.998_650_102),
+    ] {
+        assert!(
+            (normal_cdf(z) - phi).abs() < 1e-6,
+            "Φ({z}) = {} vs {phi}",
+            normal_cdf(z)
+        );
     }
 }
 
 #[test]
 fn mixture_weights_hold_within_sampling_error() {
     let d = Distribution::Mixture(vec![
-        Component { weight: pos(0.7), of: Distribution::Uniform(rect((-5.5, -4.0), (-4.0, 4.0))) },
-        Component { weight: pos(0.3), of: Distribution::Uniform(rect((4.0, 5.5), (-4.0, 4.0))) },
+        Component {
+            weight: pos(0.7),
+            of: Distribution::Uniform(rect((-5.5, -4.0), (-4.0, 4.0))),
+        },
+        Component {
+            weight: pos(0.3),
+            of: Distribution::Uniform(rect((4.0, 5.5), (-4.0, 4.0))),
+        },
     ]);
     let pts = draw(&d, 20_000, 12);
-    assert_share(pts.iter().filter(|p| p.x < 0.0).count(), pts.len(), 0.7, "first component");
+    assert_share(
+        pts.iter().filter(|p| p.x < 0.0).count(),
+        pts.len(),
+        0.7,
+        "first component",
+    );
     // Weights need not sum to one.
     let d = Distribution::Mixture(vec![
-        Component { weight: pos(3.0), of: Distribution::Uniform(rect((-5.5, -4.0), (-4.0, 4.0))) },
-        Component { weight: pos(1.0), of: Distribution::Uniform(rect((4.0, 5.5), (-4.0, 4.0))) },
+        Component {
+            weight: pos(3.0),
+            of: Distribution::Uniform(rect((-5.5, -4.0), (-4.0, 4.0))),
+        },
+        Component {
+            weight: pos(1.0),
+            of: Distribution::Uniform(rect((4.0, 5.5), (-4.0, 4.0))),
+        },
     ]);
     let pts = draw(&d, 20_000, 13);
-    assert_share(pts.iter().filter(|p| p.x < 0.0).count(), pts.len(), 0.75, "3:1 mixture");
+    assert_share(
+        pts.iter().filter(|p| p.x < 0.0).count(),
+        pts.len(),
+        0.75,
+        "3:1 mixture",
+    );
     assert!(refusal(&Distribution::Mixture(vec![])).contains("no components"));
 }
 
@@ -251,13 +388,21 @@ fn frozen_dataset_is_drawn_once_with_its_own_seed() {
 
 #[test]
 fn chosen_is_refused_outside_a_curriculum() {
-    let d = Distribution::Chosen { diagnosis: "diagnose".into(), other_cells_share: Share::new(0.0).unwrap() };
+    let d = Distribution::Chosen {
+        diagnosis: "diagnose".into(),
+        other_cells_share: Share::new(0.0).unwrap(),
+    };
     assert!(refusal(&d).contains("only valid in a curriculum Train stage"));
     assert_eq!(d.chosen_refs(), ["diagnose"]);
 }
 
 #[test]
 fn refusals_are_invalid_or_unknown_names() {
-    let e = with_ctx(0.0, |ctx| Distribution::Uniform(cells("nope", &["a"])).resolve(ctx)).unwrap_err();
-    assert!(matches!(e.kind, ErrorKind::UnknownName { ref known, .. } if known == &["quadrants", "grid"]));
+    let e = with_ctx(0.0, |ctx| {
+        Distribution::Uniform(cells("nope", &["a"])).resolve(ctx)
+    })
+    .unwrap_err();
+    assert!(
+        matches!(e.kind, ErrorKind::UnknownName { ref known, .. } if known == &["quadrants", "grid"])
+    );
 }

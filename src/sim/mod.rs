@@ -60,7 +60,10 @@ impl GoalGeometry {
         let side = Vec3::new(-into.y, into.x, 0.0);
         let d = p - self.centre;
         let depth = d.dot(into);
-        depth > 0.0 && depth <= self.depth && d.dot(side).abs() < self.width / 2.0 && p.z < self.height
+        depth > 0.0
+            && depth <= self.depth
+            && d.dot(side).abs() < self.width / 2.0
+            && p.z < self.height
     }
 }
 
@@ -140,7 +143,10 @@ impl SimWorld {
         let mut app = App::new();
         app.add_plugins((MinimalPlugins, TransformPlugin));
         app.insert_resource(RapierContextInitialization::NoAutomaticRapierContext);
-        app.insert_resource(TimestepMode::Fixed { dt: params.dt, substeps: params.substeps });
+        app.insert_resource(TimestepMode::Fixed {
+            dt: params.dt,
+            substeps: params.substeps,
+        });
         app.add_plugins(RapierPhysicsPlugin::<NoUserData>::default());
         app.finish();
         app.cleanup();
@@ -148,8 +154,10 @@ impl SimWorld {
         // One rapier world per environment, each at the origin: environments cannot touch, and
         // the same inputs give bit-identical results in every slot (offset worlds would lose
         // f32 precision with the offset).
-        let mut integration = bevy_rapier3d::rapier::dynamics::IntegrationParameters::default();
-        integration.num_solver_iterations = params.solver_iterations;
+        let integration = bevy_rapier3d::rapier::dynamics::IntegrationParameters {
+            num_solver_iterations: params.solver_iterations,
+            ..Default::default()
+        };
         let contexts: Vec<Entity> = (0..n)
             .map(|_| {
                 let mut simulation = RapierContextSimulation::default();
@@ -158,7 +166,10 @@ impl SimWorld {
                     .world_mut()
                     .spawn((
                         simulation,
-                        RapierConfiguration { gravity: Vec3::new(0.0, 0.0, params.gravity_z), ..RapierConfiguration::new(1.0) },
+                        RapierConfiguration {
+                            gravity: Vec3::new(0.0, 0.0, params.gravity_z),
+                            ..RapierConfiguration::new(1.0)
+                        },
                     ))
                     .id();
                 app.world_mut().spawn((
@@ -173,8 +184,8 @@ impl SimWorld {
             .collect();
 
         let mut spawned = Vec::with_capacity(n);
-        for env in 0..n {
-            spawned.push(Self::spawn_env(&mut app, robot, &goal, &params, contexts[env]));
+        for &ctx in &contexts {
+            spawned.push(Self::spawn_env(&mut app, robot, &goal, &params, ctx));
         }
         app.update(); // creates the bodies, colliders and joints
 
@@ -185,20 +196,40 @@ impl SimWorld {
                 .zip(&contexts)
                 .map(|(s, &ctx)| {
                     let bodies = world.get::<RapierRigidBodySet>(ctx).expect("body set");
-                    let colliders = world.get::<RapierContextColliders>(ctx).expect("collider set");
+                    let colliders = world
+                        .get::<RapierContextColliders>(ctx)
+                        .expect("collider set");
                     let joints = world.get::<RapierContextJoints>(ctx).expect("joint set");
                     let multibody = params.joint_model == JointModel::Multibody;
-                    let joint_handles: Vec<MultibodyJointHandle> =
-                        if multibody { s.joints.iter().map(|e| joints.entity2multibody_joint()[e]).collect() } else { Vec::new() };
-                    let impulse: Vec<ImpulseJointHandle> =
-                        if multibody { Vec::new() } else { s.joints.iter().map(|e| joints.entity2impulse_joint()[e]).collect() };
+                    let joint_handles: Vec<MultibodyJointHandle> = if multibody {
+                        s.joints
+                            .iter()
+                            .map(|e| joints.entity2multibody_joint()[e])
+                            .collect()
+                    } else {
+                        Vec::new()
+                    };
+                    let impulse: Vec<ImpulseJointHandle> = if multibody {
+                        Vec::new()
+                    } else {
+                        s.joints
+                            .iter()
+                            .map(|e| joints.entity2impulse_joint()[e])
+                            .collect()
+                    };
                     EnvHandles {
                         context: ctx,
                         bodies: s.bodies.iter().map(|e| bodies.entity2body()[e]).collect(),
-                        links: joint_handles.iter().map(|h| joints.multibody_joints.get(*h).expect("link").1).collect(),
+                        links: joint_handles
+                            .iter()
+                            .map(|h| joints.multibody_joints.get(*h).expect("link").1)
+                            .collect(),
                         joints: joint_handles,
                         impulse,
-                        feet: [colliders.entity2collider()[&s.feet[0]], colliders.entity2collider()[&s.feet[1]]],
+                        feet: [
+                            colliders.entity2collider()[&s.feet[0]],
+                            colliders.entity2collider()[&s.feet[1]],
+                        ],
                         ball: bodies.entity2body()[&s.ball],
                         ball_collider: colliders.entity2collider()[&s.ball],
                     }
@@ -212,12 +243,23 @@ impl SimWorld {
             robot: robot.clone(),
             goal,
             params,
-            targets: robot.nominal.iter().map(|&q| q as f32).cycle().take(n * joints).collect(),
+            targets: robot
+                .nominal
+                .iter()
+                .map(|&q| q as f32)
+                .cycle()
+                .take(n * joints)
+                .collect(),
             states: States::default(),
             joints,
             feet_bodies: [0, 1].map(|f| {
                 let side = if f == 0 { "left" } else { "right" };
-                robot.model.bodies.iter().position(|b| b.name.contains(side) && b.name.contains("ankle_roll")).unwrap_or(0)
+                robot
+                    .model
+                    .bodies
+                    .iter()
+                    .position(|b| b.name.contains(side) && b.name.contains("ankle_roll"))
+                    .unwrap_or(0)
             }),
         };
         world.configure_drives();
@@ -257,7 +299,13 @@ impl SimWorld {
         self.joints
     }
 
-    fn spawn_env(app: &mut App, robot: &Robot, goal: &GoalGeometry, p: &SimParams, ctx: Entity) -> Spawned {
+    fn spawn_env(
+        app: &mut App,
+        robot: &Robot,
+        goal: &GoalGeometry,
+        p: &SimParams,
+        ctx: Entity,
+    ) -> Spawned {
         let link = RapierContextEntityLink(ctx);
         let world = app.world_mut();
         let model = &robot.model;
@@ -266,7 +314,11 @@ impl SimWorld {
         let root_height = robot.standing_root_height();
         let start = Iso::new(
             DQuat::from_rotation_z(p.robot_yaw_rad),
-            DVec3::new(p.robot_xy.0, p.robot_xy.1, root_height + p.spawn_clearance_m),
+            DVec3::new(
+                p.robot_xy.0,
+                p.robot_xy.1,
+                root_height + p.spawn_clearance_m,
+            ),
         );
         let poses = model.forward_kinematics(&robot.nominal);
         let mut entities: Vec<Entity> = Vec::with_capacity(model.bodies.len());
@@ -283,9 +335,9 @@ impl SimWorld {
                         Geometry::Sphere(r) => Collider::ball(*r as f32),
                         Geometry::Cylinder(r, h) => Collider::cylinder(*h as f32, *r as f32),
                         Geometry::Capsule(r, h) => Collider::capsule_z(*h as f32, *r as f32),
-                        Geometry::ConvexHull(pts) => {
-                            Collider::convex_hull(&pts.iter().map(|v| v.as_vec3()).collect::<Vec<_>>())?
-                        }
+                        Geometry::ConvexHull(pts) => Collider::convex_hull(
+                            &pts.iter().map(|v| v.as_vec3()).collect::<Vec<_>>(),
+                        )?,
                     };
                     // URDF cylinders lie along z; rapier's along y.
                     let fix = if matches!(s.geometry, Geometry::Cylinder(..)) {
@@ -333,21 +385,43 @@ impl SimWorld {
                 // shapes overlap at the knee).
                 generic.set_contacts_enabled(false);
                 if joint.limits.0.is_finite() {
-                    generic.set_limits(JointAxis::AngX, [joint.limits.0 as f32, joint.limits.1 as f32]);
+                    generic.set_limits(
+                        JointAxis::AngX,
+                        [joint.limits.0 as f32, joint.limits.1 as f32],
+                    );
                 }
                 match p.joint_model {
                     JointModel::Multibody => {
-                        e.insert(MultibodyJoint::new(entities[parent], TypedJoint::GenericJoint(generic)));
+                        e.insert(MultibodyJoint::new(
+                            entities[parent],
+                            TypedJoint::GenericJoint(generic),
+                        ));
                     }
                     JointModel::Impulse => {
-                        let k = model.actuated.iter().position(|&a| a == j).expect("actuated");
+                        let k = model
+                            .actuated
+                            .iter()
+                            .position(|&a| a == j)
+                            .expect("actuated");
                         generic.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
-                        generic.set_motor_position(JointAxis::AngX, robot.nominal[k] as f32, robot.kp[k] as f32, robot.kd[k] as f32);
+                        generic.set_motor_position(
+                            JointAxis::AngX,
+                            robot.nominal[k] as f32,
+                            robot.kp[k] as f32,
+                            robot.kd[k] as f32,
+                        );
                         generic.set_motor_max_force(JointAxis::AngX, joint.effort as f32);
-                        e.insert(ImpulseJoint::new(entities[parent], TypedJoint::GenericJoint(generic)));
+                        e.insert(ImpulseJoint::new(
+                            entities[parent],
+                            TypedJoint::GenericJoint(generic),
+                        ));
                     }
                 }
-                let k = model.actuated.iter().position(|&a| a == j).expect("non-fixed joints are actuated");
+                let k = model
+                    .actuated
+                    .iter()
+                    .position(|&a| a == j)
+                    .expect("non-fixed joints are actuated");
                 joint_entities[k] = e.id();
             }
             let id = e.id();
@@ -368,7 +442,10 @@ impl SimWorld {
                 ColliderMassProperties::Mass(p.ball.mass_kg),
                 Friction::coefficient(p.ball.friction),
                 Restitution::coefficient(p.ball.restitution),
-                Damping { linear_damping: p.ball.linear_damping, angular_damping: p.ball.angular_damping },
+                Damping {
+                    linear_damping: p.ball.linear_damping,
+                    angular_damping: p.ball.angular_damping,
+                },
                 Ccd::enabled(),
                 Sleeping::disabled(),
                 link,
@@ -388,12 +465,32 @@ impl SimWorld {
         let (hw, h, d, t) = (goal.width / 2.0, goal.height, goal.depth, p.net_thickness_m);
         let mut parts: Vec<(Vec3, Quat, Collider)> = Vec::new();
         for s in [-1.0, 1.0] {
-            parts.push((at(0.0, s * (hw + post_r), h / 2.0), Quat::from_rotation_x(PI / 2.0), Collider::cylinder(h / 2.0, post_r)));
-            parts.push((at(d / 2.0, s * (hw + post_r + t), h / 2.0), rot, Collider::cuboid(d / 2.0, t, h / 2.0)));
+            parts.push((
+                at(0.0, s * (hw + post_r), h / 2.0),
+                Quat::from_rotation_x(PI / 2.0),
+                Collider::cylinder(h / 2.0, post_r),
+            ));
+            parts.push((
+                at(d / 2.0, s * (hw + post_r + t), h / 2.0),
+                rot,
+                Collider::cuboid(d / 2.0, t, h / 2.0),
+            ));
         }
-        parts.push((at(0.0, 0.0, h + post_r), rot, Collider::cylinder(hw + 2.0 * post_r, post_r)));
-        parts.push((at(d + t, 0.0, h / 2.0), rot, Collider::cuboid(t, hw + post_r, h / 2.0)));
-        parts.push((at(d / 2.0, 0.0, h + t), rot, Collider::cuboid(d / 2.0, hw + post_r, t)));
+        parts.push((
+            at(0.0, 0.0, h + post_r),
+            rot,
+            Collider::cylinder(hw + 2.0 * post_r, post_r),
+        ));
+        parts.push((
+            at(d + t, 0.0, h / 2.0),
+            rot,
+            Collider::cuboid(t, hw + post_r, h / 2.0),
+        ));
+        parts.push((
+            at(d / 2.0, 0.0, h + t),
+            rot,
+            Collider::cuboid(d / 2.0, hw + post_r, t),
+        ));
         for (pos, r, c) in parts {
             world.spawn((
                 RigidBody::Fixed,
@@ -403,21 +500,34 @@ impl SimWorld {
                 link,
             ));
         }
-        Spawned { bodies: entities, joints: joint_entities, feet, ball }
+        Spawned {
+            bodies: entities,
+            joints: joint_entities,
+            feet,
+            ball,
+        }
     }
 
     /// Sets every drive's gains and armature (once, at build time).
     fn configure_drives(&mut self) {
         let robot = &self.robot;
         for env in &self.envs {
-            let mut joints = self.app.world_mut().get_mut::<RapierContextJoints>(env.context).expect("joints");
+            let mut joints = self
+                .app
+                .world_mut()
+                .get_mut::<RapierContextJoints>(env.context)
+                .expect("joints");
             for (k, h) in env.joints.iter().enumerate() {
                 // Impulse joints carry their motors from the spawn; only multibodies get here.
                 let (mb, link) = joints.multibody_joints.get_mut(*h).expect("multibody link");
                 let dof = mb.link(link).expect("link").assembly_id();
                 mb.damping_mut()[dof] = robot.kd[k] as f32;
                 mb.armature_mut()[dof] = robot.armature[k] as f32;
-                mb.link_mut(link).expect("link").joint.set_spring(3, robot.kp[k] as f32, robot.nominal[k] as f32);
+                mb.link_mut(link).expect("link").joint.set_spring(
+                    3,
+                    robot.kp[k] as f32,
+                    robot.nominal[k] as f32,
+                );
             }
         }
     }
@@ -425,7 +535,11 @@ impl SimWorld {
     /// Sets the joint targets (radians, engine order) of environment `env`.
     pub fn set_targets(&mut self, env: usize, targets: &[f32]) {
         let n = self.joints;
-        for (k, (t, &v)) in self.targets[env * n..(env + 1) * n].iter_mut().zip(targets).enumerate() {
+        for (k, (t, &v)) in self.targets[env * n..(env + 1) * n]
+            .iter_mut()
+            .zip(targets)
+            .enumerate()
+        {
             let (lo, hi) = self.robot.model.joints[self.robot.model.actuated[k]].limits;
             *t = v.clamp(lo as f32, hi as f32);
         }
@@ -441,22 +555,34 @@ impl SimWorld {
         let robot = &self.robot;
         let start = Iso::new(
             DQuat::from_rotation_z(self.params.robot_yaw_rad),
-            DVec3::new(self.params.robot_xy.0, self.params.robot_xy.1, robot.standing_root_height() + self.params.spawn_clearance_m),
+            DVec3::new(
+                self.params.robot_xy.0,
+                self.params.robot_xy.1,
+                robot.standing_root_height() + self.params.spawn_clearance_m,
+            ),
         );
         let h = &self.envs[env];
-        let mut query = self.app.world_mut().query::<(&mut RapierRigidBodySet, &mut RapierContextJoints)>();
-        let (mut bodies, mut joints) = query.get_mut(self.app.world_mut(), h.context).expect("context");
+        let mut query = self
+            .app
+            .world_mut()
+            .query::<(&mut RapierRigidBodySet, &mut RapierContextJoints)>();
+        let (mut bodies, mut joints) = query
+            .get_mut(self.app.world_mut(), h.context)
+            .expect("context");
         let bodies = &mut bodies.bodies;
         let root = bodies.get_mut(h.bodies[0]).expect("root body");
-        root.set_position(bevy_rapier3d::rapier::math::Pose::from_parts(dvec(start.pos), dquat(start.rot)), true);
+        root.set_position(
+            bevy_rapier3d::rapier::math::Pose::from_parts(dvec(start.pos), dquat(start.rot)),
+            true,
+        );
         if !h.impulse.is_empty() {
             let poses = robot.model.forward_kinematics(&robot.nominal);
             for (b, handle) in h.bodies.iter().enumerate() {
                 let pose = start * poses[b];
-                bodies
-                    .get_mut(*handle)
-                    .expect("body")
-                    .set_position(bevy_rapier3d::rapier::math::Pose::from_parts(dvec(pose.pos), dquat(pose.rot)), true);
+                bodies.get_mut(*handle).expect("body").set_position(
+                    bevy_rapier3d::rapier::math::Pose::from_parts(dvec(pose.pos), dquat(pose.rot)),
+                    true,
+                );
             }
         }
         if let Some(first) = h.joints.first() {
@@ -464,8 +590,10 @@ impl SimWorld {
             for (k, &link) in h.links.iter().enumerate() {
                 let link = mb.link_mut(link).expect("link");
                 let q = link.joint.coords()[3];
-                link.joint.apply_displacement(&[robot.nominal[k] as f32 - q]);
-                link.joint.set_spring(3, robot.kp[k] as f32, robot.nominal[k] as f32);
+                link.joint
+                    .apply_displacement(&[robot.nominal[k] as f32 - q]);
+                link.joint
+                    .set_spring(3, robot.kp[k] as f32, robot.nominal[k] as f32);
             }
             mb.generalized_velocity_mut().fill(0.0);
             mb.forward_kinematics(bodies, true);
@@ -497,19 +625,39 @@ impl SimWorld {
         let n = self.joints;
         let robot = &self.robot;
         for (env, h) in self.envs.iter().enumerate() {
-            let mut joints = self.app.world_mut().get_mut::<RapierContextJoints>(h.context).expect("joints");
+            let mut joints = self
+                .app
+                .world_mut()
+                .get_mut::<RapierContextJoints>(h.context)
+                .expect("joints");
             for (k, jh) in h.impulse.iter().enumerate() {
-                let joint = joints.impulse_joints.get_mut(*jh, false).expect("impulse joint");
-                joint.data.set_motor_position(JointAxis::AngX, self.targets[env * n + k], robot.kp[k] as f32, robot.kd[k] as f32);
+                let joint = joints
+                    .impulse_joints
+                    .get_mut(*jh, false)
+                    .expect("impulse joint");
+                joint.data.set_motor_position(
+                    JointAxis::AngX,
+                    self.targets[env * n + k],
+                    robot.kp[k] as f32,
+                    robot.kd[k] as f32,
+                );
             }
             for (k, jh) in h.joints.iter().enumerate() {
-                let (mb, link) = joints.multibody_joints.get_mut(*jh).expect("multibody link");
+                let (mb, link) = joints
+                    .multibody_joints
+                    .get_mut(*jh)
+                    .expect("multibody link");
                 let l = mb.link_mut(link).expect("link");
                 let q = l.joint.coords()[3];
                 let kp = robot.kp[k] as f32;
-                let reach = if kp > 0.0 { robot.model.joints[robot.model.actuated[k]].effort as f32 / kp } else { 0.0 };
+                let reach = if kp > 0.0 {
+                    robot.model.joints[robot.model.actuated[k]].effort as f32 / kp
+                } else {
+                    0.0
+                };
                 let target = self.targets[env * n + k];
-                l.joint.set_spring(3, kp, q + (target - q).clamp(-reach, reach));
+                l.joint
+                    .set_spring(3, kp, q + (target - q).clamp(-reach, reach));
             }
         }
     }
@@ -521,9 +669,17 @@ impl SimWorld {
         let s = &mut self.states;
         let n = self.joints;
         for (env, h) in self.envs.iter().enumerate() {
-            let bodies = &world.get::<RapierRigidBodySet>(h.context).expect("bodies").bodies;
-            let joints = &world.get::<RapierContextJoints>(h.context).expect("joints").multibody_joints;
-            let sim = world.get::<RapierContextSimulation>(h.context).expect("simulation");
+            let bodies = &world
+                .get::<RapierRigidBodySet>(h.context)
+                .expect("bodies")
+                .bodies;
+            let joints = &world
+                .get::<RapierContextJoints>(h.context)
+                .expect("joints")
+                .multibody_joints;
+            let sim = world
+                .get::<RapierContextSimulation>(h.context)
+                .expect("simulation");
             let base = &bodies[h.bodies[0]];
             let p = base.translation();
             let r = *base.rotation();
@@ -539,7 +695,10 @@ impl SimWorld {
                 s.q[env * n + k] = l.joint.coords()[3];
                 s.qd[env * n + k] = mb.joint_velocity(l)[0];
             }
-            let impulse = &world.get::<RapierContextJoints>(h.context).expect("joints").impulse_joints;
+            let impulse = &world
+                .get::<RapierContextJoints>(h.context)
+                .expect("joints")
+                .impulse_joints;
             for (k, jh) in h.impulse.iter().enumerate() {
                 let joint = impulse.get(*jh).expect("impulse joint");
                 let (b1, b2) = (&bodies[joint.body1()], &bodies[joint.body2()]);

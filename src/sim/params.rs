@@ -20,7 +20,14 @@ pub struct BallPhysics {
 impl Default for BallPhysics {
     fn default() -> Self {
         // Damping 0.2 /s: measured, a ball rolling at 3 m/s stops after about 10 m (DESIGN.md: 8-12 m).
-        BallPhysics { radius_m: 0.11, mass_kg: 0.43, friction: 0.6, restitution: 0.6, linear_damping: 0.2, angular_damping: 0.2 }
+        BallPhysics {
+            radius_m: 0.11,
+            mass_kg: 0.43,
+            friction: 0.6,
+            restitution: 0.6,
+            linear_damping: 0.2,
+            angular_damping: 0.2,
+        }
     }
 }
 
