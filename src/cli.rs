@@ -72,6 +72,11 @@ Examples:
         #[arg(long, value_enum, default_value_t = Format::Csv)]
         format: Format,
     },
+    /// Print the observation and action layout: the contract a trained policy is bound to.
+    #[command(after_help = "\
+Examples:
+  engine layout")]
+    Layout,
     /// Describe a robot: links, joints, bodies, mass, standing height and the joint order.
     #[command(after_help = "\
 FILE is a URDF or a robot drive file (RON: the URDF, nominal angles and PD gains). For a URDF, a
@@ -166,6 +171,7 @@ pub fn main(cli: Cli) -> ExitCode {
             format,
         } => sample(&scenario, seed, count, format),
         Command::Robot { file } => robot(&file),
+        Command::Layout => layout(),
         Command::Bench {
             what:
                 BenchKind::Physics {
@@ -516,6 +522,38 @@ fn bench_physics(
                 100.0 * f.up_share
             )?;
         }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn layout() -> Result<ExitCode, Failure> {
+    use crate::task::layout::{ACTIONS, OBSERVATION_LEN, observation_ranges};
+    let mut out = io::stdout().lock();
+    writeln!(out, "observation: {OBSERVATION_LEN} values (paper Table I)")?;
+    writeln!(
+        out,
+        "  {:<8} {:<33} {:<20} {:<24} group",
+        "index", "name", "units", "frame"
+    )?;
+    for (p, r) in observation_ranges() {
+        let idx = if r.len() == 1 {
+            format!("{}", r.start)
+        } else {
+            format!("{}..{}", r.start, r.end)
+        };
+        writeln!(
+            out,
+            "  {idx:<8} {:<33} {:<20} {:<24} {}",
+            p.name, p.units, p.frame, p.group
+        )?;
+    }
+    writeln!(
+        out,
+        "\nactions: {} values in [-1, 1], residuals of the leg joint targets",
+        ACTIONS.len()
+    )?;
+    for (i, a) in ACTIONS.iter().enumerate() {
+        writeln!(out, "  {i:<8} {a}")?;
     }
     Ok(ExitCode::SUCCESS)
 }

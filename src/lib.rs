@@ -10,6 +10,7 @@
 pub mod bench;
 pub mod cli;
 pub mod config;
+pub mod control;
 pub mod error;
 pub mod geometry;
 pub mod partition;
@@ -19,6 +20,7 @@ pub mod rng;
 pub mod robot;
 pub mod sampling;
 pub mod sim;
+pub mod task;
 
 /// The types most users of the library need.
 pub mod prelude {

@@ -21,3 +21,6 @@ mod robot;
 
 /// The physics world: standing, the ball, the goal, isolation, determinism.
 mod sim;
+
+/// The observation and action layout: the contract a trained policy is bound to.
+mod layout;

@@ -218,7 +218,10 @@ fn targets_beyond_the_limits_leave_the_joints_inside_them() {
         );
         // The ankle rolls (range ±0.26 rad) are driven onto their stops.
         if k == 5 || k == 11 {
-            assert!((q - lo).abs() < 0.02, "ankle roll {k}: {q} did not reach its stop {lo}");
+            assert!(
+                (q - lo).abs() < 0.02,
+                "ankle roll {k}: {q} did not reach its stop {lo}"
+            );
         }
     }
 }

@@ -54,6 +54,9 @@ pub struct ScenarioFile {
     /// Physics step, solver and ball; required without `base`.
     #[serde(default)]
     pub physics: Option<PhysicsSpec>,
+    /// The shooting task's settings; required without `base`.
+    #[serde(default)]
+    pub task: Option<TaskSpec>,
 }
 
 /// A scenario with every section filled in, as `engine validate --resolved` prints it (it parses
@@ -79,6 +82,18 @@ pub struct ScenarioSpec {
     pub rewards: Vec<RewardEntry>,
     /// Physics step, solver and ball.
     pub physics: PhysicsSpec,
+    /// The shooting task's settings.
+    pub task: TaskSpec,
+}
+
+/// The shooting task's settings (paper section III).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    /// The action path: smoothing, residual scales, gait prior.
+    pub actions: crate::control::ActionSpec,
+    /// Behind-ball distance d of Eq. (3), metres (paper: 0.65).
+    pub behind_ball_m: Positive,
 }
 
 /// The physics of the field: time step, solver and the ball.
@@ -303,6 +318,7 @@ impl Scenario {
         let o_protocol = find(&|f| f.protocol.is_some(), "protocol", false)?.unwrap_or(0);
         let o_rewards = find(&|f| f.rewards.is_some(), "rewards", false)?.unwrap_or(0);
         let o_physics = find(&|f| f.physics.is_some(), "physics", false)?.unwrap_or(0);
+        let o_task = find(&|f| f.task.is_some(), "task", false)?.unwrap_or(0);
         let origins = Origins {
             sources,
             ball: o_ball,
@@ -323,6 +339,7 @@ impl Scenario {
             protocol: take(o_protocol).protocol.clone().expect("found above"),
             rewards: take(o_rewards).rewards.clone().expect("found above"),
             physics: take(o_physics).physics.clone().expect("found above"),
+            task: take(o_task).task.clone().expect("found above"),
         };
         Self::check(
             spec,

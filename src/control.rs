@@ -1,0 +1,285 @@
+//! The action path of paper section III-C: exponential smoothing of the policy's actions (Eq. 1),
+//! residual joint targets, and the periodic gait prior (Eq. 2), combined into the 12 leg joint
+//! targets. Every scale comes from the scenario's `task` section; angles are degrees there and
+//! radians here.
+//!
+//! Joint order (the engine's, r1.md): left then right leg, each hip pitch, hip roll, hip yaw,
+//! knee, ankle pitch, ankle roll.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::num::{Finite, NonNegative, Positive, Share};
+
+/// Number of actuated leg joints.
+pub const LEG_JOINTS: usize = 12;
+
+/// Index of each joint within one leg.
+pub mod leg {
+    /// Hip pitch.
+    pub const HIP_PITCH: usize = 0;
+    /// Hip roll.
+    pub const HIP_ROLL: usize = 1;
+    /// Hip yaw.
+    pub const HIP_YAW: usize = 2;
+    /// Knee.
+    pub const KNEE: usize = 3;
+    /// Ankle pitch.
+    pub const ANKLE_PITCH: usize = 4;
+    /// Ankle roll.
+    pub const ANKLE_ROLL: usize = 5;
+}
+
+/// The action path's settings (a scenario's `task.actions`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActionSpec {
+    /// Physics steps per policy decision (DESIGN.md: 2, i.e. 50 Hz).
+    pub decision_period: std::num::NonZeroUsize,
+    /// Smoothing factor α of Eq. 1, in [0, 1] (paper: 0.8).
+    pub smoothing_alpha: Share,
+    /// Residual scale k_i per leg joint, degrees (paper: 10, 20, 30, 30, 30, 10), used for both
+    /// legs.
+    pub residual_scale_deg: LegScales,
+    /// Phase scale c_t while approaching (paper: 1).
+    pub approach_scale: NonNegative,
+    /// Phase scale c_t while kicking (paper: 1.2).
+    pub kick_scale: NonNegative,
+    /// The gait prior.
+    pub gait: GaitSpec,
+}
+
+/// One value per joint of a leg.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LegScales {
+    /// Hip pitch.
+    pub hip_pitch: NonNegative,
+    /// Hip roll.
+    pub hip_roll: NonNegative,
+    /// Hip yaw.
+    pub hip_yaw: NonNegative,
+    /// Knee.
+    pub knee: NonNegative,
+    /// Ankle pitch.
+    pub ankle_pitch: NonNegative,
+    /// Ankle roll.
+    pub ankle_roll: NonNegative,
+}
+
+impl LegScales {
+    /// The six values in joint order, converted from degrees to radians.
+    pub fn radians(&self) -> [f32; 6] {
+        [
+            self.hip_pitch,
+            self.hip_roll,
+            self.hip_yaw,
+            self.knee,
+            self.ankle_pitch,
+            self.ankle_roll,
+        ]
+        .map(|v| v.get().to_radians() as f32)
+    }
+}
+
+/// The periodic gait prior of Eq. 2 (a scenario's `task.actions.gait`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaitSpec {
+    /// Unilateral period T1, physics steps (paper: 35).
+    pub period_steps: Positive,
+    /// Amplitude d_h, degrees (paper: 25).
+    pub amplitude_deg: Finite,
+    /// Offset d_0, degrees (paper: 5).
+    pub offset_deg: Finite,
+    /// Gait scale c_g while approaching the behind-ball point (paper: 1).
+    pub approach_scale: NonNegative,
+    /// Gait scale c_g in heading alignment (paper: 0: no stepping, no overshoot).
+    pub align_scale: NonNegative,
+    /// Gait scale c_g while kicking (paper: 1).
+    pub kick_scale: NonNegative,
+}
+
+/// Exponential smoothing of the actions, paper Eq. (1): u_t = α u_{t-1} + (1 - α) a_t, with each
+/// action clipped to [-1, 1] first.
+pub fn smooth_actions(u: &mut [f32; LEG_JOINTS], a: &[f32; LEG_JOINTS], alpha: f32) {
+    for (u, a) in u.iter_mut().zip(a) {
+        *u = alpha * *u + (1.0 - alpha) * a.clamp(-1.0, 1.0);
+    }
+}
+
+/// Residual joint targets, paper section III-C: q_i^RL = k_i c_t u_{t,i} (radians), with the six
+/// per-leg scales `k_rad` used for both legs.
+pub fn residual_targets(u: &[f32; LEG_JOINTS], k_rad: &[f32; 6], c_t: f32) -> [f32; LEG_JOINTS] {
+    std::array::from_fn(|i| k_rad[i % 6] * c_t * u[i])
+}
+
+/// The phase function of paper Eq. (2): φ(t) = (1 - cos(2πt / T1)) / 2, with t in physics steps.
+pub fn gait_phase(t: f32, period_steps: f32) -> f32 {
+    (1.0 - (std::f32::consts::TAU * t / period_steps).cos()) / 2.0
+}
+
+/// The single-leg gait amplitude g = (d_h φ + d_0) c_g (paper section III-C), radians.
+pub fn gait_amplitude(phi: f32, d_h: f32, d_0: f32, c_g: f32) -> f32 {
+    (d_h * phi + d_0) * c_g
+}
+
+/// The gait prior's offsets of all 12 joints at physics step `t` (paper section III-C).
+///
+/// The legs take turns: the left leg is active in even half-cycles `[2m T1, (2m+1) T1)`, the right
+/// leg in odd ones. The active leg's phase follows Eq. (2) over its half-cycle; the resting leg's
+/// phase is 0, so it keeps the offset d_0 c_g and the targets are continuous at every switch. A
+/// leg's amplitude g goes to hip pitch -g, knee +2g, ankle pitch -g (a lift that keeps the foot
+/// parallel to the hip).
+pub fn gait_offsets(t: u64, gait: &GaitRad, c_g: f32) -> [f32; LEG_JOINTS] {
+    let period = gait.period_steps;
+    let half_cycles = (t as f64 / f64::from(period)).floor() as u64;
+    let within = (t as f64 - half_cycles as f64 * f64::from(period)) as f32;
+    let active_left = half_cycles % 2 == 0;
+    let mut out = [0.0; LEG_JOINTS];
+    for (side, active) in [(0, active_left), (6, !active_left)] {
+        let phi = if active {
+            gait_phase(within, period)
+        } else {
+            0.0
+        };
+        let g = gait_amplitude(phi, gait.amplitude, gait.offset, c_g);
+        out[side + leg::HIP_PITCH] = -g;
+        out[side + leg::KNEE] = 2.0 * g;
+        out[side + leg::ANKLE_PITCH] = -g;
+    }
+    out
+}
+
+/// The gait prior in radians, from its spec.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GaitRad {
+    /// T1, physics steps.
+    pub period_steps: f32,
+    /// d_h, radians.
+    pub amplitude: f32,
+    /// d_0, radians.
+    pub offset: f32,
+}
+
+impl From<&GaitSpec> for GaitRad {
+    fn from(g: &GaitSpec) -> Self {
+        GaitRad {
+            period_steps: g.period_steps.get() as f32,
+            amplitude: g.amplitude_deg.get().to_radians() as f32,
+            offset: g.offset_deg.get().to_radians() as f32,
+        }
+    }
+}
+
+/// Joint targets: nominal pose + gait offsets + residuals, each clamped to its joint's limits.
+pub fn joint_targets(
+    nominal: &[f32; LEG_JOINTS],
+    gait: &[f32; LEG_JOINTS],
+    residual: &[f32; LEG_JOINTS],
+    limits: &[(f32, f32); LEG_JOINTS],
+) -> [f32; LEG_JOINTS] {
+    std::array::from_fn(|i| (nominal[i] + gait[i] + residual[i]).clamp(limits[i].0, limits[i].1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PAPER_GAIT: GaitRad = GaitRad {
+        period_steps: 35.0,
+        amplitude: 25.0 * std::f32::consts::PI / 180.0,
+        offset: 5.0 * std::f32::consts::PI / 180.0,
+    };
+
+    fn close(a: f32, b: f32) -> bool {
+        (a - b).abs() < 1e-5
+    }
+
+    #[test]
+    fn eq1_smoothing_moves_a_fifth_of_the_way_with_alpha_0_8() {
+        let mut u = [0.0; 12];
+        let mut a = [0.0; 12];
+        a[0] = 1.0;
+        a[1] = -3.0; // clipped to -1
+        smooth_actions(&mut u, &a, 0.8);
+        assert!(close(u[0], 0.2) && close(u[1], -0.2) && u[2] == 0.0);
+        smooth_actions(&mut u, &a, 0.8);
+        assert!(
+            close(u[0], 0.36),
+            "0.8 · 0.2 + 0.2 · 1 = 0.36, got {}",
+            u[0]
+        );
+    }
+
+    #[test]
+    fn residuals_scale_by_joint_and_phase() {
+        let k: [f32; 6] = [10.0f32, 20.0, 30.0, 30.0, 30.0, 10.0].map(f32::to_radians);
+        let u = [1.0; 12];
+        let r = residual_targets(&u, &k, 1.2);
+        assert!(close(r[1], 24f32.to_radians()), "hip roll: 20° · 1.2");
+        assert!(close(r[9], 36f32.to_radians()), "right knee: 30° · 1.2");
+        assert!(
+            close(r[11], 12f32.to_radians()),
+            "right ankle roll: 10° · 1.2"
+        );
+    }
+
+    #[test]
+    fn eq2_phase_is_zero_at_the_ends_and_one_in_the_middle() {
+        assert!(close(gait_phase(0.0, 35.0), 0.0));
+        assert!(close(gait_phase(17.5, 35.0), 1.0));
+        assert!(close(gait_phase(35.0, 35.0), 0.0));
+        assert!(close(gait_phase(8.75, 35.0), 0.5));
+    }
+
+    #[test]
+    fn legs_alternate_in_adjacent_half_cycles() {
+        let deg = |v: f32| v.to_degrees();
+        // Left leg mid-swing at t = 17.5 (rounded to 17 and 18 on the step grid): right leg rests.
+        let g = gait_offsets(17, &PAPER_GAIT, 1.0);
+        let phi = gait_phase(17.0, 35.0);
+        assert!(
+            close(deg(g[leg::KNEE]), 2.0 * (25.0 * phi + 5.0)),
+            "left knee +2g"
+        );
+        assert!(
+            close(deg(g[leg::HIP_PITCH]), -(25.0 * phi + 5.0)),
+            "left hip pitch -g"
+        );
+        assert!(
+            close(deg(g[leg::ANKLE_PITCH]), -(25.0 * phi + 5.0)),
+            "left ankle pitch -g"
+        );
+        assert!(
+            close(deg(g[6 + leg::KNEE]), 10.0),
+            "resting right knee keeps 2 d_0"
+        );
+        // Next half-cycle: the right leg swings.
+        let g = gait_offsets(35 + 17, &PAPER_GAIT, 1.0);
+        assert!(close(deg(g[6 + leg::KNEE]), 2.0 * (25.0 * phi + 5.0)));
+        assert!(close(deg(g[leg::KNEE]), 10.0));
+        // Rolls and yaws are never touched; c_g = 0 switches the gait off.
+        assert!(
+            g.iter()
+                .enumerate()
+                .all(|(i, v)| [0, 3, 4].contains(&(i % 6)) || *v == 0.0)
+        );
+        assert!(gait_offsets(10, &PAPER_GAIT, 0.0).iter().all(|v| *v == 0.0));
+        // Continuous at the switch: both knees at 2 d_0 just before and at the switch.
+        let before = gait_offsets(34, &PAPER_GAIT, 1.0);
+        let at = gait_offsets(35, &PAPER_GAIT, 1.0);
+        assert!((deg(before[leg::KNEE]) - deg(at[leg::KNEE])).abs() < 1.0);
+    }
+
+    #[test]
+    fn targets_add_up_and_respect_limits() {
+        let nominal = [0.3; 12];
+        let gait = [0.2; 12];
+        let residual = [0.1; 12];
+        let mut limits = [(-1.0, 1.0); 12];
+        limits[3] = (-0.1, 0.5);
+        let t = joint_targets(&nominal, &gait, &residual, &limits);
+        assert!(close(t[0], 0.6));
+        assert_eq!(t[3], 0.5, "clamped to the knee's upper limit");
+    }
+}

@@ -1,0 +1,171 @@
+//! The observation and action layout (paper Table I): the name, index range, units and frame
+//! of every part. This table is the contract a trained policy is bound to; `engine layout`
+//! prints it and a snapshot test guards it.
+
+/// One named part of the observation or action vector.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Part {
+    /// Name.
+    pub name: &'static str,
+    /// Number of values.
+    pub len: usize,
+    /// Units.
+    pub units: &'static str,
+    /// Frame the values are expressed in.
+    pub frame: &'static str,
+    /// Table I group.
+    pub group: &'static str,
+}
+
+const fn part(
+    group: &'static str,
+    name: &'static str,
+    len: usize,
+    units: &'static str,
+    frame: &'static str,
+) -> Part {
+    Part {
+        name,
+        len,
+        units,
+        frame,
+        group,
+    }
+}
+
+const PROPRIO: &str = "proprioceptive state";
+const JOINTS: &str = "joint state";
+const STEER: &str = "steering command";
+const TASK: &str = "soccer task information";
+const KICK: &str = "kicking enhancement features";
+const LOCAL: &str = "robot (base yaw frame)";
+
+/// The 59 observation values, in order (Table I).
+pub const OBSERVATION: [Part; 19] = [
+    part(PROPRIO, "gravity_direction", 3, "unit vector", "robot base"),
+    part(PROPRIO, "base_angular_velocity", 3, "rad/s", "robot base"),
+    part(PROPRIO, "base_linear_velocity", 3, "m/s", "robot base"),
+    part(
+        JOINTS,
+        "joint_angles",
+        12,
+        "rad, from nominal",
+        "joint order",
+    ),
+    part(JOINTS, "joint_velocities", 12, "rad/s", "joint order"),
+    part(STEER, "target_yaw_rate", 1, "rad/s", "robot"),
+    part(
+        TASK,
+        "ball_position_and_distance",
+        3,
+        "m (x, y, distance)",
+        LOCAL,
+    ),
+    part(
+        TASK,
+        "goal_position_and_distance",
+        3,
+        "m (x, y, distance)",
+        LOCAL,
+    ),
+    part(
+        TASK,
+        "behind_ball_point_and_distance",
+        3,
+        "m (x, y, distance)",
+        LOCAL,
+    ),
+    part(
+        TASK,
+        "ball_to_goal_direction",
+        2,
+        "unit vector (x, y)",
+        LOCAL,
+    ),
+    part(TASK, "behind_ball_direction_error", 1, "rad", LOCAL),
+    part(TASK, "shooting_direction_error", 1, "rad", LOCAL),
+    part(TASK, "phase_move_to_kick_point", 1, "0 or 1", "-"),
+    part(TASK, "phase_face_goal", 1, "0 or 1", "-"),
+    part(TASK, "phase_kick_train", 1, "0 or 1", "-"),
+    part(TASK, "phase_post_kick", 1, "0 or 1", "-"),
+    part(
+        KICK,
+        "right_foot_to_ball_and_distance",
+        3,
+        "m (x, y, distance)",
+        LOCAL,
+    ),
+    part(
+        KICK,
+        "left_foot_to_ball_and_distance",
+        3,
+        "m (x, y, distance)",
+        LOCAL,
+    ),
+    part(KICK, "ball_planar_velocity", 2, "m/s (x, y)", LOCAL),
+];
+
+/// The 12 actions, in order: one residual per leg joint, in [-1, 1].
+pub const ACTIONS: [&str; 12] = [
+    "left_hip_pitch",
+    "left_hip_roll",
+    "left_hip_yaw",
+    "left_knee",
+    "left_ankle_pitch",
+    "left_ankle_roll",
+    "right_hip_pitch",
+    "right_hip_roll",
+    "right_hip_yaw",
+    "right_knee",
+    "right_ankle_pitch",
+    "right_ankle_roll",
+];
+
+/// Size of the observation vector.
+pub const OBSERVATION_LEN: usize = {
+    let mut n = 0;
+    let mut i = 0;
+    while i < OBSERVATION.len() {
+        n += OBSERVATION[i].len;
+        i += 1;
+    }
+    n
+};
+
+/// The observation parts with their index ranges `[start, end)`. The four phase flags are
+/// Table I's "task state indicators (4)".
+pub fn observation_ranges() -> Vec<(Part, std::ops::Range<usize>)> {
+    let mut start = 0;
+    OBSERVATION
+        .iter()
+        .map(|p| {
+            let r = start..start + p.len;
+            start = r.end;
+            (*p, r)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_observation_has_59_values_in_table_i_groups() {
+        assert_eq!(OBSERVATION_LEN, 59);
+        let group = |g: &str| {
+            OBSERVATION
+                .iter()
+                .filter(|p| p.group == g)
+                .map(|p| p.len)
+                .sum::<usize>()
+        };
+        assert_eq!(group(PROPRIO), 9);
+        assert_eq!(group(JOINTS), 24);
+        assert_eq!(group(STEER), 1);
+        assert_eq!(group(TASK), 17);
+        assert_eq!(group(KICK), 8);
+        assert_eq!(observation_ranges().last().map(|(_, r)| r.end), Some(59));
+        assert_eq!(ACTIONS.len(), 12);
+    }
+}
