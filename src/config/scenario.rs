@@ -94,6 +94,8 @@ pub struct TaskSpec {
     pub actions: crate::control::ActionSpec,
     /// Behind-ball distance d of Eq. (3), metres (paper: 0.65).
     pub behind_ball_m: Positive,
+    /// The phase switching thresholds and the steering command (section III-E).
+    pub phases: crate::task::phases::PhaseSpec,
 }
 
 /// The physics of the field: time step, solver and the ball.

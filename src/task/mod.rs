@@ -3,6 +3,7 @@
 //! these.
 
 pub mod layout;
+pub mod phases;
 
 use crate::geometry::Point;
 
