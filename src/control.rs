@@ -134,7 +134,7 @@ pub fn gait_offsets(t: u64, gait: &GaitRad, c_g: f32) -> [f32; LEG_JOINTS] {
     let period = gait.period_steps;
     let half_cycles = (t as f64 / f64::from(period)).floor() as u64;
     let within = (t as f64 - half_cycles as f64 * f64::from(period)) as f32;
-    let active_left = half_cycles % 2 == 0;
+    let active_left = half_cycles.is_multiple_of(2);
     let mut out = [0.0; LEG_JOINTS];
     for (side, active) in [(0, active_left), (6, !active_left)] {
         let phi = if active {
