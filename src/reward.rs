@@ -28,8 +28,14 @@ pub enum RewardTerm {
     Alive,
     /// r_time_pen: penalise every control step (base reward; give it a negative weight).
     TimePenalty,
+    /// Body-posture penalty (base reward, section III-F text; not in Table II): tilt², negative
+    /// weight.
+    BodyPosture,
     /// r_kp: reward progress of the base towards the behind-ball point p_k (stage reward).
     KickPointProgress,
+    /// Heading alignment (stage reward, section III-F text; not in Table II): decrease of the
+    /// heading error in FaceGoal.
+    HeadingAlignment,
     /// r_foot: reward progress of the nearer foot towards the ball (stage reward).
     FootToBallProgress,
     /// r_bal: reward an upright, steady body while kicking (stage reward).
@@ -62,11 +68,13 @@ pub enum RewardCategory {
 }
 
 impl RewardTerm {
-    /// Every kind, in Table II order.
-    pub const ALL: [RewardTerm; 11] = [
+    /// Every kind, in Table II order (with the two terms the text adds after their category's).
+    pub const ALL: [RewardTerm; 13] = [
         RewardTerm::Alive,
         RewardTerm::TimePenalty,
+        RewardTerm::BodyPosture,
         RewardTerm::KickPointProgress,
+        RewardTerm::HeadingAlignment,
         RewardTerm::FootToBallProgress,
         RewardTerm::KickingStability,
         RewardTerm::FirstEffectiveTouch,
@@ -81,8 +89,10 @@ impl RewardTerm {
     pub fn category(self) -> RewardCategory {
         use RewardTerm::*;
         match self {
-            Alive | TimePenalty => RewardCategory::Base,
-            KickPointProgress | FootToBallProgress | KickingStability => RewardCategory::Stage,
+            Alive | TimePenalty | BodyPosture => RewardCategory::Base,
+            KickPointProgress | HeadingAlignment | FootToBallProgress | KickingStability => {
+                RewardCategory::Stage
+            }
             FirstEffectiveTouch | BallToGoalProgress | BallVelocityToGoal => RewardCategory::Kick,
             GoalScored | Fall | Timeout => RewardCategory::Terminal,
         }
@@ -94,7 +104,9 @@ impl RewardTerm {
         match self {
             Alive => "r_alive",
             TimePenalty => "r_time_pen",
+            BodyPosture => "r_posture",
             KickPointProgress => "r_kp",
+            HeadingAlignment => "r_head",
             FootToBallProgress => "r_foot",
             KickingStability => "r_bal",
             FirstEffectiveTouch => "r_hit",

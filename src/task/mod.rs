@@ -4,6 +4,7 @@
 
 pub mod layout;
 pub mod phases;
+pub mod rewards;
 
 use crate::geometry::Point;
 

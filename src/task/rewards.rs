@@ -1,0 +1,297 @@
+//! The reward terms of paper section III-F and Table II as small functions over plain data.
+//!
+//! The paper names the terms and their weights but not their formulas; the forms below are ours
+//! and each function's doc gives it. Every term returns an unweighted value per control step;
+//! [`reward`] multiplies by the scenario's weights (not by the time step) and sums, Eq. (4):
+//! r_t = r_base + r_state + r_kick + r_terminal.
+
+use super::phases::Phase;
+use crate::geometry::Point;
+use crate::reward::{RewardEntry, RewardTerm};
+
+/// What the reward terms look at for one control step of one environment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepView {
+    /// Phase during the step.
+    pub phase: Phase,
+    /// Base distance to the behind-ball point before and after the step, metres.
+    pub kick_point_distance: (f64, f64),
+    /// Nearer foot's distance to the ball before and after, metres.
+    pub foot_ball_distance: (f64, f64),
+    /// Ball's distance to the goal centre before and after, metres.
+    pub ball_goal_distance: (f64, f64),
+    /// Absolute heading error to the shooting direction before and after, radians.
+    pub heading_error: (f64, f64),
+    /// Ball velocity (planar) after the step, m/s.
+    pub ball_velocity: Point,
+    /// Unit vector from the ball to the goal.
+    pub ball_to_goal: Point,
+    /// Body tilt, radians.
+    pub tilt: f64,
+    /// Whether the first effective touch of the attempt happened during this step.
+    pub first_touch: bool,
+    /// Whether the attempt's ball has been touched (kick rewards apply after contact).
+    pub touched: bool,
+    /// How the episode ended during this step, if it did.
+    pub end: Option<End>,
+}
+
+/// How an episode ends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub enum End {
+    /// The ball went in.
+    Goal,
+    /// The base fell below the height limit or tilted past the tilt limit.
+    Fall,
+    /// The time limit passed.
+    Timeout,
+    /// A protocol failure (e.g. the ball left the field).
+    Failure,
+}
+
+// -- base
+
+/// Reward being up: 1 every control step (r_alive, Table II).
+pub fn alive(_: &StepView) -> f64 {
+    1.0
+}
+
+/// Penalise time: 1 every control step, given a negative weight (r_time_pen, Table II).
+pub fn time_penalty(_: &StepView) -> f64 {
+    1.0
+}
+
+/// Penalise body tilt: tilt² in rad² (the body-posture penalty of section III-F's r_base; give
+/// it a negative weight).
+pub fn body_posture(s: &StepView) -> f64 {
+    s.tilt * s.tilt
+}
+
+// -- stage
+
+/// Reward progress towards the behind-ball point: the decrease of the base's distance to p_k,
+/// metres, while in MoveToKickPoint (r_kp, Table II).
+pub fn kick_point_progress(s: &StepView) -> f64 {
+    if s.phase == Phase::MoveToKickPoint {
+        s.kick_point_distance.0 - s.kick_point_distance.1
+    } else {
+        0.0
+    }
+}
+
+/// Reward turning to the shooting direction: the decrease of the heading error, radians, while
+/// in FaceGoal (the heading-alignment part of section III-F's r_state).
+pub fn heading_alignment(s: &StepView) -> f64 {
+    if s.phase == Phase::FaceGoal {
+        s.heading_error.0 - s.heading_error.1
+    } else {
+        0.0
+    }
+}
+
+/// Reward the nearer foot approaching the ball: the decrease of its distance, metres, while in
+/// KickTrain before the touch (r_foot, Table II).
+pub fn foot_to_ball_progress(s: &StepView) -> f64 {
+    if s.phase == Phase::KickTrain && !s.touched {
+        s.foot_ball_distance.0 - s.foot_ball_distance.1
+    } else {
+        0.0
+    }
+}
+
+/// Reward an upright body while kicking: cos(tilt), in KickTrain (r_bal, Table II).
+pub fn kicking_stability(s: &StepView) -> f64 {
+    if s.phase == Phase::KickTrain {
+        s.tilt.cos()
+    } else {
+        0.0
+    }
+}
+
+// -- kick
+
+/// Reward the first effective touch of an attempt: 1 on that step (r_hit, Table II).
+pub fn first_effective_touch(s: &StepView) -> f64 {
+    if s.first_touch { 1.0 } else { 0.0 }
+}
+
+/// Reward the ball approaching the goal after contact: the decrease of its distance, metres
+/// (r_bg, Table II).
+pub fn ball_to_goal_progress(s: &StepView) -> f64 {
+    if s.touched {
+        s.ball_goal_distance.0 - s.ball_goal_distance.1
+    } else {
+        0.0
+    }
+}
+
+/// Reward ball velocity towards the goal after contact: the velocity's component along the
+/// ball-to-goal direction, m/s, negative parts kept (r_vg, Table II).
+pub fn ball_velocity_to_goal(s: &StepView) -> f64 {
+    if s.touched {
+        s.ball_velocity.x * s.ball_to_goal.x + s.ball_velocity.y * s.ball_to_goal.y
+    } else {
+        0.0
+    }
+}
+
+// -- terminal
+
+/// Reward a goal: 1 on the final step (r_goal, Table II).
+pub fn goal_scored(s: &StepView) -> f64 {
+    if s.end == Some(End::Goal) { 1.0 } else { 0.0 }
+}
+
+/// Penalise a fall: 1 on the final step, given a negative weight (r_fall, Table II).
+pub fn fall(s: &StepView) -> f64 {
+    if s.end == Some(End::Fall) { 1.0 } else { 0.0 }
+}
+
+/// Penalise reaching the time limit: 1 on the final step, given a negative weight (r_timeout).
+pub fn timeout(s: &StepView) -> f64 {
+    if s.end == Some(End::Timeout) {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+/// The unweighted value of one term.
+pub fn term_value(term: RewardTerm, s: &StepView) -> f64 {
+    match term {
+        RewardTerm::Alive => alive(s),
+        RewardTerm::TimePenalty => time_penalty(s),
+        RewardTerm::BodyPosture => body_posture(s),
+        RewardTerm::KickPointProgress => kick_point_progress(s),
+        RewardTerm::HeadingAlignment => heading_alignment(s),
+        RewardTerm::FootToBallProgress => foot_to_ball_progress(s),
+        RewardTerm::KickingStability => kicking_stability(s),
+        RewardTerm::FirstEffectiveTouch => first_effective_touch(s),
+        RewardTerm::BallToGoalProgress => ball_to_goal_progress(s),
+        RewardTerm::BallVelocityToGoal => ball_velocity_to_goal(s),
+        RewardTerm::GoalScored => goal_scored(s),
+        RewardTerm::Fall => fall(s),
+        RewardTerm::Timeout => timeout(s),
+    }
+}
+
+/// The step's reward, paper Eq. (4): Σ weight × term over the scenario's entries; each weighted
+/// term is added into `sums` (per-term episode sums, same order as `entries`).
+pub fn reward(entries: &[RewardEntry], s: &StepView, sums: &mut [f64]) -> f64 {
+    let mut total = 0.0;
+    for (entry, sum) in entries.iter().zip(sums.iter_mut()) {
+        let r = entry.weight.get() * term_value(entry.term, s);
+        *sum += r;
+        total += r;
+    }
+    total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::num::Finite;
+
+    fn view(phase: Phase) -> StepView {
+        StepView {
+            phase,
+            kick_point_distance: (1.0, 0.9),
+            foot_ball_distance: (0.5, 0.45),
+            ball_goal_distance: (4.0, 3.8),
+            heading_error: (0.3, 0.25),
+            ball_velocity: Point::new(2.0, 1.0),
+            ball_to_goal: Point::new(1.0, 0.0),
+            tilt: 0.1,
+            first_touch: false,
+            touched: false,
+            end: None,
+        }
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() < 1e-12
+    }
+
+    #[test]
+    fn progress_terms_are_active_in_their_phases_only() {
+        assert!(close(
+            kick_point_progress(&view(Phase::MoveToKickPoint)),
+            0.1
+        ));
+        assert_eq!(kick_point_progress(&view(Phase::FaceGoal)), 0.0);
+        assert!(close(heading_alignment(&view(Phase::FaceGoal)), 0.05));
+        assert_eq!(heading_alignment(&view(Phase::KickTrain)), 0.0);
+        assert!(close(foot_to_ball_progress(&view(Phase::KickTrain)), 0.05));
+        let mut after = view(Phase::KickTrain);
+        after.touched = true;
+        assert_eq!(
+            foot_to_ball_progress(&after),
+            0.0,
+            "no foot progress after the touch"
+        );
+        assert!(close(
+            kicking_stability(&view(Phase::KickTrain)),
+            0.1f64.cos()
+        ));
+        assert_eq!(kicking_stability(&view(Phase::PostKick)), 0.0);
+    }
+
+    #[test]
+    fn kick_terms_need_contact_and_keep_their_sign() {
+        let before = view(Phase::PostKick);
+        assert_eq!(ball_to_goal_progress(&before), 0.0);
+        assert_eq!(ball_velocity_to_goal(&before), 0.0);
+        let mut after = before;
+        after.touched = true;
+        assert!(close(ball_to_goal_progress(&after), 0.2));
+        assert!(close(ball_velocity_to_goal(&after), 2.0));
+        after.ball_velocity = Point::new(-1.0, 0.0);
+        assert!(
+            close(ball_velocity_to_goal(&after), -1.0),
+            "away from the goal is negative"
+        );
+        after.ball_goal_distance = (3.8, 4.0);
+        assert!(close(ball_to_goal_progress(&after), -0.2));
+        let mut touch = view(Phase::KickTrain);
+        assert_eq!(first_effective_touch(&touch), 0.0);
+        touch.first_touch = true;
+        assert_eq!(first_effective_touch(&touch), 1.0);
+    }
+
+    #[test]
+    fn terminal_terms_fire_once_on_their_end() {
+        let mut s = view(Phase::PostKick);
+        assert_eq!((goal_scored(&s), fall(&s), timeout(&s)), (0.0, 0.0, 0.0));
+        s.end = Some(End::Goal);
+        assert_eq!((goal_scored(&s), fall(&s), timeout(&s)), (1.0, 0.0, 0.0));
+        s.end = Some(End::Fall);
+        assert_eq!((goal_scored(&s), fall(&s), timeout(&s)), (0.0, 1.0, 0.0));
+        s.end = Some(End::Timeout);
+        assert_eq!((goal_scored(&s), fall(&s), timeout(&s)), (0.0, 0.0, 1.0));
+        assert!(close(body_posture(&s), 0.01));
+    }
+
+    #[test]
+    fn the_total_is_the_weighted_sum_and_sums_accumulate() {
+        let entry = |name: &str, weight: f64, term| RewardEntry {
+            name: name.into(),
+            weight: Finite::new(weight).unwrap(),
+            term,
+        };
+        let entries = [
+            entry("alive", 0.002, RewardTerm::Alive),
+            entry("time", -0.0005, RewardTerm::TimePenalty),
+            entry("kp", 1.5, RewardTerm::KickPointProgress),
+            entry("fall", -5.5, RewardTerm::Fall),
+        ];
+        let mut sums = [0.0; 4];
+        let mut s = view(Phase::MoveToKickPoint);
+        let r = reward(&entries, &s, &mut sums);
+        assert!(close(r, 0.002 - 0.0005 + 1.5 * 0.1));
+        s.end = Some(End::Fall);
+        let r2 = reward(&entries, &s, &mut sums);
+        assert!(close(r2, r - 5.5));
+        assert!(close(sums[3], -5.5) && close(sums[0], 0.004));
+        assert_eq!(reward(&[], &s, &mut []), 0.0, "no terms, no reward");
+    }
+}
