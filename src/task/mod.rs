@@ -3,6 +3,7 @@
 //! these.
 
 pub mod layout;
+pub mod observe;
 pub mod phases;
 pub mod rewards;
 
