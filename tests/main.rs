@@ -24,3 +24,6 @@ mod sim;
 
 /// The observation and action layout: the contract a trained policy is bound to.
 mod layout;
+
+/// The shooting environment: a scripted episode.
+mod env;

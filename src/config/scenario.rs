@@ -96,6 +96,19 @@ pub struct TaskSpec {
     pub behind_ball_m: Positive,
     /// The phase switching thresholds and the steering command (section III-E).
     pub phases: crate::task::phases::PhaseSpec,
+    /// When the robot has fallen (ends the episode).
+    pub fall: FallSpec,
+}
+
+/// When the robot counts as fallen (DESIGN.md: base below 55 % of its standing height, or tilt
+/// above 60°).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FallSpec {
+    /// Fallen below this share of the standing base height.
+    pub height_share: Share,
+    /// Fallen above this tilt, degrees.
+    pub tilt_deg: Positive,
 }
 
 /// The physics of the field: time step, solver and the ball.

@@ -2,6 +2,7 @@
 //! layout (Table I). The phase machine, the observation values and the reward terms build on
 //! these.
 
+pub mod env;
 pub mod layout;
 pub mod observe;
 pub mod phases;

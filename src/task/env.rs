@@ -1,0 +1,344 @@
+//! `VecEnv`: N shooting environments over the physics world. Each `step` takes one action per
+//! environment, runs the action path for `decision_period` physics steps, advances the phase
+//! machines, and returns observations, rewards, done flags and, for finished episodes, their
+//! outcome; finished environments are reset at once with a new ball position.
+
+use bevy::math::{Quat, Vec3};
+use rand::Rng;
+
+use super::layout::OBSERVATION_LEN;
+use super::observe::{ObsInput, heading, observe};
+use super::phases::{Aim, Phase, PhaseChange, PhaseInput, PhaseMachine};
+use super::rewards::{End, StepView, reward};
+use crate::config::Scenario;
+use crate::control::{self, GaitRad, LEG_JOINTS};
+use crate::geometry::Point;
+use crate::robot::Robot;
+use crate::sampling::{BallSampler, SampleError};
+use crate::sim::{GoalGeometry, SimParams, SimWorld};
+
+/// How an episode went.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct EpisodeInfo {
+    /// How it ended.
+    pub outcome: End,
+    /// Seconds of simulated time.
+    pub time_s: f64,
+    /// Attempts started.
+    pub attempts: u32,
+    /// First effective touches.
+    pub touches: u32,
+    /// Per-term reward sums, in the scenario's order.
+    pub term_sums: Vec<f64>,
+    /// Phase changes, in order.
+    pub phases: Vec<PhaseChange>,
+}
+
+/// A controller: observations in, 12 actions in [-1, 1] out, per environment.
+pub trait Controller {
+    /// Fills `actions[i]` for every environment `i` from `obs[i]`.
+    fn act(&mut self, obs: &[[f32; OBSERVATION_LEN]], actions: &mut [[f32; LEG_JOINTS]]);
+}
+
+/// The gait prior alone: zero residuals.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GaitOnly;
+
+impl Controller for GaitOnly {
+    fn act(&mut self, _: &[[f32; OBSERVATION_LEN]], actions: &mut [[f32; LEG_JOINTS]]) {
+        actions.iter_mut().for_each(|a| *a = [0.0; LEG_JOINTS]);
+    }
+}
+
+struct EnvState {
+    machine: PhaseMachine,
+    u: [f32; LEG_JOINTS],
+    gait_t: u64,
+    steps: u64,
+    sums: Vec<f64>,
+    phases: Vec<PhaseChange>,
+}
+
+/// N shooting environments.
+pub struct VecEnv {
+    world: SimWorld,
+    scenario: Scenario,
+    robot: Robot,
+    sampler: BallSampler,
+    aim: Aim,
+    gait: GaitRad,
+    k_rad: [f32; 6],
+    nominal: [f32; LEG_JOINTS],
+    limits: [(f32, f32); LEG_JOINTS],
+    envs: Vec<EnvState>,
+    /// Observations after the last step or reset.
+    pub obs: Vec<[f32; OBSERVATION_LEN]>,
+    /// Rewards of the last step.
+    pub rewards: Vec<f32>,
+    /// Whether each environment's episode ended in the last step (it has been reset since).
+    pub dones: Vec<bool>,
+    /// The finished episodes' outcomes of the last step.
+    pub infos: Vec<Option<EpisodeInfo>>,
+    targets: Vec<[f32; LEG_JOINTS]>,
+}
+
+impl VecEnv {
+    /// Builds `n` environments of `scenario` with `robot`; ball positions come from the
+    /// scenario's distribution through `rng`.
+    pub fn new<R: Rng + ?Sized>(
+        scenario: &Scenario,
+        robot: &Robot,
+        n: usize,
+        rng: &mut R,
+    ) -> Result<VecEnv, SampleError> {
+        let spec = scenario.spec();
+        let goal = GoalGeometry::from_scenario(spec);
+        let params = SimParams::from_scenario(spec);
+        let facing = spec.field.goal.facing_deg.get().to_radians();
+        let aim = Aim {
+            goal: Point::new(spec.field.goal.x_m.get(), spec.field.goal.y_m.get()),
+            into_goal: Point::new(-facing.cos(), -facing.sin()),
+            behind_ball_m: spec.task.behind_ball_m.get(),
+        };
+        let nominal: [f32; LEG_JOINTS] = std::array::from_fn(|k| robot.nominal[k] as f32);
+        let limits = std::array::from_fn(|k| {
+            let (lo, hi) = robot.model.joints[robot.model.actuated[k]].limits;
+            (lo as f32, hi as f32)
+        });
+        let mut env = VecEnv {
+            world: SimWorld::new(robot, goal, params, n),
+            scenario: scenario.clone(),
+            robot: robot.clone(),
+            sampler: scenario.sampler(),
+            aim,
+            gait: GaitRad::from(&spec.task.actions.gait),
+            k_rad: spec.task.actions.residual_scale_deg.radians(),
+            nominal,
+            limits,
+            envs: Vec::with_capacity(n),
+            obs: vec![[0.0; OBSERVATION_LEN]; n],
+            rewards: vec![0.0; n],
+            dones: vec![false; n],
+            infos: vec![None; n],
+            targets: vec![nominal; n],
+        };
+        for i in 0..n {
+            let ball = env.sampler.sample(rng)?;
+            env.envs.push(env.fresh_state(ball));
+            env.place(i, ball);
+        }
+        Ok(env)
+    }
+
+    fn fresh_state(&self, ball: Point) -> EnvState {
+        EnvState {
+            machine: PhaseMachine::new(ball, &self.aim),
+            u: [0.0; LEG_JOINTS],
+            gait_t: 0,
+            steps: 0,
+            sums: vec![0.0; self.scenario.spec().rewards.len()],
+            phases: Vec::new(),
+        }
+    }
+
+    fn place(&mut self, i: usize, ball: Point) {
+        self.world
+            .reset(i, (ball.x as f32, ball.y as f32), Vec3::ZERO);
+        self.envs[i] = self.fresh_state(ball);
+        self.obs[i] = self.observation(i);
+    }
+
+    /// Starts a new episode in environment `i` with the ball at `ball`.
+    pub fn reset_with(&mut self, i: usize, ball: Point) {
+        self.place(i, ball);
+    }
+
+    /// Number of environments.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Whether there are no environments.
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// The physics world (for read-back).
+    pub fn world(&self) -> &SimWorld {
+        &self.world
+    }
+
+    fn phase_input(&self, i: usize) -> PhaseInput {
+        let s = &self.world.states;
+        let p = s.base_pos[i];
+        let q = s.base_quat[i];
+        let b = s.ball_pos[i];
+        let v = s.ball_vel[i];
+        PhaseInput {
+            base: Point::new(f64::from(p[0]), f64::from(p[1])),
+            yaw: f64::from(heading(Quat::from_xyzw(q[0], q[1], q[2], q[3]))),
+            tilt: f64::from(s.tilt[i]),
+            ball: Point::new(f64::from(b[0]), f64::from(b[1])),
+            ball_speed: f64::from(v[0].hypot(v[1])),
+            touching: s.foot_contact[i][0] || s.foot_contact[i][1],
+        }
+    }
+
+    fn observation(&self, i: usize) -> [f32; OBSERVATION_LEN] {
+        let s = &self.world.states;
+        let n = LEG_JOINTS;
+        let q = s.base_quat[i];
+        let input = self.phase_input(i);
+        let machine = &self.envs[i].machine;
+        let spec = &self.scenario.spec().task.phases;
+        let obs_in = ObsInput {
+            base_pos: Vec3::from_array(s.base_pos[i]),
+            base_rot: Quat::from_xyzw(q[0], q[1], q[2], q[3]),
+            base_linvel: Vec3::from_array(s.base_linvel[i]),
+            base_angvel: Vec3::from_array(s.base_angvel[i]),
+            q: &s.q[i * n..(i + 1) * n],
+            nominal: &self.nominal,
+            qd: &s.qd[i * n..(i + 1) * n],
+            yaw_rate_command: machine.steering(&input, &self.aim, spec) as f32,
+            ball: Vec3::from_array(s.ball_pos[i]),
+            ball_vel: Vec3::from_array(s.ball_vel[i]),
+            goal: self.aim.goal,
+            kick_point: machine.kick_point,
+            phase: machine.phase,
+            feet: [
+                Vec3::from_array(s.feet_pos[i][0]),
+                Vec3::from_array(s.feet_pos[i][1]),
+            ],
+        };
+        let mut out = [0.0; OBSERVATION_LEN];
+        observe(&obs_in, &mut out);
+        out
+    }
+
+    /// Distances the progress terms compare before and after a step.
+    fn distances(&self, i: usize) -> (f64, f64, f64, f64) {
+        let s = &self.world.states;
+        let input = self.phase_input(i);
+        let machine = &self.envs[i].machine;
+        let foot = |f: usize| {
+            let p = s.feet_pos[i][f];
+            Point::new(f64::from(p[0]), f64::from(p[1])).distance(input.ball)
+        };
+        let shoot = (self.aim.goal.y - input.ball.y).atan2(self.aim.goal.x - input.ball.x);
+        (
+            input.base.distance(machine.kick_point),
+            foot(0).min(foot(1)),
+            input.ball.distance(self.aim.goal),
+            crate::geometry::wrap_angle(shoot - input.yaw).abs(),
+        )
+    }
+
+    /// Applies one action per environment for one decision (`decision_period` physics steps).
+    pub fn step<R: Rng + ?Sized>(
+        &mut self,
+        actions: &[[f32; LEG_JOINTS]],
+        rng: &mut R,
+    ) -> Result<(), SampleError> {
+        let spec = self.scenario.spec().clone();
+        let a = &spec.task.actions;
+        let alpha = a.smoothing_alpha.get() as f32;
+        let dt = f64::from(self.world_dt());
+        let period = a.decision_period.get();
+        let before: Vec<(f64, f64, f64, f64)> =
+            (0..self.len()).map(|i| self.distances(i)).collect();
+        for (env, action) in self.envs.iter_mut().zip(actions) {
+            control::smooth_actions(&mut env.u, action, alpha);
+        }
+        for _ in 0..period {
+            for (i, env) in self.envs.iter_mut().enumerate() {
+                let (c_t, c_g) = match env.machine.phase {
+                    Phase::MoveToKickPoint => (a.approach_scale.get(), a.gait.approach_scale.get()),
+                    Phase::FaceGoal => (a.approach_scale.get(), a.gait.align_scale.get()),
+                    Phase::KickTrain => (a.kick_scale.get(), a.gait.kick_scale.get()),
+                    Phase::PostKick => (a.approach_scale.get(), a.gait.align_scale.get()),
+                };
+                let residual = control::residual_targets(&env.u, &self.k_rad, c_t as f32);
+                let gait = control::gait_offsets(env.gait_t, &self.gait, c_g as f32);
+                self.targets[i] =
+                    control::joint_targets(&self.nominal, &gait, &residual, &self.limits);
+                env.gait_t += 1;
+                env.steps += 1;
+            }
+            for (i, t) in self.targets.iter().enumerate() {
+                self.world.set_targets(i, t);
+            }
+            self.world.step();
+        }
+        let phases = &spec.task.phases;
+        let episode_s = spec.limits.episode_s.get();
+        for i in 0..self.len() {
+            let input = self.phase_input(i);
+            let t = self.envs[i].steps as f64 * dt;
+            let phase = self.envs[i].machine.phase;
+            let touched_before = self.envs[i].machine.touches;
+            if let Some(change) =
+                self.envs[i]
+                    .machine
+                    .update(&input, &self.aim, phases, t, dt * period as f64)
+            {
+                self.envs[i].phases.push(change);
+            }
+            let first_touch = self.envs[i].machine.touches > touched_before;
+            let s = &self.world.states;
+            let standing = self.robot.standing_root_height() as f32;
+            let fell = s.base_height[i] < spec.task.fall.height_share.get() as f32 * standing
+                || s.tilt[i] > spec.task.fall.tilt_deg.get().to_radians() as f32;
+            let end = if s.goal[i] {
+                Some(End::Goal)
+            } else if fell {
+                Some(End::Fall)
+            } else if t >= episode_s {
+                Some(End::Timeout)
+            } else {
+                None
+            };
+            let after = self.distances(i);
+            let b = before[i];
+            let v = s.ball_vel[i];
+            let (gx, gy) = (
+                self.aim.goal.x - input.ball.x,
+                self.aim.goal.y - input.ball.y,
+            );
+            let glen = gx.hypot(gy).max(1e-9);
+            let view = StepView {
+                phase,
+                kick_point_distance: (b.0, after.0),
+                foot_ball_distance: (b.1, after.1),
+                ball_goal_distance: (b.2, after.2),
+                heading_error: (b.3, after.3),
+                ball_velocity: Point::new(f64::from(v[0]), f64::from(v[1])),
+                ball_to_goal: Point::new(gx / glen, gy / glen),
+                tilt: f64::from(s.tilt[i]),
+                first_touch,
+                touched: self.envs[i].machine.touched || first_touch,
+                end,
+            };
+            self.rewards[i] = reward(&spec.rewards, &view, &mut self.envs[i].sums) as f32;
+            self.dones[i] = end.is_some();
+            self.infos[i] = end.map(|outcome| EpisodeInfo {
+                outcome,
+                time_s: t,
+                attempts: self.envs[i].machine.attempts,
+                touches: self.envs[i].machine.touches,
+                term_sums: self.envs[i].sums.clone(),
+                phases: self.envs[i].phases.clone(),
+            });
+            if end.is_some() {
+                let ball = self.sampler.sample(rng)?;
+                self.place(i, ball);
+            } else {
+                self.obs[i] = self.observation(i);
+            }
+        }
+        Ok(())
+    }
+
+    fn world_dt(&self) -> f32 {
+        SimParams::from_scenario(self.scenario.spec()).dt
+    }
+}
