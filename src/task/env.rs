@@ -271,7 +271,7 @@ impl VecEnv {
         }
         let phases = &spec.task.phases;
         let episode_s = spec.limits.episode_s.get();
-        for i in 0..self.len() {
+        for (i, &b) in before.iter().enumerate() {
             let input = self.phase_input(i);
             let t = self.envs[i].steps as f64 * dt;
             let phase = self.envs[i].machine.phase;
@@ -298,7 +298,6 @@ impl VecEnv {
                 None
             };
             let after = self.distances(i);
-            let b = before[i];
             let v = s.ball_vel[i];
             let (gx, gy) = (
                 self.aim.goal.x - input.ball.x,
