@@ -112,6 +112,22 @@ Examples:
 /// What `engine bench` measures.
 #[derive(Debug, Subcommand)]
 pub enum BenchKind {
+    /// Environment-steps per second of the shooting environment (gait-only controller, with
+    /// observations, phases and rewards), and the share of the time spent in physics.
+    Env {
+        /// Environments.
+        #[arg(long, default_value_t = 64)]
+        envs: usize,
+        /// Simulated seconds.
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f32,
+        /// The scenario.
+        #[arg(long, default_value = "scenarios/full_region.ron")]
+        scenario: PathBuf,
+        /// The robot's drive file.
+        #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+        robot: PathBuf,
+    },
     /// Environment-steps per second of the physics world: the robot standing, and driven by
     /// random joint targets; plus the cost of reading every environment's state back.
     Physics {
@@ -172,6 +188,15 @@ pub fn main(cli: Cli) -> ExitCode {
         } => sample(&scenario, seed, count, format),
         Command::Robot { file } => robot(&file),
         Command::Layout => layout(),
+        Command::Bench {
+            what:
+                BenchKind::Env {
+                    envs,
+                    seconds,
+                    scenario,
+                    robot,
+                },
+        } => bench_env(envs, seconds, &scenario, &robot),
         Command::Bench {
             what:
                 BenchKind::Physics {
@@ -555,5 +580,37 @@ fn layout() -> Result<ExitCode, Failure> {
     for (i, a) in ACTIONS.iter().enumerate() {
         writeln!(out, "  {i:<8} {a}")?;
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_env(
+    envs: usize,
+    seconds: f32,
+    scenario: &std::path::Path,
+    robot: &std::path::Path,
+) -> Result<ExitCode, Failure> {
+    if envs == 0 || !(seconds.is_finite() && seconds > 0.0) {
+        return Err(Failure::Usage(
+            "--envs must be at least 1 and --seconds > 0".into(),
+        ));
+    }
+    let scenario = Scenario::load(scenario)?;
+    let robot = crate::robot::Robot::load(robot)?;
+    let f = crate::bench::measure_env(&scenario, &robot, envs, seconds)
+        .map_err(|e| Failure::Usage(e.to_string()))?;
+    let share = f.physics_share;
+    let mut out = io::stdout().lock();
+    writeln!(
+        out,
+        "env: {} envs, {seconds} s simulated, gait-only controller",
+        f.envs
+    )?;
+    writeln!(out, "  VecEnv         {:>9.0} env-steps/s", f.steps_per_s)?;
+    writeln!(
+        out,
+        "  time in physics {:>7.0} %, in task code {:.0} %",
+        100.0 * share,
+        100.0 * (1.0 - share)
+    )?;
     Ok(ExitCode::SUCCESS)
 }

@@ -80,6 +80,8 @@ pub struct VecEnv {
     /// The finished episodes' outcomes of the last step.
     pub infos: Vec<Option<EpisodeInfo>>,
     targets: Vec<[f32; LEG_JOINTS]>,
+    /// Wall-clock seconds spent inside the physics world's steps (for `engine bench env`).
+    physics_wall_s: f64,
 }
 
 impl VecEnv {
@@ -121,6 +123,7 @@ impl VecEnv {
             dones: vec![false; n],
             infos: vec![None; n],
             targets: vec![nominal; n],
+            physics_wall_s: 0.0,
         };
         for i in 0..n {
             let ball = env.sampler.sample(rng)?;
@@ -267,7 +270,9 @@ impl VecEnv {
             for (i, t) in self.targets.iter().enumerate() {
                 self.world.set_targets(i, t);
             }
+            let start = std::time::Instant::now();
             self.world.step();
+            self.physics_wall_s += start.elapsed().as_secs_f64();
         }
         let phases = &spec.task.phases;
         let episode_s = spec.limits.episode_s.get();
@@ -335,6 +340,11 @@ impl VecEnv {
             }
         }
         Ok(())
+    }
+
+    /// Wall-clock seconds spent in physics steps so far (measurement only).
+    pub fn physics_wall_seconds(&self) -> f64 {
+        self.physics_wall_s
     }
 
     fn world_dt(&self) -> f32 {
