@@ -62,7 +62,7 @@ struct EnvState {
 /// N shooting environments.
 pub struct VecEnv {
     world: SimWorld,
-    scenario: Scenario,
+    scenario: std::sync::Arc<Scenario>,
     robot: Robot,
     sampler: BallSampler,
     aim: Aim,
@@ -80,6 +80,8 @@ pub struct VecEnv {
     /// The finished episodes' outcomes of the last step.
     pub infos: Vec<Option<EpisodeInfo>>,
     targets: Vec<[f32; LEG_JOINTS]>,
+    /// Distances before the current step (kept to avoid allocating per step).
+    before: Vec<(f64, f64, f64, f64)>,
     /// Wall-clock seconds spent inside the physics world's steps (for `engine bench env`).
     physics_wall_s: f64,
 }
@@ -109,7 +111,7 @@ impl VecEnv {
         });
         let mut env = VecEnv {
             world: SimWorld::new(robot, goal, params, n),
-            scenario: scenario.clone(),
+            scenario: std::sync::Arc::new(scenario.clone()),
             robot: robot.clone(),
             sampler: scenario.sampler(),
             aim,
@@ -123,6 +125,7 @@ impl VecEnv {
             dones: vec![false; n],
             infos: vec![None; n],
             targets: vec![nominal; n],
+            before: vec![(0.0, 0.0, 0.0, 0.0); n],
             physics_wall_s: 0.0,
         };
         for i in 0..n {
@@ -242,13 +245,16 @@ impl VecEnv {
         actions: &[[f32; LEG_JOINTS]],
         rng: &mut R,
     ) -> Result<(), SampleError> {
-        let spec = self.scenario.spec().clone();
+        let scenario = std::sync::Arc::clone(&self.scenario);
+        let spec = scenario.spec();
         let a = &spec.task.actions;
         let alpha = a.smoothing_alpha.get() as f32;
         let dt = f64::from(self.world_dt());
         let period = a.decision_period.get();
-        let before: Vec<(f64, f64, f64, f64)> =
-            (0..self.len()).map(|i| self.distances(i)).collect();
+        let mut before = std::mem::take(&mut self.before);
+        for (i, b) in before.iter_mut().enumerate() {
+            *b = self.distances(i);
+        }
         for (env, action) in self.envs.iter_mut().zip(actions) {
             control::smooth_actions(&mut env.u, action, alpha);
         }
@@ -333,12 +339,20 @@ impl VecEnv {
                 phases: self.envs[i].phases.clone(),
             });
             if end.is_some() {
-                let ball = self.sampler.sample(rng)?;
+                let ball = match self.sampler.sample(rng) {
+                    Ok(ball) => ball,
+                    Err(e) => {
+                        // Only this error path allocates: the buffer is rebuilt.
+                        self.before = vec![(0.0, 0.0, 0.0, 0.0); self.envs.len()];
+                        return Err(e);
+                    }
+                };
                 self.place(i, ball);
             } else {
                 self.obs[i] = self.observation(i);
             }
         }
+        self.before = before;
         Ok(())
     }
 
