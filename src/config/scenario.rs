@@ -98,6 +98,20 @@ pub struct TaskSpec {
     pub phases: crate::task::phases::PhaseSpec,
     /// When the robot has fallen (ends the episode).
     pub fall: FallSpec,
+    /// A protocol failure when the ball leaves this rectangle (x, y in metres), ending the
+    /// episode; default none: the ball may roll anywhere.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball_out_of: Option<PlayArea>,
+}
+
+/// A rectangle of the field, metres.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlayArea {
+    /// Extent on x.
+    pub x_m: Bounds,
+    /// Extent on y.
+    pub y_m: Bounds,
 }
 
 /// When the robot counts as fallen (DESIGN.md: base below 55 % of its standing height, or tilt

@@ -299,8 +299,15 @@ impl VecEnv {
             let standing = self.robot.standing_root_height() as f32;
             let fell = s.base_height[i] < spec.task.fall.height_share.get() as f32 * standing
                 || s.tilt[i] > spec.task.fall.tilt_deg.get().to_radians() as f32;
+            let out = spec.task.ball_out_of.as_ref().is_some_and(|a| {
+                let b = s.ball_pos[i];
+                !(a.x_m.interval().contains_closed(f64::from(b[0]))
+                    && a.y_m.interval().contains_closed(f64::from(b[1])))
+            });
             let end = if s.goal[i] {
                 Some(End::Goal)
+            } else if out {
+                Some(End::Failure)
             } else if fell {
                 Some(End::Fall)
             } else if t >= episode_s {
