@@ -126,7 +126,47 @@ pub struct SimWorld {
     /// The state after the last step or reset.
     pub states: States,
     joints: usize,
-    feet_bodies: [usize; 2],
+    placement: Placement,
+    /// Lower and upper limit of each actuated joint, radians.
+    limits: Vec<(f32, f32)>,
+    /// Largest spring deflection of each drive: effort limit / Kp (the torque clamp).
+    reach: Vec<f32>,
+}
+
+/// Where a robot starts: the root pose above the start point and every body's pose at the
+/// nominal angles, computed once per world.
+#[derive(Clone, Debug)]
+struct Placement {
+    start: Iso,
+    /// Body poses relative to the root at the nominal angles.
+    poses: Vec<Iso>,
+    /// Body indices of the left and right foot (the ankle-roll links).
+    feet: [usize; 2],
+}
+
+impl Placement {
+    fn new(robot: &Robot, p: &SimParams) -> Placement {
+        let model = &robot.model;
+        let foot = |side: &str| {
+            model
+                .bodies
+                .iter()
+                .position(|b| b.name.contains(side) && b.name.contains("ankle_roll"))
+                .unwrap_or(0)
+        };
+        Placement {
+            start: Iso::new(
+                DQuat::from_rotation_z(p.robot_yaw_rad),
+                DVec3::new(
+                    p.robot_xy.0,
+                    p.robot_xy.1,
+                    robot.standing_root_height() + p.spawn_clearance_m,
+                ),
+            ),
+            poses: model.forward_kinematics(&robot.nominal),
+            feet: [foot("left"), foot("right")],
+        }
+    }
 }
 
 fn dvec(v: DVec3) -> Vec3 {
@@ -184,8 +224,11 @@ impl SimWorld {
             .collect();
 
         let mut spawned = Vec::with_capacity(n);
+        let placement = Placement::new(robot, &params);
         for &ctx in &contexts {
-            spawned.push(Self::spawn_env(&mut app, robot, &goal, &params, ctx));
+            spawned.push(Self::spawn_env(
+                &mut app, robot, &placement, &goal, &params, ctx,
+            ));
         }
         app.update(); // creates the bodies, colliders and joints
 
@@ -252,15 +295,29 @@ impl SimWorld {
                 .collect(),
             states: States::default(),
             joints,
-            feet_bodies: [0, 1].map(|f| {
-                let side = if f == 0 { "left" } else { "right" };
-                robot
-                    .model
-                    .bodies
-                    .iter()
-                    .position(|b| b.name.contains(side) && b.name.contains("ankle_roll"))
-                    .unwrap_or(0)
-            }),
+            placement,
+            limits: robot
+                .model
+                .actuated
+                .iter()
+                .map(|&j| {
+                    let (lo, hi) = robot.model.joints[j].limits;
+                    (lo as f32, hi as f32)
+                })
+                .collect(),
+            reach: robot
+                .model
+                .actuated
+                .iter()
+                .zip(&robot.kp)
+                .map(|(&j, &kp)| {
+                    if kp > 0.0 {
+                        (robot.model.joints[j].effort / kp) as f32
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
         };
         world.configure_drives();
         world.states = States {
@@ -302,6 +359,7 @@ impl SimWorld {
     fn spawn_env(
         app: &mut App,
         robot: &Robot,
+        placement: &Placement,
         goal: &GoalGeometry,
         p: &SimParams,
         ctx: Entity,
@@ -311,19 +369,9 @@ impl SimWorld {
         let model = &robot.model;
 
         // Robot bodies at the nominal pose, base above the start point.
-        let root_height = robot.standing_root_height();
-        let start = Iso::new(
-            DQuat::from_rotation_z(p.robot_yaw_rad),
-            DVec3::new(
-                p.robot_xy.0,
-                p.robot_xy.1,
-                root_height + p.spawn_clearance_m,
-            ),
-        );
-        let poses = model.forward_kinematics(&robot.nominal);
+        let (start, poses) = (placement.start, &placement.poses);
         let mut entities: Vec<Entity> = Vec::with_capacity(model.bodies.len());
         let mut joint_entities = vec![Entity::PLACEHOLDER; model.actuated.len()];
-        let mut feet = [Entity::PLACEHOLDER; 2];
         for (b, body) in model.bodies.iter().enumerate() {
             let pose = start * poses[b];
             let shapes: Vec<(Vec3, Quat, Collider)> = body
@@ -424,14 +472,9 @@ impl SimWorld {
                     .expect("non-fixed joints are actuated");
                 joint_entities[k] = e.id();
             }
-            let id = e.id();
-            if body.name.contains("left") && body.name.contains("ankle_roll") {
-                feet[0] = id;
-            } else if body.name.contains("right") && body.name.contains("ankle_roll") {
-                feet[1] = id;
-            }
-            entities.push(id);
+            entities.push(e.id());
         }
+        let feet = placement.feet.map(|b| entities[b]);
 
         // Ball.
         let ball = world
@@ -535,13 +578,12 @@ impl SimWorld {
     /// Sets the joint targets (radians, engine order) of environment `env`.
     pub fn set_targets(&mut self, env: usize, targets: &[f32]) {
         let n = self.joints;
-        for (k, (t, &v)) in self.targets[env * n..(env + 1) * n]
+        for ((t, &v), &(lo, hi)) in self.targets[env * n..(env + 1) * n]
             .iter_mut()
             .zip(targets)
-            .enumerate()
+            .zip(&self.limits)
         {
-            let (lo, hi) = self.robot.model.joints[self.robot.model.actuated[k]].limits;
-            *t = v.clamp(lo as f32, hi as f32);
+            *t = v.clamp(lo, hi);
         }
     }
 
@@ -553,14 +595,7 @@ impl SimWorld {
             self.targets[env * n + k] = self.robot.nominal[k] as f32;
         }
         let robot = &self.robot;
-        let start = Iso::new(
-            DQuat::from_rotation_z(self.params.robot_yaw_rad),
-            DVec3::new(
-                self.params.robot_xy.0,
-                self.params.robot_xy.1,
-                robot.standing_root_height() + self.params.spawn_clearance_m,
-            ),
-        );
+        let start = self.placement.start;
         let h = &self.envs[env];
         let mut query = self
             .app
@@ -576,9 +611,8 @@ impl SimWorld {
             true,
         );
         if !h.impulse.is_empty() {
-            let poses = robot.model.forward_kinematics(&robot.nominal);
-            for (b, handle) in h.bodies.iter().enumerate() {
-                let pose = start * poses[b];
+            for (handle, pose) in h.bodies.iter().zip(&self.placement.poses) {
+                let pose = start * *pose;
                 bodies.get_mut(*handle).expect("body").set_position(
                     bevy_rapier3d::rapier::math::Pose::from_parts(dvec(pose.pos), dquat(pose.rot)),
                     true,
@@ -609,7 +643,7 @@ impl SimWorld {
         ball_rb.set_rotation(Quat::IDENTITY, true);
         ball_rb.set_linvel(ball_vel, true);
         ball_rb.set_angvel(Vec3::ZERO, true);
-        self.read_states();
+        self.read_env(env);
     }
 
     /// Advances every environment by one physics step (`dt`).
@@ -649,12 +683,7 @@ impl SimWorld {
                     .expect("multibody link");
                 let l = mb.link_mut(link).expect("link");
                 let q = l.joint.coords()[3];
-                let kp = robot.kp[k] as f32;
-                let reach = if kp > 0.0 {
-                    robot.model.joints[robot.model.actuated[k]].effort as f32 / kp
-                } else {
-                    0.0
-                };
+                let (kp, reach) = (robot.kp[k] as f32, self.reach[k]);
                 let target = self.targets[env * n + k];
                 l.joint
                     .set_spring(3, kp, q + (target - q).clamp(-reach, reach));
@@ -662,66 +691,65 @@ impl SimWorld {
         }
     }
 
-    /// Reads every environment's state into [`SimWorld::states`] (done by every step and reset;
-    /// public so that its cost can be measured alone).
+    /// Reads every environment's state into [`SimWorld::states`] (done by every step; public so
+    /// that its cost can be measured alone).
     pub fn read_states(&mut self) {
+        for env in 0..self.envs.len() {
+            self.read_env(env);
+        }
+    }
+
+    /// Reads environment `env`'s state into [`SimWorld::states`].
+    fn read_env(&mut self, env: usize) {
         let world = self.app.world();
         let s = &mut self.states;
         let n = self.joints;
-        for (env, h) in self.envs.iter().enumerate() {
-            let bodies = &world
-                .get::<RapierRigidBodySet>(h.context)
-                .expect("bodies")
-                .bodies;
-            let joints = &world
-                .get::<RapierContextJoints>(h.context)
-                .expect("joints")
-                .multibody_joints;
-            let sim = world
-                .get::<RapierContextSimulation>(h.context)
-                .expect("simulation");
-            let base = &bodies[h.bodies[0]];
-            let p = base.translation();
-            let r = *base.rotation();
-            s.base_pos[env] = p.to_array();
-            s.base_quat[env] = [r.x, r.y, r.z, r.w];
-            s.base_linvel[env] = base.linvel().to_array();
-            s.base_angvel[env] = base.angvel().to_array();
-            s.base_height[env] = p.z;
-            s.tilt[env] = (r * Vec3::Z).z.clamp(-1.0, 1.0).acos();
-            for (k, jh) in h.joints.iter().enumerate() {
-                let (mb, link) = joints.get(*jh).expect("multibody link");
-                let l = mb.link(link).expect("link");
-                s.q[env * n + k] = l.joint.coords()[3];
-                s.qd[env * n + k] = mb.joint_velocity(l)[0];
-            }
-            let impulse = &world
-                .get::<RapierContextJoints>(h.context)
-                .expect("joints")
-                .impulse_joints;
-            for (k, jh) in h.impulse.iter().enumerate() {
-                let joint = impulse.get(*jh).expect("impulse joint");
-                let (b1, b2) = (&bodies[joint.body1()], &bodies[joint.body2()]);
-                let f1 = *b1.rotation() * joint.data.local_frame1.rotation;
-                let f2 = *b2.rotation() * joint.data.local_frame2.rotation;
-                let rel = f1.inverse() * f2;
-                s.q[env * n + k] = 2.0 * rel.x.atan2(rel.w);
-                s.qd[env * n + k] = (b2.angvel() - b1.angvel()).dot(f1 * Vec3::X);
-            }
-            for (f, &c) in h.feet.iter().enumerate() {
-                let foot = &bodies[h.bodies[self.feet_bodies[f]]];
-                s.feet_pos[env][f] = foot.translation().to_array();
-                s.foot_contact[env][f] = sim
-                    .narrow_phase
-                    .contact_pair(c, h.ball_collider)
-                    .is_some_and(|pair| pair.has_any_active_contact());
-            }
-            let ball = &bodies[h.ball];
-            let bp = ball.translation();
-            s.ball_pos[env] = bp.to_array();
-            s.ball_vel[env] = ball.linvel().to_array();
-            s.goal[env] = self.goal.is_goal(bp);
+        let h = &self.envs[env];
+        let bodies = &world
+            .get::<RapierRigidBodySet>(h.context)
+            .expect("bodies")
+            .bodies;
+        let joints = world.get::<RapierContextJoints>(h.context).expect("joints");
+        let sim = world
+            .get::<RapierContextSimulation>(h.context)
+            .expect("simulation");
+        let base = &bodies[h.bodies[0]];
+        let p = base.translation();
+        let r = *base.rotation();
+        s.base_pos[env] = p.to_array();
+        s.base_quat[env] = [r.x, r.y, r.z, r.w];
+        s.base_linvel[env] = base.linvel().to_array();
+        s.base_angvel[env] = base.angvel().to_array();
+        s.base_height[env] = p.z;
+        s.tilt[env] = (r * Vec3::Z).z.clamp(-1.0, 1.0).acos();
+        for (k, jh) in h.joints.iter().enumerate() {
+            let (mb, link) = joints.multibody_joints.get(*jh).expect("multibody link");
+            let l = mb.link(link).expect("link");
+            s.q[env * n + k] = l.joint.coords()[3];
+            s.qd[env * n + k] = mb.joint_velocity(l)[0];
         }
+        for (k, jh) in h.impulse.iter().enumerate() {
+            let joint = joints.impulse_joints.get(*jh).expect("impulse joint");
+            let (b1, b2) = (&bodies[joint.body1()], &bodies[joint.body2()]);
+            let f1 = *b1.rotation() * joint.data.local_frame1.rotation;
+            let f2 = *b2.rotation() * joint.data.local_frame2.rotation;
+            let rel = f1.inverse() * f2;
+            s.q[env * n + k] = 2.0 * rel.x.atan2(rel.w);
+            s.qd[env * n + k] = (b2.angvel() - b1.angvel()).dot(f1 * Vec3::X);
+        }
+        for (f, &c) in h.feet.iter().enumerate() {
+            let foot = &bodies[h.bodies[self.placement.feet[f]]];
+            s.feet_pos[env][f] = foot.translation().to_array();
+            s.foot_contact[env][f] = sim
+                .narrow_phase
+                .contact_pair(c, h.ball_collider)
+                .is_some_and(|pair| pair.has_any_active_contact());
+        }
+        let ball = &bodies[h.ball];
+        let bp = ball.translation();
+        s.ball_pos[env] = bp.to_array();
+        s.ball_vel[env] = ball.linvel().to_array();
+        s.goal[env] = self.goal.is_goal(bp);
     }
 }
 
