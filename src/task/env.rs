@@ -63,7 +63,6 @@ struct EnvState {
 pub struct VecEnv {
     world: SimWorld,
     scenario: std::sync::Arc<Scenario>,
-    robot: Robot,
     sampler: BallSampler,
     aim: Aim,
     gait: GaitRad,
@@ -80,6 +79,10 @@ pub struct VecEnv {
     /// The finished episodes' outcomes of the last step.
     pub infos: Vec<Option<EpisodeInfo>>,
     targets: Vec<[f32; LEG_JOINTS]>,
+    /// Physics step, seconds.
+    dt: f64,
+    /// The base height of the robot standing at the nominal pose (for the fall rule), metres.
+    standing_height: f32,
     /// Distances before the current step (kept to avoid allocating per step).
     before: Vec<(f64, f64, f64, f64)>,
     /// Wall-clock seconds spent inside the physics world's steps (for `engine bench env`).
@@ -112,7 +115,6 @@ impl VecEnv {
         let mut env = VecEnv {
             world: SimWorld::new(robot, goal, params, n),
             scenario: std::sync::Arc::new(scenario.clone()),
-            robot: robot.clone(),
             sampler: scenario.sampler(),
             aim,
             gait: GaitRad::from(&spec.task.actions.gait),
@@ -126,6 +128,8 @@ impl VecEnv {
             infos: vec![None; n],
             targets: vec![nominal; n],
             before: vec![(0.0, 0.0, 0.0, 0.0); n],
+            dt: f64::from(params.dt),
+            standing_height: robot.standing_root_height() as f32,
             physics_wall_s: 0.0,
         };
         for i in 0..n {
@@ -249,7 +253,7 @@ impl VecEnv {
         let spec = scenario.spec();
         let a = &spec.task.actions;
         let alpha = a.smoothing_alpha.get() as f32;
-        let dt = f64::from(self.world_dt());
+        let dt = self.dt;
         let period = a.decision_period.get();
         let mut before = std::mem::take(&mut self.before);
         for (i, b) in before.iter_mut().enumerate() {
@@ -296,7 +300,7 @@ impl VecEnv {
             }
             let first_touch = self.envs[i].machine.touches > touched_before;
             let s = &self.world.states;
-            let standing = self.robot.standing_root_height() as f32;
+            let standing = self.standing_height;
             let fell = s.base_height[i] < spec.task.fall.height_share.get() as f32 * standing
                 || s.tilt[i] > spec.task.fall.tilt_deg.get().to_radians() as f32;
             let out = spec.task.ball_out_of.as_ref().is_some_and(|a| {
@@ -366,9 +370,5 @@ impl VecEnv {
     /// Wall-clock seconds spent in physics steps so far (measurement only).
     pub fn physics_wall_seconds(&self) -> f64 {
         self.physics_wall_s
-    }
-
-    fn world_dt(&self) -> f32 {
-        SimParams::from_scenario(self.scenario.spec()).dt
     }
 }
