@@ -38,10 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
 
     let base = Robot::load("assets/robots/r1/r1.ron".as_ref())?;
-    let mut stiff = base.clone();
-    for k in [4, 5, 10, 11] {
-        stiff.kp[k] = 300.0;
-    }
+    let stiff = base.with_ankle_kp(300.0);
     for (label, robot) in [("r1 gains", &base), ("ankles at Kp 300", &stiff)] {
         let params = SimParams::from_scenario(spec);
         let mut w = SimWorld::new(robot, GoalGeometry::from_scenario(spec), params, 1);

@@ -41,15 +41,10 @@ pub enum Load {
 }
 
 fn robot_for(robot: &Robot, load: Load) -> Robot {
-    let mut r = robot.clone();
-    if load == Load::Stand {
-        for (k, &j) in r.model.actuated.iter().enumerate() {
-            if r.model.joints[j].name.contains("ankle") {
-                r.kp[k] = 300.0;
-            }
-        }
+    match load {
+        Load::Stand => robot.with_ankle_kp(300.0),
+        Load::Random => robot.clone(),
     }
-    r
 }
 
 /// Steps one world of `envs` environments for `seconds` of simulated time; returns (steps,

@@ -40,10 +40,7 @@ fn the_robot_stands_for_10_s_on_pd_drives_with_stiff_ankles() {
     // With r1.md's ankle gain (Kp 40) the PD-held robot topples forward within 2 s: two ankles
     // give 80 N·m/rad against a gravity toppling stiffness of m·g·h ≈ 185 N·m/rad. With the
     // ankles at Kp 300 it stands (the other joints keep r1.md's gains).
-    let mut r = r1();
-    for k in [4, 5, 10, 11] {
-        r.kp[k] = 300.0;
-    }
+    let r = r1().with_ankle_kp(300.0);
     let (height, tilt) = stand(&r);
     assert!(height < 0.03, "base height moved {height} m");
     assert!(tilt < 5.0, "tilt reached {tilt}°");

@@ -129,6 +129,18 @@ impl Robot {
         })
     }
 
+    /// This robot with the position gain of every ankle joint (name containing "ankle") set to
+    /// `kp`: the R1 stands on its PD drives with ankle Kp 300 but not with r1.md's 40 (README).
+    pub fn with_ankle_kp(&self, kp: f64) -> Robot {
+        let mut r = self.clone();
+        for (k, &j) in self.model.actuated.iter().enumerate() {
+            if self.model.joints[j].name.contains("ankle") {
+                r.kp[k] = kp;
+            }
+        }
+        r
+    }
+
     /// Height of the root frame above the lowest collision point at the nominal pose: where the
     /// root goes when the robot stands on flat ground.
     pub fn standing_root_height(&self) -> f64 {
