@@ -151,14 +151,8 @@ impl Partition {
                 Self::lines_with_names(name, xs, ys, names.as_deref())?
             }
             SplitSpec::Grid { nx, ny, names } => {
-                if nx.get().saturating_mul(ny.get()) > MAX_CELLS {
-                    return Err(Problem::invalid(
-                        name,
-                        format!(
-                            "partition `{name}` would have {nx} × {ny} cells; at most {MAX_CELLS} are allowed"
-                        ),
-                    ));
-                }
+                // Before the cut lines are built: a huge grid must not allocate them.
+                check_cell_count(name, nx.get(), ny.get())?;
                 let cuts = |iv: Interval, n: NonZeroUsize| -> Vec<f64> {
                     (1..n.get())
                         .map(|k| iv.lo + iv.width() * k as f64 / n.get() as f64)
@@ -196,14 +190,7 @@ impl Partition {
         names: Option<&[String]>,
     ) -> Result<Partition, Problem> {
         let (nx, ny) = (xs.len() + 1, ys.len() + 1);
-        if nx.saturating_mul(ny) > MAX_CELLS {
-            return Err(Problem::invalid(
-                name,
-                format!(
-                    "partition `{name}` would have {nx} × {ny} cells; at most {MAX_CELLS} are allowed"
-                ),
-            ));
-        }
+        check_cell_count(name, nx, ny)?;
         let names = match names {
             Some(given) if given.len() != nx * ny => {
                 return Err(Problem::invalid(
@@ -387,6 +374,19 @@ impl Partition {
             }
         }
     }
+}
+
+/// Refuses a partition of more than [`MAX_CELLS`] cells.
+fn check_cell_count(name: &str, nx: usize, ny: usize) -> Result<(), Problem> {
+    if nx.saturating_mul(ny) > MAX_CELLS {
+        return Err(Problem::invalid(
+            name,
+            format!(
+                "partition `{name}` would have {nx} × {ny} cells; at most {MAX_CELLS} are allowed"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn default_cell_name(i: usize, j: usize, nx: usize, ny: usize) -> String {
