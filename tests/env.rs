@@ -4,7 +4,8 @@ use soccer_engine::config::Scenario;
 use soccer_engine::geometry::Point;
 use soccer_engine::rng;
 use soccer_engine::robot::Robot;
-use soccer_engine::task::env::{Controller, GaitOnly, VecEnv};
+use soccer_engine::task::env::{Controller, GaitOnly, PhysicsEdge, VecEnv};
+use soccer_engine::task::phases::Phase;
 use soccer_engine::task::rewards::End;
 
 #[test]
@@ -50,6 +51,124 @@ fn the_gait_prior_alone_from_p1_falls_and_its_episode_is_recorded() {
         .expect("fall term");
     assert_eq!(info.term_sums[fall], -5.5, "the fall penalty, once");
     insta::assert_snapshot!("gait_only_episode_from_p1", text);
+}
+
+/// A ball 0.75 m straight ahead: the behind-ball point lies within the switch radius, so the
+/// episode passes MoveToKickPoint -> FaceGoal -> KickTrain before the gait prior topples the robot.
+#[test]
+fn a_ball_just_ahead_walks_the_episode_through_the_phases() {
+    let scenario = Scenario::load("scenarios/full_region.ron".as_ref()).expect("loads");
+    let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
+    let mut r = rng::stream(7, rng::BALL_STREAM);
+    let mut env = VecEnv::new(&scenario, &robot, 1, &mut r).expect("env");
+    env.reset_with(0, Point::new(-0.55, 0.0));
+    let mut text = String::new();
+    let mut controller = GaitOnly;
+    let mut actions = vec![[0.0; 12]; 1];
+    let mut info = None;
+    for k in 1..=1500 {
+        controller.act(&env.obs, &mut actions);
+        env.step(&actions, &mut r).expect("steps");
+        if let Some(i) = env.infos[0].take() {
+            info = Some(i);
+            break;
+        }
+        if k % 10 == 0 {
+            let p = env.world().states.base_pos[0];
+            let sums: Vec<String> = env.term_sums(0).iter().map(|v| format!("{v:.3}")).collect();
+            writeln!(
+                text,
+                "{:.1} s {:?} base ({:.2}, {:.2}, {:.2}) sums [{}]",
+                f64::from(k) * 0.02,
+                env.phase(0),
+                p[0],
+                p[1],
+                p[2],
+                sums.join(", ")
+            )
+            .unwrap();
+        }
+    }
+    let info = info.expect("the episode ends");
+    let visited: Vec<_> = info.phases.iter().map(|c| c.to).collect();
+    assert_eq!(
+        visited,
+        [Phase::FaceGoal, Phase::KickTrain],
+        "{:?}",
+        info.phases
+    );
+    writeln!(
+        text,
+        "outcome {:?} after {:.2} s",
+        info.outcome, info.time_s
+    )
+    .unwrap();
+    for c in &info.phases {
+        writeln!(text, "{:.2} s: {:?} -> {:?}", c.t, c.from, c.to).unwrap();
+    }
+    insta::assert_snapshot!("gait_only_episode_ball_just_ahead", text);
+}
+
+/// The task code around the physics allocates nothing per step: once an episode is under way
+/// (no episode ends, no phase changes in the window), a `VecEnv` step makes no heap allocation
+/// outside the physics world's own steps (rapier and the Bevy schedule allocate in there; a probe
+/// around each physics step counts those apart).
+#[test]
+fn task_code_allocates_nothing_between_episode_ends() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let scenario = Scenario::load("scenarios/full_region.ron".as_ref()).expect("loads");
+    let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
+    let mut r = rng::stream(7, rng::BALL_STREAM);
+    let mut env = VecEnv::new(&scenario, &robot, 4, &mut r).expect("env");
+    for (i, x) in [2.2, 3.0, 4.0, 5.0].into_iter().enumerate() {
+        env.reset_with(i, Point::new(x, 1.0));
+    }
+    let in_physics = Arc::new(AtomicU64::new(0));
+    let entered = Arc::new(AtomicU64::new(0));
+    let (sum, mark) = (Arc::clone(&in_physics), Arc::clone(&entered));
+    env.set_physics_probe(Box::new(move |edge| {
+        let now = crate::alloc::allocations();
+        match edge {
+            PhysicsEdge::Enter => mark.store(now, Ordering::Relaxed),
+            PhysicsEdge::Leave => {
+                sum.fetch_add(now - mark.load(Ordering::Relaxed), Ordering::Relaxed);
+            }
+        }
+    }));
+    let mut controller = GaitOnly;
+    let mut actions = vec![[0.0; 12]; 4];
+    for _ in 0..10 {
+        controller.act(&env.obs, &mut actions);
+        env.step(&actions, &mut r).expect("steps");
+    }
+    let (before, physics_before) = (
+        crate::alloc::allocations(),
+        in_physics.load(Ordering::Relaxed),
+    );
+    for _ in 0..20 {
+        controller.act(&env.obs, &mut actions);
+        env.step(&actions, &mut r).expect("steps");
+        assert!(
+            env.dones.iter().all(|d| !d),
+            "no episode may end in the window"
+        );
+    }
+    let all = crate::alloc::allocations() - before;
+    let physics = in_physics.load(Ordering::Relaxed) - physics_before;
+    assert!(
+        (0..4).all(|i| env.phase(i) == Phase::MoveToKickPoint),
+        "no phase change in the window"
+    );
+    assert!(
+        physics > 0,
+        "the probe sees the physics world's allocations"
+    );
+    assert_eq!(
+        all - physics,
+        0,
+        "task-code allocations in 20 steps of 4 environments"
+    );
 }
 
 #[test]

@@ -1,6 +1,12 @@
 //! The one integration-test crate (every file under `tests/` would otherwise link the whole
 //! dependency tree again).
 
+/// A counting allocator, installed for the whole test binary.
+mod alloc;
+
+#[global_allocator]
+static ALLOCATOR: alloc::Counting = alloc::Counting;
+
 /// Helpers shared by the test modules.
 mod util;
 

@@ -50,6 +50,46 @@ impl Controller for GaitOnly {
     }
 }
 
+/// A fixed action sequence, the same for every environment: the `k`-th call applies
+/// `sequence[k % len]` (an empty sequence applies zeros). For scripted tests and examples.
+#[derive(Clone, Debug, Default)]
+pub struct FixedSequence {
+    /// The actions, one per decision step.
+    pub sequence: Vec<[f32; LEG_JOINTS]>,
+    step: usize,
+}
+
+impl FixedSequence {
+    /// A controller that plays `sequence` in a loop.
+    pub fn new(sequence: Vec<[f32; LEG_JOINTS]>) -> FixedSequence {
+        FixedSequence { sequence, step: 0 }
+    }
+}
+
+impl Controller for FixedSequence {
+    fn act(&mut self, _: &[[f32; OBSERVATION_LEN]], actions: &mut [[f32; LEG_JOINTS]]) {
+        let a = if self.sequence.is_empty() {
+            [0.0; LEG_JOINTS]
+        } else {
+            self.sequence[self.step % self.sequence.len()]
+        };
+        actions.iter_mut().for_each(|x| *x = a);
+        self.step += 1;
+    }
+}
+
+/// Where a physics step begins or ends, for [`VecEnv::set_physics_probe`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PhysicsEdge {
+    /// Just before the physics world steps.
+    Enter,
+    /// Just after it stepped.
+    Leave,
+}
+
+/// A callback run around every physics step (measurement only).
+pub type PhysicsProbe = Box<dyn FnMut(PhysicsEdge) + Send>;
+
 struct EnvState {
     machine: PhaseMachine,
     u: [f32; LEG_JOINTS],
@@ -87,6 +127,8 @@ pub struct VecEnv {
     before: Vec<(f64, f64, f64, f64)>,
     /// Wall-clock seconds spent inside the physics world's steps (for `engine bench env`).
     physics_wall_s: f64,
+    /// Called around every physics step, when set.
+    probe: Option<PhysicsProbe>,
 }
 
 impl VecEnv {
@@ -131,6 +173,7 @@ impl VecEnv {
             dt: f64::from(params.dt),
             standing_height: robot.standing_root_height() as f32,
             physics_wall_s: 0.0,
+            probe: None,
         };
         for i in 0..n {
             let ball = env.sampler.sample(rng)?;
@@ -171,6 +214,21 @@ impl VecEnv {
     /// Whether there are no environments.
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
+    }
+
+    /// The current phase of environment `i`.
+    pub fn phase(&self, i: usize) -> Phase {
+        self.envs[i].machine.phase
+    }
+
+    /// The behind-ball point environment `i` is walking to.
+    pub fn kick_point(&self, i: usize) -> Point {
+        self.envs[i].machine.kick_point
+    }
+
+    /// The per-term reward sums of environment `i`'s running episode, in the scenario's order.
+    pub fn term_sums(&self, i: usize) -> &[f64] {
+        &self.envs[i].sums
     }
 
     /// The physics world (for read-back).
@@ -280,9 +338,15 @@ impl VecEnv {
             for (i, t) in self.targets.iter().enumerate() {
                 self.world.set_targets(i, t);
             }
+            if let Some(probe) = &mut self.probe {
+                probe(PhysicsEdge::Enter);
+            }
             let start = std::time::Instant::now();
             self.world.step();
             self.physics_wall_s += start.elapsed().as_secs_f64();
+            if let Some(probe) = &mut self.probe {
+                probe(PhysicsEdge::Leave);
+            }
         }
         let phases = &spec.task.phases;
         let episode_s = spec.limits.episode_s.get();
@@ -365,6 +429,12 @@ impl VecEnv {
         }
         self.before = before;
         Ok(())
+    }
+
+    /// Runs `probe` just before and just after every physics step from now on, so that a
+    /// measurement can tell the physics world's share of a step from the task code's.
+    pub fn set_physics_probe(&mut self, probe: PhysicsProbe) {
+        self.probe = Some(probe);
     }
 
     /// Wall-clock seconds spent in physics steps so far (measurement only).
