@@ -222,3 +222,37 @@ fn targets_beyond_the_limits_leave_the_joints_inside_them() {
         }
     }
 }
+
+#[test]
+fn walls_keep_the_ball_on_the_field() {
+    let walls = soccer_engine::sim::Walls {
+        x: (-8.0, 8.0),
+        y: (-5.0, 5.0),
+        height: 0.5,
+        restitution: 0.5,
+    };
+    let params = SimParams {
+        walls: Some(walls),
+        ..SimParams::default()
+    };
+    let mut w = SimWorld::new(&r1(), goal(), params, 2);
+    let mut open = world(2);
+    // Towards the side board at y = 5; without walls the ball rolls on past it.
+    for world in [&mut w, &mut open] {
+        world.reset(0, (2.0, 3.0), Vec3::new(0.0, 6.0, 0.0));
+    }
+    let mut most = f32::MIN;
+    for _ in 0..300 {
+        w.step();
+        open.step();
+        most = most.max(w.states.ball_pos[0][1]);
+    }
+    let (walled, free) = (w.states.ball_pos[0], open.states.ball_pos[0]);
+    assert!(
+        most < 5.0,
+        "the ball's centre stays inside the board: {most}"
+    );
+    assert!(walled[1] < 4.9, "it bounced back: {walled:?}");
+    assert!(w.states.ball_vel[0][1] <= 0.0 || walled[1] < 4.0);
+    assert!(free[1] > 6.0, "without walls it rolls on: {free:?}");
+}

@@ -167,6 +167,24 @@ pub struct FieldSpec {
     pub ball_y_m: Bounds,
     /// The goal.
     pub goal: GoalSpec,
+    /// Boards around the field that the ball bounces off; default none (DESIGN.md: no walls
+    /// unless a scenario adds them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub walls: Option<Walls>,
+}
+
+/// Boards standing on the edges of a rectangle: the ball and the robot stay inside it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Walls {
+    /// Inner faces on x, metres.
+    pub x_m: Bounds,
+    /// Inner faces on y, metres.
+    pub y_m: Bounds,
+    /// Height of the boards, metres.
+    pub height_m: Positive,
+    /// Restitution of the boards.
+    pub restitution: Share,
 }
 
 /// The goal: its centre on the goal line and its mouth.
@@ -259,6 +277,7 @@ pub struct Scenario {
 /// Which file of the `base` chain each section came from.
 struct Origins<'a> {
     sources: &'a [Source],
+    field: usize,
     ball: usize,
     partitions: usize,
     protocol: usize,
@@ -350,6 +369,7 @@ impl Scenario {
         let o_task = find(&|f| f.task.is_some(), "task", false)?.unwrap_or(0);
         let origins = Origins {
             sources,
+            field: o_field,
             ball: o_ball,
             partitions: o_partitions.unwrap_or(0),
             protocol: o_protocol,
@@ -399,6 +419,41 @@ impl Scenario {
                     },
                 )
                 .locate(at(o.rewards)));
+            }
+        }
+
+        // -- walls: around the ball region, the robot's start and the goal
+        if let Some(w) = &spec.field.walls {
+            let (x, y) = (w.x_m.interval(), w.y_m.interval());
+            let g = &spec.field.goal;
+            let inside = [
+                (
+                    "the ball region's corner",
+                    spec.field.ball_x_m.lo(),
+                    spec.field.ball_y_m.lo(),
+                ),
+                (
+                    "the ball region's corner",
+                    spec.field.ball_x_m.hi(),
+                    spec.field.ball_y_m.hi(),
+                ),
+                (
+                    "the robot's start",
+                    spec.robot.x_m.get(),
+                    spec.robot.y_m.get(),
+                ),
+                ("the goal's centre", g.x_m.get(), g.y_m.get()),
+            ];
+            for (what, px, py) in inside {
+                if !(x.contains_closed(px) && y.contains_closed(py)) {
+                    return Err(Problem::new(ErrorKind::Invalid(format!(
+                        "the walls x ∈ [{}, {}], y ∈ [{}, {}] must enclose the field: {what} \
+                         ({px}, {py}) lies outside",
+                        x.lo, x.hi, y.lo, y.hi
+                    )))
+                    .or_near("walls:")
+                    .locate(at(o.field)));
+                }
             }
         }
 

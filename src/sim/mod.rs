@@ -21,7 +21,7 @@ use bevy_rapier3d::prelude::*;
 use bevy_rapier3d::rapier::dynamics::{ImpulseJointHandle, MultibodyJointHandle, RigidBodyHandle};
 use bevy_rapier3d::rapier::geometry::ColliderHandle;
 
-pub use params::{BallPhysics, JointModel, SimParams};
+pub use params::{BallPhysics, JointModel, SimParams, Walls};
 
 use crate::robot::{Geometry, Iso, Robot};
 
@@ -534,14 +534,35 @@ impl SimWorld {
             rot,
             Collider::cuboid(d / 2.0, hw + post_r, t),
         ));
-        for (pos, r, c) in parts {
+        let mut fixed = |pos: Vec3, r: Quat, c: Collider, restitution: f32| {
             world.spawn((
                 RigidBody::Fixed,
                 Transform::from_translation(pos).with_rotation(r),
                 c,
-                Restitution::coefficient(p.goal_restitution),
+                Restitution::coefficient(restitution),
                 link,
             ));
+        };
+        for (pos, r, c) in parts {
+            fixed(pos, r, c, p.goal_restitution);
+        }
+        // Boards: 0.1 m thick, their inner faces on the walls' rectangle, overlapping at the
+        // corners.
+        if let Some(w) = p.walls {
+            let t = 0.05;
+            let (hx, hy) = (
+                (w.x.1 - w.x.0) / 2.0 + 2.0 * t,
+                (w.y.1 - w.y.0) / 2.0 + 2.0 * t,
+            );
+            let (cx, cy, z) = ((w.x.0 + w.x.1) / 2.0, (w.y.0 + w.y.1) / 2.0, w.height / 2.0);
+            for x in [w.x.0 - t, w.x.1 + t] {
+                let c = Collider::cuboid(t, hy, w.height / 2.0);
+                fixed(Vec3::new(x, cy, z), Quat::IDENTITY, c, w.restitution);
+            }
+            for y in [w.y.0 - t, w.y.1 + t] {
+                let c = Collider::cuboid(hx, t, w.height / 2.0);
+                fixed(Vec3::new(cx, y, z), Quat::IDENTITY, c, w.restitution);
+            }
         }
         Spawned {
             bodies: entities,

@@ -31,6 +31,19 @@ impl Default for BallPhysics {
     }
 }
 
+/// Boards around the field (inner faces), metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Walls {
+    /// Inner faces on x.
+    pub x: (f32, f32),
+    /// Inner faces on y.
+    pub y: (f32, f32),
+    /// Height.
+    pub height: f32,
+    /// Restitution.
+    pub restitution: f32,
+}
+
 /// How the robot's joints are simulated.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum JointModel {
@@ -66,6 +79,8 @@ pub struct SimParams {
     pub net_thickness_m: f32,
     /// Restitution of the posts, bar and nets.
     pub goal_restitution: f32,
+    /// Boards around the field, if any.
+    pub walls: Option<Walls>,
     /// Robot start position (x, y), metres.
     pub robot_xy: (f64, f64),
     /// Robot start heading, radians.
@@ -88,6 +103,7 @@ impl Default for SimParams {
             post_radius_m: 0.05,
             net_thickness_m: 0.02,
             goal_restitution: 0.5,
+            walls: None,
             robot_xy: (-1.3, 0.0),
             robot_yaw_rad: 0.0,
             spawn_clearance_m: 0.002,
@@ -112,6 +128,12 @@ impl SimParams {
                 linear_damping: b.linear_damping_per_s.get() as f32,
                 angular_damping: b.angular_damping_per_s.get() as f32,
             },
+            walls: s.field.walls.as_ref().map(|w| Walls {
+                x: (w.x_m.lo() as f32, w.x_m.hi() as f32),
+                y: (w.y_m.lo() as f32, w.y_m.hi() as f32),
+                height: w.height_m.get() as f32,
+                restitution: w.restitution.get() as f32,
+            }),
             robot_xy: (s.robot.x_m.get(), s.robot.y_m.get()),
             robot_yaw_rad: s.robot.yaw_deg.get().to_radians(),
             ..SimParams::default()
