@@ -16,6 +16,7 @@ pub mod geometry;
 pub mod partition;
 pub mod pipeline;
 pub mod reward;
+pub mod rl;
 pub mod rng;
 pub mod robot;
 pub mod sampling;

@@ -118,6 +118,9 @@ pub struct VecEnv {
     pub dones: Vec<bool>,
     /// The finished episodes' outcomes of the last step.
     pub infos: Vec<Option<EpisodeInfo>>,
+    /// For an environment whose episode ended in the last step: its observation at the end, before
+    /// the reset (a learner bootstraps a timeout's value from it).
+    pub final_obs: Vec<[f32; OBSERVATION_LEN]>,
     targets: Vec<[f32; LEG_JOINTS]>,
     /// Physics step, seconds.
     dt: f64,
@@ -168,6 +171,7 @@ impl VecEnv {
             rewards: vec![0.0; n],
             dones: vec![false; n],
             infos: vec![None; n],
+            final_obs: vec![[0.0; OBSERVATION_LEN]; n],
             targets: vec![nominal; n],
             before: vec![(0.0, 0.0, 0.0, 0.0); n],
             dt: f64::from(params.dt),
@@ -301,11 +305,33 @@ impl VecEnv {
         )
     }
 
-    /// Applies one action per environment for one decision (`decision_period` physics steps).
-    pub fn step<R: Rng + ?Sized>(
+    /// Starts a new episode in every environment, environment `i` drawing its ball from
+    /// `rngs[i % rngs.len()]`.
+    pub fn reset_all<R: Rng>(&mut self, rngs: &mut [R]) -> Result<(), SampleError> {
+        for i in 0..self.len() {
+            let k = i % rngs.len();
+            let ball = self.sampler.sample(&mut rngs[k])?;
+            self.place(i, ball);
+        }
+        Ok(())
+    }
+
+    /// Applies one action per environment for one decision (`decision_period` physics steps);
+    /// environments whose episode ends draw their next ball from `rng`.
+    pub fn step<R: Rng>(
         &mut self,
         actions: &[[f32; LEG_JOINTS]],
         rng: &mut R,
+    ) -> Result<(), SampleError> {
+        self.step_each(actions, std::slice::from_mut(rng))
+    }
+
+    /// As [`VecEnv::step`], environment `i` drawing from `rngs[i % rngs.len()]`: with one stream
+    /// per environment the draws do not depend on which environments end first.
+    pub fn step_each<R: Rng>(
+        &mut self,
+        actions: &[[f32; LEG_JOINTS]],
+        rngs: &mut [R],
     ) -> Result<(), SampleError> {
         let scenario = std::sync::Arc::clone(&self.scenario);
         let spec = scenario.spec();
@@ -414,7 +440,9 @@ impl VecEnv {
                 phases: self.envs[i].phases.clone(),
             });
             if end.is_some() {
-                let ball = match self.sampler.sample(rng) {
+                self.final_obs[i] = self.observation(i);
+                let k = i % rngs.len();
+                let ball = match self.sampler.sample(&mut rngs[k]) {
                     Ok(ball) => ball,
                     Err(e) => {
                         // Only this error path allocates: the buffer is rebuilt.

@@ -1,0 +1,263 @@
+//! Checkpoints: one file holding the networks, the optimiser state, the normaliser, every random
+//! stream, the counters and a hash of the resolved configuration. Written to a temporary file and
+//! renamed, so a crash never leaves a half-written checkpoint in place of the last good one.
+//!
+//! Layout: the magic line, then three length-prefixed (u64, little-endian) blocks: a JSON header,
+//! the model (burnpack bytes), the optimiser state (burnpack bytes).
+
+use std::io::Write;
+use std::path::Path;
+
+use burn::module::Module;
+use burn::store::ModuleRecord;
+use burn::tensor::{Bytes, Device};
+use serde::{Deserialize, Serialize};
+
+use super::net::ActorCritic;
+use super::normalizer::Normalizer;
+use super::ppo::{Counters, Policy, Shape, TrainSpec, Trainer};
+use super::task::VecTask;
+use crate::rng::{self, RngState};
+
+/// First bytes of every checkpoint file.
+pub const MAGIC: &[u8] = b"soccer_engine checkpoint v1\n";
+
+/// What a checkpoint says about itself.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// SHA-256 of the resolved configuration the run was started with.
+    pub config_hash: String,
+    /// The run's training settings.
+    pub spec: TrainSpec,
+    /// The networks' shape.
+    pub shape: Shape,
+    /// Steps, updates, episodes.
+    pub counters: Counters,
+    /// Observation normalisation.
+    pub normalizer: Normalizer,
+    /// The policy stream (action noise, shuffles).
+    pub rng: RngState,
+    /// The environments' streams at the checkpoint boundary, before its resets.
+    pub env_rngs: Vec<RngState>,
+}
+
+/// A checkpoint read back.
+pub struct Stored {
+    /// Its header.
+    pub header: Header,
+    model: Vec<u8>,
+    optim: Vec<u8>,
+}
+
+/// Writes `trainer`'s state to `path` (temporary file + rename).
+pub fn save<T: VecTask>(
+    trainer: &Trainer<T>,
+    path: &Path,
+    config_hash: &str,
+) -> Result<(), String> {
+    let header = Header {
+        config_hash: config_hash.to_owned(),
+        spec: trainer.spec.clone(),
+        shape: Shape {
+            net: trainer.spec.net.clone(),
+            obs_dim: trainer.task.obs_dim(),
+            act_dim: trainer.task.act_dim(),
+        },
+        counters: Counters {
+            steps: trainer.steps,
+            updates: trainer.updates,
+            episodes: trainer.episodes,
+        },
+        normalizer: trainer.norm.clone(),
+        rng: RngState::of(&trainer.rng),
+        env_rngs: trainer.boundary_rngs.iter().map(RngState::of).collect(),
+    };
+    let json = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
+    let model = trainer
+        .model
+        .clone()
+        .into_record()
+        .into_bytes()
+        .map_err(|e| format!("cannot serialise the networks: {e:?}"))?;
+    let optim = trainer
+        .optim
+        .into_bytes()
+        .map_err(|e| format!("cannot serialise the optimiser: {e:?}"))?;
+    let mut out = Vec::with_capacity(MAGIC.len() + json.len() + model.len() + optim.len() + 24);
+    out.extend_from_slice(MAGIC);
+    for block in [&json[..], &model[..], &optim[..]] {
+        out.extend_from_slice(&(block.len() as u64).to_le_bytes());
+        out.extend_from_slice(block);
+    }
+    write_atomic(path, &out)
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    let name = path
+        .file_name()
+        .ok_or_else(|| format!("{}: not a file path", path.display()))?;
+    let tmp = path.with_file_name(format!(".{}.tmp", name.to_string_lossy()));
+    let write = || -> std::io::Result<()> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)?;
+        }
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    };
+    write().map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("{}: cannot write: {e}", path.display())
+    })
+}
+
+/// Reads the checkpoint at `path`.
+pub fn read(path: &Path) -> Result<Stored, String> {
+    let at = |what: String| format!("{}: {what}", path.display());
+    let bytes = std::fs::read(path).map_err(|e| at(format!("cannot read: {e}")))?;
+    let rest = bytes
+        .strip_prefix(MAGIC)
+        .ok_or_else(|| at("not a soccer_engine checkpoint (its first line is wrong)".into()))?;
+    let mut blocks = Vec::with_capacity(3);
+    let mut rest = rest;
+    for name in ["header", "model", "optimiser"] {
+        let truncated = || at(format!("truncated in its {name} block"));
+        let (len, tail) = rest.split_at_checked(8).ok_or_else(truncated)?;
+        let len = u64::from_le_bytes(len.try_into().expect("8 bytes")) as usize;
+        let (block, tail) = tail.split_at_checked(len).ok_or_else(truncated)?;
+        blocks.push(block.to_vec());
+        rest = tail;
+    }
+    if !rest.is_empty() {
+        return Err(at(format!(
+            "{} unexpected bytes after the last block",
+            rest.len()
+        )));
+    }
+    let header: Header =
+        serde_json::from_slice(&blocks[0]).map_err(|e| at(format!("malformed header: {e}")))?;
+    let optim = blocks.pop().expect("three");
+    let model = blocks.pop().expect("three");
+    Ok(Stored {
+        header,
+        model,
+        optim,
+    })
+}
+
+impl Stored {
+    /// The networks, on `device`.
+    pub fn model(&self, device: &Device) -> Result<ActorCritic, String> {
+        let s = &self.header.shape;
+        // The weights drawn here are overwritten by the stored ones.
+        let mut scratch = rng::stream(0, rng::INIT_STREAM);
+        let fresh = ActorCritic::new(&s.net, s.obs_dim, s.act_dim, &mut scratch, device);
+        let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(self.model.clone()))
+            .map_err(|e| format!("malformed networks: {e:?}"))?;
+        fresh
+            .try_load_record(record)
+            .map_err(|e| format!("the stored networks do not fit their shape: {e:?}"))
+    }
+
+    /// The policy for acting (no gradients).
+    pub fn policy(&self, device: &Device) -> Result<Policy, String> {
+        let model = self.model(device)?.valid();
+        Ok(Policy::from_parts(
+            model,
+            self.header.normalizer.clone(),
+            self.header.shape.net.activation,
+        ))
+    }
+}
+
+/// Continues the run stored at `path` over `task`. Refused when the configuration's hash or the
+/// task's shape differ from the stored run's.
+pub fn resume<T: VecTask>(
+    path: &Path,
+    task: T,
+    device: &Device,
+    config_hash: &str,
+) -> Result<Trainer<T>, String> {
+    let stored = read(path)?;
+    let h = &stored.header;
+    let at = |what: String| format!("{}: {what}", path.display());
+    if h.config_hash != config_hash {
+        return Err(at(format!(
+            "written by a run whose configuration hashes to {}, but this run's hashes to {}: \
+             refusing to resume a changed configuration (start a new run, or start from this \
+             policy with --init-from)",
+            h.config_hash, config_hash
+        )));
+    }
+    if (h.shape.obs_dim, h.shape.act_dim, h.env_rngs.len())
+        != (task.obs_dim(), task.act_dim(), task.envs())
+    {
+        return Err(at(format!(
+            "stored for {} environments of {} observations and {} actions; this run has {}, {} \
+             and {}",
+            h.env_rngs.len(),
+            h.shape.obs_dim,
+            h.shape.act_dim,
+            task.envs(),
+            task.obs_dim(),
+            task.act_dim()
+        )));
+    }
+    let ad = device.clone().autodiff();
+    let model = stored.model(&ad).map_err(at)?;
+    let optim = super::ppo::optimizer(&h.spec.ppo)
+        .from_bytes(Bytes::from_bytes_vec(stored.optim.clone()))
+        .map_err(|e| at(format!("malformed optimiser state: {e:?}")))?;
+    let rng = h.rng.restore().map_err(at)?;
+    let envs = h
+        .env_rngs
+        .iter()
+        .map(RngState::restore)
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(at)?;
+    let c = &h.counters;
+    Trainer::restored(
+        h.spec.clone(),
+        task,
+        device,
+        model,
+        optim,
+        h.normalizer.clone(),
+        rng,
+        envs,
+        (c.steps, c.updates, c.episodes),
+    )
+}
+
+/// A fresh run whose networks and normaliser start from the policy stored at `path` (a later
+/// training stage continuing an earlier one's policy); the optimiser, counters and streams start
+/// anew.
+pub fn init_from<T: VecTask>(
+    path: &Path,
+    spec: TrainSpec,
+    task: T,
+    device: &Device,
+) -> Result<Trainer<T>, String> {
+    let stored = read(path)?;
+    let at = |what: String| format!("{}: {what}", path.display());
+    let s = &stored.header.shape;
+    if (s.obs_dim, s.act_dim) != (task.obs_dim(), task.act_dim()) || s.net != spec.net {
+        return Err(at(format!(
+            "the stored policy ({} observations, {} actions, hidden {:?}) does not fit this run \
+             ({}, {}, hidden {:?})",
+            s.obs_dim,
+            s.act_dim,
+            s.net.hidden,
+            task.obs_dim(),
+            task.act_dim(),
+            spec.net.hidden
+        )));
+    }
+    let model = stored.model(&device.clone().autodiff()).map_err(at)?;
+    let mut t = Trainer::new(spec, task, device)?;
+    t.model = model;
+    t.norm = stored.header.normalizer.clone();
+    Ok(t)
+}

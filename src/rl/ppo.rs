@@ -1,0 +1,762 @@
+//! PPO: rollouts over a [`VecTask`] with batched inference, GAE, and clipped-surrogate updates on
+//! shuffled minibatches (CleanRL's order; ML-Agents' semantics: separate policy and value
+//! networks, clipped value loss, normalised observations, linear learning-rate decay).
+//!
+//! Every random draw comes from seeded ChaCha streams: the weights from `init`, action noise and
+//! minibatch shuffles from `policy`, each environment's resets from its own `ball/{i}` stream. At
+//! every checkpoint boundary every environment starts a new episode (its running one is cut and
+//! bootstrapped, like any rollout end), so a run stopped at a checkpoint and resumed continues
+//! exactly as the uninterrupted run, whatever the task.
+
+use burn::module::{Module, ParamId};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::tensor::{Device, Tensor};
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+use super::config::{Activation, NetConfig, PpoConfig};
+use super::gae::{StepEnd, advantages};
+use super::loss::{clipped_surrogate, value_loss};
+use super::net::{ActorCritic, gaussian_entropy, gaussian_log_prob, matrix, values_of, vector};
+use super::normalizer::Normalizer;
+use super::task::VecTask;
+use crate::rng::{self, ChaCha8Rng};
+
+/// One N(0, 1) draw by the Box-Muller transform (two uniforms, one normal).
+fn standard_normal(rng: &mut ChaCha8Rng) -> f32 {
+    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
+    let u2: f64 = rng.random::<f64>();
+    ((-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()) as f32
+}
+
+/// Everything that decides a training run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainSpec {
+    /// The PPO update.
+    pub ppo: PpoConfig,
+    /// The networks.
+    pub net: NetConfig,
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// Environment steps (decisions of one environment) to train for.
+    pub total_steps: u64,
+    /// Updates between checkpoints.
+    pub checkpoint_every: u64,
+}
+
+/// One row of the training log: what one update saw and did.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct UpdateRow {
+    /// Update number, from 1.
+    pub update: u64,
+    /// Environment steps so far.
+    pub env_steps: u64,
+    /// Episodes finished so far.
+    pub episodes: u64,
+    /// Episodes finished in this update's rollout.
+    pub rollout_episodes: u64,
+    /// Mean return of those episodes (NaN when none ended).
+    pub mean_return: f64,
+    /// Share of them that succeeded (NaN when none ended).
+    pub success_rate: f64,
+    /// Mean per-term reward sums of those episodes, in the task's term order.
+    pub mean_terms: Vec<f64>,
+    /// Mean clipped-surrogate loss over the minibatches.
+    pub policy_loss: f64,
+    /// Mean value loss.
+    pub value_loss: f64,
+    /// Entropy of the policy.
+    pub entropy: f64,
+    /// Mean approximate KL divergence, mean((ρ − 1) − log ρ).
+    pub approx_kl: f64,
+    /// Share of samples whose ratio left [1 − ε, 1 + ε].
+    pub clip_fraction: f64,
+    /// 1 − Var(R − V) / Var(R) over the buffer.
+    pub explained_variance: f64,
+    /// Learning rate of this update.
+    pub learning_rate: f64,
+    /// Environment steps per second of wall-clock time in this update (the only column that
+    /// differs between identical runs).
+    pub steps_per_second: f64,
+}
+
+/// The learner's state over a task.
+pub struct Trainer<T: VecTask> {
+    /// What decides the run.
+    pub spec: TrainSpec,
+    /// The environments.
+    pub task: T,
+    pub(super) model: ActorCritic,
+    pub(super) optim: ModuleOptimizer,
+    pub(super) norm: Normalizer,
+    pub(super) rng: ChaCha8Rng,
+    pub(super) env_rngs: Vec<ChaCha8Rng>,
+    /// Environment rng states at the last checkpoint boundary, before its resets.
+    pub(super) boundary_rngs: Vec<ChaCha8Rng>,
+    pub(super) device: Device,
+    /// Environment steps so far.
+    pub steps: u64,
+    /// Updates so far.
+    pub updates: u64,
+    /// Episodes finished so far.
+    pub episodes: u64,
+    ep_return: Vec<f64>,
+    seg_len: Vec<usize>,
+}
+
+/// The environments' ball streams of a run.
+pub fn env_rngs(seed: u64, n: usize) -> Vec<ChaCha8Rng> {
+    (0..n)
+        .map(|i| rng::env_stream(seed, rng::BALL_STREAM, i))
+        .collect()
+}
+
+/// Adam with the run's ε (the learning rate is given per step).
+pub(super) fn optimizer(ppo: &PpoConfig) -> ModuleOptimizer {
+    AdamConfig::new()
+        .with_epsilon(ppo.adam_epsilon as f32)
+        .init()
+}
+
+impl<T: VecTask> Trainer<T> {
+    /// A fresh run: networks from the `init` stream, every environment reset from its stream.
+    pub fn new(spec: TrainSpec, task: T, device: &Device) -> Result<Trainer<T>, String> {
+        spec.ppo.check(task.envs())?;
+        let device = device.clone().autodiff();
+        let mut init = rng::stream(spec.seed, rng::INIT_STREAM);
+        let model = ActorCritic::new(
+            &spec.net,
+            task.obs_dim(),
+            task.act_dim(),
+            &mut init,
+            &device,
+        );
+        let n = task.envs();
+        let optim = optimizer(&spec.ppo);
+        let mut t = Trainer {
+            norm: Normalizer::new(task.obs_dim()),
+            rng: rng::stream(spec.seed, rng::POLICY_STREAM),
+            env_rngs: env_rngs(spec.seed, n),
+            boundary_rngs: Vec::new(),
+            spec,
+            task,
+            model,
+            optim,
+            device,
+            steps: 0,
+            updates: 0,
+            episodes: 0,
+            ep_return: vec![0.0; n],
+            seg_len: vec![0; n],
+        };
+        t.boundary()?;
+        Ok(t)
+    }
+
+    /// A checkpoint boundary: remember the environments' streams, then start new episodes.
+    pub(super) fn boundary(&mut self) -> Result<(), String> {
+        self.boundary_rngs = self.env_rngs.clone();
+        self.task.reset_all(&mut self.env_rngs)?;
+        self.ep_return.iter_mut().for_each(|r| *r = 0.0);
+        Ok(())
+    }
+
+    /// Rebuilds a trainer at a stored state (see [`super::checkpoint`]).
+    #[allow(clippy::too_many_arguments, reason = "the parts of a stored state")]
+    pub(super) fn restored(
+        spec: TrainSpec,
+        task: T,
+        device: &Device,
+        model: ActorCritic,
+        optim: ModuleOptimizer,
+        norm: Normalizer,
+        rng: ChaCha8Rng,
+        boundary_rngs: Vec<ChaCha8Rng>,
+        counters: (u64, u64, u64),
+    ) -> Result<Trainer<T>, String> {
+        let n = task.envs();
+        let mut t = Trainer {
+            spec,
+            task,
+            model,
+            optim,
+            norm,
+            rng,
+            env_rngs: boundary_rngs,
+            boundary_rngs: Vec::new(),
+            device: device.clone().autodiff(),
+            steps: counters.0,
+            updates: counters.1,
+            episodes: counters.2,
+            ep_return: vec![0.0; n],
+            seg_len: vec![0; n],
+        };
+        t.boundary()?;
+        Ok(t)
+    }
+
+    /// Updates the run will make in all.
+    pub fn total_updates(&self) -> u64 {
+        let per = (self.spec.ppo.rollout_len(self.task.envs()) * self.task.envs()) as u64;
+        self.spec.total_steps.div_ceil(per).max(1)
+    }
+
+    /// Whether the run has made all its updates.
+    pub fn finished(&self) -> bool {
+        self.updates >= self.total_updates()
+    }
+
+    /// The activation of the networks.
+    fn act_fn(&self) -> Activation {
+        self.spec.net.activation
+    }
+
+    /// The current policy, for acting without gradients.
+    pub fn policy(&self) -> Policy {
+        Policy {
+            model: self.model.valid(),
+            norm: self.norm.clone(),
+            activation: self.act_fn(),
+            device: self.model.valid().log_std.device(),
+        }
+    }
+
+    /// One PPO update: a rollout of `buffer_size / envs` steps of every environment, GAE, then
+    /// `epochs` passes of shuffled minibatches. At a checkpoint boundary (every
+    /// `checkpoint_every` updates) the environments start new episodes afterwards.
+    pub fn update(&mut self) -> Result<UpdateRow, String> {
+        let started = std::time::Instant::now();
+        let ppo = self.spec.ppo.clone();
+        let (n, d, a_dim) = (self.task.envs(), self.task.obs_dim(), self.task.act_dim());
+        let t_len = ppo.rollout_len(n);
+        let total_updates = self.total_updates();
+        let lr = if ppo.linear_decay {
+            ppo.learning_rate * (1.0 - self.updates as f64 / total_updates as f64)
+        } else {
+            ppo.learning_rate
+        };
+        let policy = self.policy();
+        let std: Vec<f32> = values_of(policy.model.log_std.val().exp());
+
+        // Rollout, time-major: index t * n + i.
+        let mut obs = vec![0.0f32; t_len * n * d];
+        let mut raw_obs = Vec::with_capacity(t_len * n * d);
+        let mut actions = vec![0.0f32; t_len * n * a_dim];
+        let mut log_probs = vec![0.0f32; t_len * n];
+        let mut values = vec![0.0f32; t_len * n];
+        let mut rewards = vec![0.0f32; t_len * n];
+        let mut ends = vec![StepEnd::Continues; t_len * n];
+        let mut applied = vec![0.0f32; n * a_dim];
+        let (mut ep_count, mut ep_return, mut ep_wins) = (0u64, 0.0f64, 0u64);
+        let mut ep_terms = vec![0.0f64; self.task.term_names().len()];
+        self.seg_len.iter_mut().for_each(|s| *s = 0);
+        let ln_std: f32 = std.iter().map(|s| s.ln()).sum();
+        for t in 0..t_len {
+            let raw = self.task.observations();
+            raw_obs.extend_from_slice(raw);
+            let rows = &mut obs[t * n * d..(t + 1) * n * d];
+            rows.copy_from_slice(raw);
+            rows.chunks_exact_mut(d).for_each(|r| policy.normalize(r));
+            let (mean, value) = policy.forward(rows, n);
+            values[t * n..(t + 1) * n].copy_from_slice(&value);
+            for i in 0..n {
+                let mut lp = 0.0f32;
+                for k in 0..a_dim {
+                    let z = standard_normal(&mut self.rng);
+                    let a = mean[i * a_dim + k] + std[k] * z;
+                    actions[(t * n + i) * a_dim + k] = a;
+                    applied[i * a_dim + k] = a.clamp(-1.0, 1.0);
+                    lp += -0.5 * z * z;
+                }
+                log_probs[t * n + i] = lp - ln_std - 0.5 * a_dim as f32 * 1.837_877_1;
+            }
+            self.task.step(&applied, &mut self.env_rngs)?;
+            let mut timeouts = Vec::new();
+            for i in 0..n {
+                let r = self.task.rewards()[i];
+                rewards[t * n + i] = r;
+                self.ep_return[i] += f64::from(r);
+                self.seg_len[i] += 1;
+                let k = t * n + i;
+                match &self.task.ends()[i] {
+                    Some(end) => {
+                        ep_count += 1;
+                        ep_return += self.ep_return[i];
+                        ep_wins += u64::from(end.success);
+                        for (s, v) in ep_terms.iter_mut().zip(&end.term_sums) {
+                            *s += v;
+                        }
+                        self.ep_return[i] = 0.0;
+                        self.seg_len[i] = 0;
+                        if end.terminal {
+                            ends[k] = StepEnd::Terminal;
+                        } else {
+                            timeouts.push(i);
+                        }
+                    }
+                    None if t + 1 == t_len => ends[k] = StepEnd::Bootstrap(f32::NAN),
+                    None if self.seg_len[i] >= ppo.time_horizon => {
+                        self.seg_len[i] = 0;
+                        ends[k] = StepEnd::Bootstrap(f32::NAN);
+                    }
+                    None => {}
+                }
+            }
+            if !timeouts.is_empty() {
+                let mut rows = Vec::with_capacity(timeouts.len() * d);
+                for &i in &timeouts {
+                    rows.extend_from_slice(self.task.final_observation(i));
+                }
+                rows.chunks_exact_mut(d).for_each(|r| policy.normalize(r));
+                let (_, v) = policy.forward(&rows, timeouts.len());
+                for (&i, v) in timeouts.iter().zip(v) {
+                    ends[t * n + i] = StepEnd::Bootstrap(v);
+                }
+            }
+        }
+        // Cuts bootstrap from the value of the next observation: the next step's, or after the
+        // rollout a last forward pass.
+        let mut next_rows = self.task.observations().to_vec();
+        next_rows
+            .chunks_exact_mut(d)
+            .for_each(|r| policy.normalize(r));
+        let (_, last_values) = policy.forward(&next_rows, n);
+        for t in 0..t_len {
+            for i in 0..n {
+                if let StepEnd::Bootstrap(v) = &mut ends[t * n + i]
+                    && v.is_nan()
+                {
+                    *v = if t + 1 == t_len {
+                        last_values[i]
+                    } else {
+                        values[(t + 1) * n + i]
+                    };
+                }
+            }
+        }
+        self.steps += (t_len * n) as u64;
+        self.episodes += ep_count;
+        if ppo.normalize_observations {
+            self.norm.update(&raw_obs);
+        }
+
+        // GAE per environment (env-major scratch).
+        let mut adv = vec![0.0f32; t_len * n];
+        let (mut r_e, mut v_e, mut e_e, mut a_e) = (
+            vec![0.0; t_len],
+            vec![0.0; t_len],
+            vec![StepEnd::Continues; t_len],
+            vec![0.0; t_len],
+        );
+        for i in 0..n {
+            for t in 0..t_len {
+                r_e[t] = rewards[t * n + i];
+                v_e[t] = values[t * n + i];
+                e_e[t] = ends[t * n + i];
+            }
+            let (g, l) = (ppo.gamma as f32, ppo.gae_lambda as f32);
+            advantages(&r_e, &v_e, &e_e, g, l, &mut a_e);
+            for t in 0..t_len {
+                adv[t * n + i] = a_e[t];
+            }
+        }
+        let returns: Vec<f32> = adv.iter().zip(&values).map(|(a, v)| a + v).collect();
+        let explained_variance = explained_variance(&values, &returns);
+
+        // Minibatch updates.
+        let total = t_len * n;
+        let batches = (total / ppo.batch_size).max(1);
+        let mut order: Vec<usize> = (0..total).collect();
+        let mut sums = [0.0f64; 5];
+        let mut count = 0.0;
+        for _ in 0..ppo.epochs {
+            for k in (1..total).rev() {
+                let j = self.rng.random_range(0..=k);
+                order.swap(k, j);
+            }
+            for b in 0..batches {
+                let idx = &order[b * ppo.batch_size..((b + 1) * ppo.batch_size).min(total)];
+                let m = self.minibatch(
+                    idx, &obs, &actions, &log_probs, &values, &adv, &returns, d, a_dim, lr,
+                );
+                for (s, x) in sums.iter_mut().zip(m) {
+                    *s += x;
+                }
+                count += 1.0;
+            }
+        }
+        self.updates += 1;
+        if self
+            .updates
+            .is_multiple_of(self.spec.checkpoint_every.max(1))
+        {
+            self.boundary()?;
+        }
+        let per_ep = |x: f64| {
+            if ep_count > 0 {
+                x / ep_count as f64
+            } else {
+                f64::NAN
+            }
+        };
+        Ok(UpdateRow {
+            update: self.updates,
+            env_steps: self.steps,
+            episodes: self.episodes,
+            rollout_episodes: ep_count,
+            mean_return: per_ep(ep_return),
+            success_rate: per_ep(ep_wins as f64),
+            mean_terms: ep_terms.into_iter().map(per_ep).collect(),
+            policy_loss: sums[0] / count,
+            value_loss: sums[1] / count,
+            entropy: sums[2] / count,
+            approx_kl: sums[3] / count,
+            clip_fraction: sums[4] / count,
+            explained_variance,
+            learning_rate: lr,
+            steps_per_second: total as f64 / started.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// One gradient step on the samples `idx`; returns (policy loss, value loss, entropy,
+    /// approx KL, clip fraction).
+    #[allow(clippy::too_many_arguments, reason = "the rollout's columns")]
+    fn minibatch(
+        &mut self,
+        idx: &[usize],
+        obs: &[f32],
+        actions: &[f32],
+        log_probs: &[f32],
+        values: &[f32],
+        adv: &[f32],
+        returns: &[f32],
+        d: usize,
+        a_dim: usize,
+        lr: f64,
+    ) -> [f64; 5] {
+        let ppo = &self.spec.ppo;
+        let b = idx.len();
+        let gather = |src: &[f32], w: usize| -> Vec<f32> {
+            let mut out = Vec::with_capacity(b * w);
+            for &i in idx {
+                out.extend_from_slice(&src[i * w..(i + 1) * w]);
+            }
+            out
+        };
+        let mut a = gather(adv, 1);
+        if ppo.normalize_advantages && b > 1 {
+            let mean = a.iter().map(|&x| f64::from(x)).sum::<f64>() / b as f64;
+            let var = a
+                .iter()
+                .map(|&x| (f64::from(x) - mean).powi(2))
+                .sum::<f64>()
+                / (b - 1) as f64;
+            let sd = var.sqrt() + 1e-8;
+            a.iter_mut()
+                .for_each(|x| *x = ((f64::from(*x) - mean) / sd) as f32);
+        }
+        let dev = &self.device;
+        let obs_t = matrix(gather(obs, d), b, d, dev);
+        let act_t = matrix(gather(actions, a_dim), b, a_dim, dev);
+        let old_lp = vector(gather(log_probs, 1), dev);
+        let old_v = vector(gather(values, 1), dev);
+        let ret = vector(gather(returns, 1), dev);
+        let adv_t = vector(a, dev);
+
+        let act = self.spec.net.activation;
+        let mean = self.model.mean(obs_t.clone(), act);
+        let log_std = self.model.log_std.val();
+        let new_lp = gaussian_log_prob(mean, log_std.clone(), act_t);
+        let (pg, ratio) = clipped_surrogate(new_lp.clone(), old_lp.clone(), adv_t, ppo.clip as f32);
+        let v = self.model.values(obs_t, act);
+        let clip_v = ppo.clip_value_loss.then_some(ppo.clip as f32);
+        let vl = value_loss(v, old_v, ret, clip_v);
+        let ent = gaussian_entropy(log_std);
+        let loss = pg.clone() + vl.clone().mul_scalar(ppo.value_coef as f32)
+            - ent.clone().mul_scalar(ppo.entropy_coef as f32);
+
+        let log_ratio = (new_lp - old_lp).detach();
+        let ratio = ratio.detach();
+        let kl = (ratio.clone().sub_scalar(1.0) - log_ratio).mean();
+        let clipped = ratio
+            .sub_scalar(1.0)
+            .abs()
+            .greater_elem(ppo.clip as f32)
+            .float()
+            .mean();
+
+        let grads = loss.backward();
+        let mut grads = GradientsParams::from_grads(grads, &self.model);
+        clip_global_norm(&mut grads, &self.model, ppo.max_grad_norm as f32);
+        // The optimiser takes the model by value; the clone shares its tensors.
+        self.model = self.optim.step(lr, self.model.clone(), grads);
+        let scalar = |t: Tensor<1>| f64::from(values_of(t)[0]);
+        [
+            scalar(pg.detach()),
+            scalar(vl.detach()),
+            scalar(ent.detach()),
+            scalar(kl),
+            scalar(clipped),
+        ]
+    }
+}
+
+/// The ids and ranks of every parameter of the actor-critic.
+fn param_ids(model: &ActorCritic) -> Vec<(ParamId, usize)> {
+    let mut out = Vec::new();
+    for mlp in [&model.policy, &model.value] {
+        for l in &mlp.layers {
+            out.push((l.weight.id, 2));
+            if let Some(b) = &l.bias {
+                out.push((b.id, 1));
+            }
+        }
+    }
+    out.push((model.log_std.id, 1));
+    out
+}
+
+/// Scales all gradients so that their joint L2 norm is at most `max` (PyTorch's
+/// `clip_grad_norm_`, as ML-Agents and CleanRL use; burn's own clipping works per tensor).
+fn clip_global_norm(grads: &mut GradientsParams, model: &ActorCritic, max: f32) {
+    let ids = param_ids(model);
+    let mut sq = 0.0f64;
+    for &(id, rank) in &ids {
+        let s = match rank {
+            2 => grads.get::<2>(id).map(|g| values_of(g.square().sum())[0]),
+            _ => grads.get::<1>(id).map(|g| values_of(g.square().sum())[0]),
+        };
+        sq += f64::from(s.unwrap_or(0.0));
+    }
+    let norm = sq.sqrt() as f32;
+    if norm <= max {
+        return;
+    }
+    let scale = max / (norm + 1e-6);
+    for &(id, rank) in &ids {
+        match rank {
+            2 => {
+                if let Some(g) = grads.remove::<2>(id) {
+                    grads.register(id, g.mul_scalar(scale));
+                }
+            }
+            _ => {
+                if let Some(g) = grads.remove::<1>(id) {
+                    grads.register(id, g.mul_scalar(scale));
+                }
+            }
+        }
+    }
+}
+
+/// 1 − Var(R − V) / Var(R) (NaN when the returns do not vary).
+pub fn explained_variance(values: &[f32], returns: &[f32]) -> f64 {
+    let n = returns.len() as f64;
+    let var = |xs: &mut dyn Iterator<Item = f64>| {
+        let v: Vec<f64> = xs.collect();
+        let m = v.iter().sum::<f64>() / n;
+        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n
+    };
+    let vr = var(&mut returns.iter().map(|&r| f64::from(r)));
+    let vd = var(&mut returns.iter().zip(values).map(|(&r, &v)| f64::from(r - v)));
+    if vr > 0.0 { 1.0 - vd / vr } else { f64::NAN }
+}
+
+/// A policy for acting: the networks without gradients and the normaliser they were trained with.
+#[derive(Clone, Debug)]
+pub struct Policy {
+    /// The networks.
+    pub model: ActorCritic,
+    /// Observation normalisation, applied before the networks.
+    pub norm: Normalizer,
+    /// Hidden activation.
+    pub activation: Activation,
+    device: Device,
+}
+
+impl Policy {
+    /// Builds a policy from its parts.
+    pub fn from_parts(model: ActorCritic, norm: Normalizer, activation: Activation) -> Policy {
+        let device = model.log_std.device();
+        Policy {
+            model,
+            norm,
+            activation,
+            device,
+        }
+    }
+
+    /// Normalises one observation row in place.
+    pub fn normalize(&self, row: &mut [f32]) {
+        self.norm.apply(row);
+    }
+
+    /// Means and values for `n` normalised rows.
+    pub fn forward(&self, rows: &[f32], n: usize) -> (Vec<f32>, Vec<f32>) {
+        let d = rows.len() / n.max(1);
+        let x = matrix(rows.to_vec(), n, d, &self.device);
+        let mean = self.model.mean(x.clone(), self.activation);
+        let value = self.model.values(x, self.activation);
+        (values_of(mean), values_of(value))
+    }
+
+    /// The deterministic actions (the Gaussian's means, clipped to [-1, 1]) for `n` raw
+    /// observation rows.
+    pub fn act(&self, raw: &[f32], n: usize) -> Vec<f32> {
+        let mut rows = raw.to_vec();
+        let d = rows.len() / n.max(1);
+        rows.chunks_exact_mut(d).for_each(|r| self.normalize(r));
+        let x = matrix(rows, n, d, &self.device);
+        let mut a = values_of(self.model.mean(x, self.activation));
+        a.iter_mut().for_each(|v| *v = v.clamp(-1.0, 1.0));
+        a
+    }
+}
+
+/// The learner state that is not tensors, as a checkpoint stores it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Counters {
+    /// Environment steps.
+    pub steps: u64,
+    /// Updates.
+    pub updates: u64,
+    /// Episodes.
+    pub episodes: u64,
+}
+
+/// Network configuration of a stored policy (what a checkpoint needs to rebuild it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Shape {
+    /// The networks.
+    pub net: NetConfig,
+    /// Observation values.
+    pub obs_dim: usize,
+    /// Action values.
+    pub act_dim: usize,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rl::toy::PointReach;
+
+    /// Small networks and buffers for the built-in task.
+    pub(crate) fn toy_spec(total_steps: u64) -> TrainSpec {
+        TrainSpec {
+            ppo: PpoConfig {
+                buffer_size: 2048,
+                batch_size: 256,
+                epochs: 4,
+                learning_rate: 1e-3,
+                gamma: 0.99,
+                ..PpoConfig::default()
+            },
+            net: NetConfig {
+                hidden: vec![64, 64],
+                activation: Activation::Tanh,
+                ..NetConfig::default()
+            },
+            seed: 11,
+            total_steps,
+            checkpoint_every: 4,
+        }
+    }
+
+    pub(crate) fn toy(n: usize) -> PointReach {
+        let mut rngs = env_rngs(0, n);
+        PointReach::new(n, &mut rngs)
+    }
+
+    /// The rows without the wall-clock column.
+    fn comparable(rows: &[UpdateRow]) -> Vec<UpdateRow> {
+        rows.iter()
+            .map(|r| UpdateRow {
+                steps_per_second: 0.0,
+                ..r.clone()
+            })
+            .collect()
+    }
+
+    fn run(t: &mut Trainer<PointReach>) -> Vec<UpdateRow> {
+        let mut rows = Vec::new();
+        while !t.finished() {
+            rows.push(t.update().expect("update"));
+        }
+        rows
+    }
+
+    #[test]
+    fn ppo_solves_the_point_task_within_24k_steps() {
+        let mut t = Trainer::new(toy_spec(24_000), toy(16), &Device::flex()).expect("trainer");
+        let rows = run(&mut t);
+        let first = &rows[0];
+        let end = rows.last().unwrap();
+        assert!(
+            first.success_rate < 0.3,
+            "the untrained policy fails: {first:?}"
+        );
+        assert!(end.success_rate > 0.95, "success {}", end.success_rate);
+        assert!(
+            end.mean_return > 1.3,
+            "return {} (the oracle earns ~1.5)",
+            end.mean_return
+        );
+        assert!(end.explained_variance > 0.5, "{}", end.explained_variance);
+    }
+
+    #[test]
+    fn stopping_at_a_checkpoint_and_resuming_equals_the_uninterrupted_run() {
+        let dir = std::env::temp_dir().join(format!("soccer_resume_{}", std::process::id()));
+        let path = dir.join("ckpt.bin");
+        let spec = toy_spec(10 * 2048);
+        let mut whole = Trainer::new(spec.clone(), toy(16), &Device::flex()).unwrap();
+        let all = run(&mut whole);
+
+        let mut first = Trainer::new(spec.clone(), toy(16), &Device::flex()).unwrap();
+        let mut rows = Vec::new();
+        for _ in 0..spec.checkpoint_every {
+            rows.push(first.update().unwrap());
+        }
+        crate::rl::checkpoint::save(&first, &path, "hash").unwrap();
+        // Updates past the checkpoint are lost with the stop.
+        first.update().unwrap();
+        drop(first);
+        let mut second =
+            crate::rl::checkpoint::resume(&path, toy(16), &Device::flex(), "hash").unwrap();
+        rows.extend(run(&mut second));
+        assert_eq!(comparable(&rows), comparable(&all));
+        let (a, b) = (whole.policy(), second.policy());
+        let obs: Vec<f32> = (0..30).map(|k| (k as f32 * 0.37).sin()).collect();
+        assert_eq!(a.act(&obs, 10), b.act(&obs, 10), "identical final policies");
+        assert_eq!(a.norm, b.norm);
+
+        let refused = crate::rl::checkpoint::resume(&path, toy(16), &Device::flex(), "other");
+        let message = refused.err().expect("a changed config is refused");
+        assert!(message.contains("refusing to resume"), "{message}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_checkpoint_written_and_reread_gives_identical_actions() {
+        let dir = std::env::temp_dir().join(format!("soccer_reread_{}", std::process::id()));
+        let path = dir.join("ckpt.bin");
+        let mut t = Trainer::new(toy_spec(4096), toy(16), &Device::flex()).unwrap();
+        run(&mut t);
+        crate::rl::checkpoint::save(&t, &path, "hash").unwrap();
+        let stored = crate::rl::checkpoint::read(&path).unwrap();
+        let back = stored.policy(&Device::flex()).unwrap();
+        let obs: Vec<f32> = (0..48).map(|k| (k as f32 * 0.71).cos() * 2.0).collect();
+        assert_eq!(t.policy().act(&obs, 16), back.act(&obs, 16));
+        assert_eq!(stored.header.counters.updates, 2);
+        // A damaged file is refused with its name.
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+        let err = crate::rl::checkpoint::read(&path).err().expect("truncated");
+        assert!(
+            err.contains("ckpt.bin") && err.contains("truncated"),
+            "{err}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
