@@ -1,4 +1,4 @@
-//! The `engine` command line: `validate`, `sample` and `run`.
+//! The `engine` command line: `validate`, `sample`, `train`, `run`, `robot`, `layout`, `bench`.
 //!
 //! Exit status: 0 on success, 2 on bad input (an invalid file or flag), 1 when valid input asks
 //! for something this build cannot do.
@@ -99,6 +99,46 @@ Examples:
         #[command(subcommand)]
         what: BenchKind,
     },
+    /// Train a policy with PPO on a scenario (its `training` section gives the hyper-parameters:
+    /// paper Table III by default).
+    #[command(after_help = "\
+The run folder holds scenario.ron (resolved), run.json (settings and config hash),
+checkpoint.bin (every checkpoint_every updates and at the end) and log.csv (one row per update).
+A stopped run resumes from its last checkpoint with --resume; resuming with a changed
+configuration is refused. Progress goes to standard error: a bar on a terminal, lines otherwise.
+
+Examples:
+  engine train scenarios/near_ball.ron --steps 300000 --out runs/near_ball
+  engine train scenarios/near_ball.ron --resume runs/near_ball
+  engine train scenarios/full_region.ron --init-from runs/near_ball/checkpoint.bin --out runs/full")]
+    Train {
+        /// The training scenario.
+        scenario: PathBuf,
+        /// Environment steps (default: the scenario's `training.steps`).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Environments (default: the scenario's `training.envs`).
+        #[arg(long)]
+        envs: Option<usize>,
+        /// Threads stepping the environments (results do not depend on it).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Seed (default: the scenario's protocol seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// The run folder (default: runs/<scenario name>).
+        #[arg(long, conflicts_with = "resume")]
+        out: Option<PathBuf>,
+        /// Start from this checkpoint's policy (networks and normaliser).
+        #[arg(long, conflicts_with = "resume")]
+        init_from: Option<PathBuf>,
+        /// Continue the run in this folder from its checkpoint.
+        #[arg(long)]
+        resume: Option<PathBuf>,
+        /// The robot's drive file.
+        #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+        robot: PathBuf,
+    },
     /// Check a curriculum, then run its stages in order.
     #[command(after_help = "\
 Examples:
@@ -112,6 +152,32 @@ Examples:
 /// What `engine bench` measures.
 #[derive(Debug, Subcommand)]
 pub enum BenchKind {
+    /// The learner: a PPO gradient step on a minibatch (forward, backward, Adam) and batched
+    /// inference, for the scenario's networks; then one full training update on the shooting task
+    /// with its time split into environments, inference and learning.
+    Ppo {
+        /// The training scenario (its `training` section gives the networks and sizes).
+        #[arg(long, default_value = "scenarios/near_ball.ron")]
+        scenario: PathBuf,
+        /// Environments for inference and the training update (default: the scenario's).
+        #[arg(long)]
+        envs: Option<usize>,
+        /// Threads stepping the environments (default: the scenario's).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Timed gradient steps.
+        #[arg(long, default_value_t = 10)]
+        steps: usize,
+        /// Hidden activation instead of the scenario's.
+        #[arg(long, value_enum)]
+        activation: Option<ActivationArg>,
+        /// Skip the full training update.
+        #[arg(long)]
+        learner_only: bool,
+        /// The robot's drive file.
+        #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+        robot: PathBuf,
+    },
     /// Environment-steps per second of the shooting environment (gait-only controller, with
     /// observations, phases and rewards), and the share of the time spent in physics.
     Env {
@@ -156,6 +222,17 @@ pub enum BenchKind {
         #[arg(long)]
         substeps: Option<usize>,
     },
+}
+
+/// Hidden activation of `engine bench ppo`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ActivationArg {
+    /// x · sigmoid(x).
+    Swish,
+    /// tanh.
+    Tanh,
+    /// max(0, x).
+    Relu,
 }
 
 /// Joint model of `engine bench physics`.
@@ -222,6 +299,70 @@ pub fn main(cli: Cli) -> ExitCode {
             bench_physics(envs, seconds, threads, &robot, params, goal)
         })(),
         Command::Run { curriculum } => run(&curriculum),
+        Command::Bench {
+            what:
+                BenchKind::Ppo {
+                    scenario,
+                    envs,
+                    threads,
+                    steps,
+                    activation,
+                    learner_only,
+                    robot,
+                },
+        } => (|| {
+            let scenario = Scenario::load(&scenario)?;
+            let robot = crate::robot::Robot::load(&robot)?;
+            bench_ppo(
+                &scenario,
+                &robot,
+                envs,
+                threads,
+                steps,
+                activation,
+                learner_only,
+            )
+        })(),
+        Command::Train {
+            scenario,
+            steps,
+            envs,
+            threads,
+            seed,
+            out,
+            init_from,
+            resume,
+            robot,
+        } => (|| {
+            let scenario = Scenario::load(&scenario)?;
+            let robot = crate::robot::Robot::load(&robot)?;
+            let o = crate::train::Overrides {
+                steps,
+                envs,
+                threads,
+                seed,
+            };
+            let (start, out) = match (resume, init_from) {
+                (Some(dir), _) => (crate::train::Start::Resume, dir),
+                (None, Some(p)) => (crate::train::Start::InitFrom(p), out.unwrap_or_default()),
+                (None, None) => (crate::train::Start::Fresh, out.unwrap_or_default()),
+            };
+            let out = if out.as_os_str().is_empty() {
+                PathBuf::from("runs").join(&scenario.spec().name)
+            } else {
+                out
+            };
+            let mut progress = crate::train::Console::new();
+            let done = crate::train::run(&scenario, &robot, &o, &start, &out, &mut progress)
+                .map_err(Failure::Train)?;
+            println!(
+                "trained {} updates; checkpoint {}, log {}",
+                done.updates,
+                done.checkpoint.display(),
+                done.log.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        })(),
     };
     match result {
         Ok(code) => code,
@@ -245,6 +386,8 @@ enum Failure {
     #[error("{0}")]
     Usage(String),
     #[error("{0}")]
+    Train(String),
+    #[error("{0}")]
     Io(#[from] io::Error),
 }
 
@@ -255,7 +398,7 @@ impl Failure {
             | Failure::Usage(_)
             | Failure::Robot(_)
             | Failure::Run(RunError::Config(_)) => 2,
-            Failure::Run(RunError::NotRunnable { .. }) | Failure::Io(_) => 1,
+            Failure::Run(RunError::NotRunnable { .. }) | Failure::Io(_) | Failure::Train(_) => 1,
         }
     }
 }
@@ -612,5 +755,78 @@ fn bench_env(
         100.0 * share,
         100.0 * (1.0 - share)
     )?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_ppo(
+    scenario: &Scenario,
+    robot: &crate::robot::Robot,
+    envs: Option<usize>,
+    threads: Option<usize>,
+    steps: usize,
+    activation: Option<ActivationArg>,
+    learner_only: bool,
+) -> Result<ExitCode, Failure> {
+    use crate::rl::config::Activation;
+    let t = &scenario.spec().training;
+    let mut net = t.net.clone();
+    if let Some(a) = activation {
+        net.activation = match a {
+            ActivationArg::Swish => Activation::Swish,
+            ActivationArg::Tanh => Activation::Tanh,
+            ActivationArg::Relu => Activation::Relu,
+        };
+    }
+    let envs = envs.unwrap_or(t.envs);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!(
+        "ppo: policy and value MLPs 59 -> {:?} -> 12 / 1, {:?}, burn flex backend, {cores} cores",
+        net.hidden, net.activation
+    );
+    let f = crate::rl::bench::learner(&net, 59, 12, t.ppo.batch_size, envs, steps);
+    println!(
+        "  gradient step, minibatch {:>5}   {:>8.1} ms   {:>8.0} samples/s",
+        t.ppo.batch_size, f.step_ms, f.samples_per_s
+    );
+    println!(
+        "  inference, {envs:>3} observations     {:>8.2} ms",
+        f.inference_ms
+    );
+    if learner_only {
+        return Ok(ExitCode::SUCCESS);
+    }
+    let o = crate::train::Overrides {
+        steps: Some(1),
+        envs: Some(envs),
+        threads,
+        seed: None,
+    };
+    let (mut spec, envs, threads) = crate::train::settings(scenario, &o);
+    spec.net = net;
+    let task = crate::rl::task::ShootingTask::new(scenario, robot, envs, threads)
+        .map_err(Failure::Train)?;
+    let mut trainer = crate::rl::ppo::Trainer::new(spec, task, &burn::tensor::Device::flex())
+        .map_err(Failure::Train)?;
+    let row = trainer.update().map_err(Failure::Train)?;
+    let tm = &row.timing;
+    let period = scenario.spec().task.actions.decision_period.get() as f64;
+    let share = |x: f64| 100.0 * x / tm.total_s;
+    println!(
+        "  training update, {envs} environments on {threads} threads, buffer {}:",
+        row.env_steps
+    );
+    println!(
+        "    {:>8.0} env-steps/s ({:.0} physics steps/s), {:.1} s in all",
+        row.steps_per_second,
+        row.steps_per_second * period,
+        tm.total_s
+    );
+    println!(
+        "    environments {:>5.1} %   inference {:>5.1} %   learning {:>5.1} %   other {:>5.1} %",
+        share(tm.env_s),
+        share(tm.inference_s),
+        share(tm.learn_s),
+        share(tm.total_s - tm.env_s - tm.inference_s - tm.learn_s)
+    );
     Ok(ExitCode::SUCCESS)
 }

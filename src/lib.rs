@@ -22,6 +22,7 @@ pub mod robot;
 pub mod sampling;
 pub mod sim;
 pub mod task;
+pub mod train;
 
 /// The types most users of the library need.
 pub mod prelude {

@@ -138,3 +138,32 @@ fn help_explains_each_command_with_an_example() {
         );
     }
 }
+
+#[test]
+fn train_writes_a_run_that_resumes_and_refuses_a_changed_config() {
+    let dir = std::env::temp_dir().join(format!("soccer_cli_train_{}", std::process::id()));
+    let out_dir = crate::util::display(&dir);
+    let fixture = "tests/fixtures/train/tiny.ron";
+    let out = engine(&["train", fixture, "--out", &out_dir]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stdout(&out).contains("trained 2 updates"), "{}", stdout(&out));
+    let log = std::fs::read_to_string(dir.join("log.csv")).expect("log");
+    assert_eq!(log.lines().count(), 3, "header and one row per update:\n{log}");
+    assert!(log.starts_with("update,env_steps,episodes"), "{log}");
+    for file in ["checkpoint.bin", "run.json", "scenario.ron"] {
+        assert!(dir.join(file).exists(), "{file}");
+    }
+    // Plain progress lines when standard error is not a terminal.
+    assert!(stderr(&out).contains("update 2/2"), "{}", stderr(&out));
+
+    let again = engine(&["train", fixture, "--out", &out_dir]);
+    assert_eq!(again.status.code(), Some(1));
+    assert!(stderr(&again).contains("--resume"), "{}", stderr(&again));
+
+    let resumed = engine(&["train", fixture, "--resume", &out_dir]);
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    let changed = engine(&["train", fixture, "--resume", &out_dir, "--steps", "256"]);
+    assert_eq!(changed.status.code(), Some(1));
+    assert!(stderr(&changed).contains("refusing to resume"), "{}", stderr(&changed));
+    std::fs::remove_dir_all(&dir).ok();
+}

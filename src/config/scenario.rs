@@ -57,6 +57,43 @@ pub struct ScenarioFile {
     /// The shooting task's settings; required without `base`.
     #[serde(default)]
     pub task: Option<TaskSpec>,
+    /// How a policy is trained on this scenario (PPO, networks, environments); paper Table III
+    /// when omitted.
+    #[serde(default)]
+    pub training: Option<TrainingSpec>,
+}
+
+/// How a policy is trained on a scenario. Every field may be omitted: its default is paper Table
+/// III (ML-Agents' defaults where the paper is silent).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainingSpec {
+    /// Environment steps (decisions of one environment) to train for (default 7.0e7, the paper's
+    /// budget); `engine train --steps` and a curriculum's `Train` stage override it.
+    pub steps: u64,
+    /// The PPO update.
+    pub ppo: crate::rl::config::PpoConfig,
+    /// The policy and value networks.
+    pub net: crate::rl::config::NetConfig,
+    /// Environments stepped side by side (default 64).
+    pub envs: usize,
+    /// Threads stepping them (default 2: this machine's cores; results do not depend on it).
+    pub threads: usize,
+    /// Updates between checkpoints (default 10).
+    pub checkpoint_every: u64,
+}
+
+impl Default for TrainingSpec {
+    fn default() -> Self {
+        TrainingSpec {
+            steps: 70_000_000,
+            ppo: Default::default(),
+            net: Default::default(),
+            envs: 64,
+            threads: 2,
+            checkpoint_every: 10,
+        }
+    }
 }
 
 /// A scenario with every section filled in, as `engine validate --resolved` prints it (it parses
@@ -84,6 +121,8 @@ pub struct ScenarioSpec {
     pub physics: PhysicsSpec,
     /// The shooting task's settings.
     pub task: TaskSpec,
+    /// How a policy is trained on it.
+    pub training: TrainingSpec,
 }
 
 /// The shooting task's settings (paper section III).
@@ -278,6 +317,7 @@ pub struct Scenario {
 struct Origins<'a> {
     sources: &'a [Source],
     field: usize,
+    training: usize,
     ball: usize,
     partitions: usize,
     protocol: usize,
@@ -367,9 +407,11 @@ impl Scenario {
         let o_rewards = find(&|f| f.rewards.is_some(), "rewards", false)?.unwrap_or(0);
         let o_physics = find(&|f| f.physics.is_some(), "physics", false)?.unwrap_or(0);
         let o_task = find(&|f| f.task.is_some(), "task", false)?.unwrap_or(0);
+        let o_training = find(&|f| f.training.is_some(), "training", true)?;
         let origins = Origins {
             sources,
             field: o_field,
+            training: o_training.unwrap_or(0),
             ball: o_ball,
             partitions: o_partitions.unwrap_or(0),
             protocol: o_protocol,
@@ -389,6 +431,9 @@ impl Scenario {
             rewards: take(o_rewards).rewards.clone().expect("found above"),
             physics: take(o_physics).physics.clone().expect("found above"),
             task: take(o_task).task.clone().expect("found above"),
+            training: o_training
+                .map(|i| take(i).training.clone().expect("found above"))
+                .unwrap_or_default(),
         };
         Self::check(
             spec,
@@ -456,6 +501,22 @@ impl Scenario {
                 }
             }
         }
+
+        // -- training
+        let t = &spec.training;
+        if t.threads == 0 || t.checkpoint_every == 0 || t.steps == 0 {
+            return Err(Problem::new(ErrorKind::Invalid(
+                "training needs at least 1 step, 1 thread and checkpoint_every of at least 1"
+                    .into(),
+            ))
+            .or_near("training:")
+            .locate(at(o.training)));
+        }
+        t.ppo.check(t.envs).map_err(|why| {
+            Problem::new(ErrorKind::Invalid(format!("training: {why}")))
+                .or_near("training:")
+                .locate(at(o.training))
+        })?;
 
         // -- partitions
         let field = Rect::new(

@@ -35,7 +35,7 @@ pub enum Init {
 
 /// The policy and value networks (each its own MLP: ML-Agents' `shared_critic: false`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct NetConfig {
     /// Hidden layer widths (Table III: 3 × 512).
     pub hidden: Vec<usize>,
@@ -51,7 +51,9 @@ impl Default for NetConfig {
     fn default() -> Self {
         NetConfig {
             hidden: vec![512, 512, 512],
-            activation: Activation::Swish,
+            // Measured (`engine bench ppo`): Swish, ML-Agents' choice, doubles the learner's time
+            // on the CPU backend (its exp is the cost); see the README.
+            activation: Activation::Relu,
             init: Init::FanInUniform {
                 gain: 1.0,
                 output_gain: 0.01,
@@ -63,7 +65,7 @@ impl Default for NetConfig {
 
 /// The PPO update.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct PpoConfig {
     /// Experiences collected per update, over all environments (Table III: 20480).
     pub buffer_size: usize,

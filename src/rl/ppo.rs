@@ -76,9 +76,24 @@ pub struct UpdateRow {
     pub explained_variance: f64,
     /// Learning rate of this update.
     pub learning_rate: f64,
-    /// Environment steps per second of wall-clock time in this update (the only column that
-    /// differs between identical runs).
+    /// Environment steps per second of wall-clock time in this update.
     pub steps_per_second: f64,
+    /// Where this update's wall-clock time went (with `steps_per_second`, the only values that
+    /// differ between identical runs).
+    pub timing: Timing,
+}
+
+/// Wall-clock seconds of one update, by part.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Timing {
+    /// Stepping the environments (physics and task code).
+    pub env_s: f64,
+    /// Policy and value inference during the rollout.
+    pub inference_s: f64,
+    /// GAE and the minibatch gradient steps.
+    pub learn_s: f64,
+    /// The whole update.
+    pub total_s: f64,
 }
 
 /// The learner's state over a task.
@@ -250,7 +265,9 @@ impl<T: VecTask> Trainer<T> {
         let mut applied = vec![0.0f32; n * a_dim];
         let (mut ep_count, mut ep_return, mut ep_wins) = (0u64, 0.0f64, 0u64);
         let mut ep_terms = vec![0.0f64; self.task.term_names().len()];
+        let (mut final_rows, mut final_at): (Vec<f32>, Vec<usize>) = (Vec::new(), Vec::new());
         self.seg_len.iter_mut().for_each(|s| *s = 0);
+        let mut timing = Timing::default();
         let ln_std: f32 = std.iter().map(|s| s.ln()).sum();
         for t in 0..t_len {
             let raw = self.task.observations();
@@ -258,8 +275,9 @@ impl<T: VecTask> Trainer<T> {
             let rows = &mut obs[t * n * d..(t + 1) * n * d];
             rows.copy_from_slice(raw);
             rows.chunks_exact_mut(d).for_each(|r| policy.normalize(r));
-            let (mean, value) = policy.forward(rows, n);
-            values[t * n..(t + 1) * n].copy_from_slice(&value);
+            let clock = std::time::Instant::now();
+            let mean = policy.means(rows, n);
+            timing.inference_s += clock.elapsed().as_secs_f64();
             for i in 0..n {
                 let mut lp = 0.0f32;
                 for k in 0..a_dim {
@@ -271,7 +289,9 @@ impl<T: VecTask> Trainer<T> {
                 }
                 log_probs[t * n + i] = lp - ln_std - 0.5 * a_dim as f32 * 1.837_877_1;
             }
+            let clock = std::time::Instant::now();
             self.task.step(&applied, &mut self.env_rngs)?;
+            timing.env_s += clock.elapsed().as_secs_f64();
             let mut timeouts = Vec::new();
             for i in 0..n {
                 let r = self.task.rewards()[i];
@@ -292,6 +312,8 @@ impl<T: VecTask> Trainer<T> {
                         if end.terminal {
                             ends[k] = StepEnd::Terminal;
                         } else {
+                            // Filled in with the final observation's value after the rollout.
+                            ends[k] = StepEnd::Bootstrap(0.0);
                             timeouts.push(i);
                         }
                     }
@@ -303,25 +325,31 @@ impl<T: VecTask> Trainer<T> {
                     None => {}
                 }
             }
-            if !timeouts.is_empty() {
-                let mut rows = Vec::with_capacity(timeouts.len() * d);
-                for &i in &timeouts {
-                    rows.extend_from_slice(self.task.final_observation(i));
-                }
-                rows.chunks_exact_mut(d).for_each(|r| policy.normalize(r));
-                let (_, v) = policy.forward(&rows, timeouts.len());
-                for (&i, v) in timeouts.iter().zip(v) {
-                    ends[t * n + i] = StepEnd::Bootstrap(v);
-                }
+            for i in timeouts {
+                let start = final_rows.len();
+                final_rows.extend_from_slice(self.task.final_observation(i));
+                policy.normalize(&mut final_rows[start..]);
+                final_at.push(t * n + i);
             }
         }
-        // Cuts bootstrap from the value of the next observation: the next step's, or after the
-        // rollout a last forward pass.
+        // Values in large batches after the rollout: every observation's, the final observations'
+        // of timed-out episodes, and the observations after the rollout (for its last cut).
+        let clock = std::time::Instant::now();
+        policy.values_into(&obs, d, &mut values);
+        let mut final_values = vec![0.0f32; final_at.len()];
+        policy.values_into(&final_rows, d, &mut final_values);
+        for (&k, v) in final_at.iter().zip(final_values) {
+            ends[k] = StepEnd::Bootstrap(v);
+        }
         let mut next_rows = self.task.observations().to_vec();
         next_rows
             .chunks_exact_mut(d)
             .for_each(|r| policy.normalize(r));
-        let (_, last_values) = policy.forward(&next_rows, n);
+        let mut last_values = vec![0.0f32; n];
+        policy.values_into(&next_rows, d, &mut last_values);
+        timing.inference_s += clock.elapsed().as_secs_f64();
+        // Cuts bootstrap from the value of the next observation: the next step's, or after the
+        // rollout the last batch's.
         for t in 0..t_len {
             for i in 0..n {
                 if let StepEnd::Bootstrap(v) = &mut ends[t * n + i]
@@ -341,6 +369,7 @@ impl<T: VecTask> Trainer<T> {
             self.norm.update(&raw_obs);
         }
 
+        let learn_clock = std::time::Instant::now();
         // GAE per environment (env-major scratch).
         let mut adv = vec![0.0f32; t_len * n];
         let (mut r_e, mut v_e, mut e_e, mut a_e) = (
@@ -386,6 +415,7 @@ impl<T: VecTask> Trainer<T> {
                 count += 1.0;
             }
         }
+        timing.learn_s = learn_clock.elapsed().as_secs_f64();
         self.updates += 1;
         if self
             .updates
@@ -416,13 +446,17 @@ impl<T: VecTask> Trainer<T> {
             explained_variance,
             learning_rate: lr,
             steps_per_second: total as f64 / started.elapsed().as_secs_f64(),
+            timing: Timing {
+                total_s: started.elapsed().as_secs_f64(),
+                ..timing
+            },
         })
     }
 
     /// One gradient step on the samples `idx`; returns (policy loss, value loss, entropy,
     /// approx KL, clip fraction).
     #[allow(clippy::too_many_arguments, reason = "the rollout's columns")]
-    fn minibatch(
+    pub fn minibatch(
         &mut self,
         idx: &[usize],
         obs: &[f32],
@@ -592,6 +626,25 @@ impl Policy {
         self.norm.apply(row);
     }
 
+    /// Action means for `n` normalised rows.
+    pub fn means(&self, rows: &[f32], n: usize) -> Vec<f32> {
+        let d = rows.len() / n.max(1);
+        values_of(
+            self.model
+                .mean(matrix(rows.to_vec(), n, d, &self.device), self.activation),
+        )
+    }
+
+    /// Values of normalised rows of `d` values, into `out` (one per row), in batches of 4096.
+    pub fn values_into(&self, rows: &[f32], d: usize, out: &mut [f32]) {
+        const CHUNK: usize = 4096;
+        for (src, dst) in rows.chunks(CHUNK * d).zip(out.chunks_mut(CHUNK)) {
+            let n = src.len() / d;
+            let x = matrix(src.to_vec(), n, d, &self.device);
+            dst.copy_from_slice(&values_of(self.model.values(x, self.activation)));
+        }
+    }
+
     /// Means and values for `n` normalised rows.
     pub fn forward(&self, rows: &[f32], n: usize) -> (Vec<f32>, Vec<f32>) {
         let d = rows.len() / n.max(1);
@@ -673,6 +726,7 @@ mod tests {
         rows.iter()
             .map(|r| UpdateRow {
                 steps_per_second: 0.0,
+                timing: Timing::default(),
                 ..r.clone()
             })
             .collect()

@@ -1,0 +1,498 @@
+//! A training run on a scenario, as `engine train` and a curriculum's `Train` stage run it: the
+//! run folder, checkpoints, the training log and progress.
+//!
+//! The run folder holds:
+//! - `scenario.ron`: the resolved scenario;
+//! - `run.json`: the training settings, the environment count and the configuration hash;
+//! - `checkpoint.bin`: the latest checkpoint (every `checkpoint_every` updates and at the end);
+//! - `log.csv`: one row per update.
+//!
+//! A resumed run truncates the log to the checkpoint's updates and continues both, so a stopped
+//! and resumed run leaves the same files (but for the wall-clock column) as an uninterrupted one.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use burn::tensor::Device;
+use serde::{Deserialize, Serialize};
+
+use crate::config::{Scenario, sha256_hex};
+use crate::rl::checkpoint;
+use crate::rl::ppo::{TrainSpec, Trainer, UpdateRow};
+use crate::rl::task::{ShootingTask, VecTask};
+use crate::robot::Robot;
+
+/// What a run may override of its scenario's `training` section.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    /// Environment steps.
+    pub steps: Option<u64>,
+    /// Environments.
+    pub envs: Option<usize>,
+    /// Threads (does not change results).
+    pub threads: Option<usize>,
+    /// Seed (default: the scenario's protocol seed).
+    pub seed: Option<u64>,
+}
+
+/// How a run starts.
+#[derive(Clone, Debug)]
+pub enum Start {
+    /// From freshly drawn networks.
+    Fresh,
+    /// From the policy (networks and normaliser) of a checkpoint file.
+    InitFrom(PathBuf),
+    /// Continuing the run in the output folder from its checkpoint.
+    Resume,
+}
+
+/// The record of a run's settings, `run.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// Hash of what decides the run's results.
+    pub config_hash: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// The training settings.
+    pub spec: TrainSpec,
+    /// Environments.
+    pub envs: usize,
+    /// Threads used.
+    pub threads: usize,
+    /// The checkpoint the run started from, if any.
+    pub init_from: Option<PathBuf>,
+}
+
+/// What a finished run leaves.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// The final checkpoint.
+    pub checkpoint: PathBuf,
+    /// The training log.
+    pub log: PathBuf,
+    /// The rows of this invocation's updates.
+    pub rows: Vec<UpdateRow>,
+    /// Updates in all.
+    pub updates: u64,
+}
+
+/// The settings of a run of `scenario` with `o`, and the number of environments and threads.
+pub fn settings(scenario: &Scenario, o: &Overrides) -> (TrainSpec, usize, usize) {
+    let t = &scenario.spec().training;
+    let seed = o.seed.unwrap_or_else(|| scenario.spec().protocol.seed());
+    let spec = TrainSpec {
+        ppo: t.ppo.clone(),
+        net: t.net.clone(),
+        seed,
+        total_steps: o.steps.unwrap_or(t.steps),
+        checkpoint_every: t.checkpoint_every,
+    };
+    (
+        spec,
+        o.envs.unwrap_or(t.envs),
+        o.threads.unwrap_or(t.threads),
+    )
+}
+
+/// The hash of what decides a run's results: the resolved scenario (threads aside), the training
+/// settings and the number of environments.
+pub fn config_hash(scenario: &Scenario, spec: &TrainSpec, envs: usize) -> String {
+    let mut resolved = scenario.spec().clone();
+    resolved.training.threads = 0;
+    resolved.training.envs = envs;
+    let text = format!(
+        "{}\n{}",
+        crate::config::to_ron("", &resolved),
+        serde_json::to_string(spec).expect("serialises")
+    );
+    sha256_hex(&text)
+}
+
+/// The log's column names for a task with these reward terms.
+fn header(terms: &[String]) -> String {
+    let mut cols: Vec<String> = [
+        "update",
+        "env_steps",
+        "episodes",
+        "rollout_episodes",
+        "mean_return",
+        "success_rate",
+    ]
+    .iter()
+    .map(|s| (*s).to_owned())
+    .collect();
+    cols.extend(terms.iter().map(|t| format!("term_{t}")));
+    cols.extend(
+        [
+            "policy_loss",
+            "value_loss",
+            "entropy",
+            "approx_kl",
+            "clip_fraction",
+            "explained_variance",
+            "learning_rate",
+            "steps_per_second",
+            "env_s",
+            "inference_s",
+            "learn_s",
+            "total_s",
+        ]
+        .iter()
+        .map(|s| (*s).to_owned()),
+    );
+    cols.join(",")
+}
+
+/// One CSV line of `row`.
+pub fn csv_row(row: &UpdateRow) -> String {
+    let mut out = format!(
+        "{},{},{},{},{},{}",
+        row.update,
+        row.env_steps,
+        row.episodes,
+        row.rollout_episodes,
+        row.mean_return,
+        row.success_rate
+    );
+    for t in &row.mean_terms {
+        out.push_str(&format!(",{t}"));
+    }
+    let t = &row.timing;
+    out.push_str(&format!(
+        ",{},{},{},{},{},{},{},{:.1},{:.3},{:.3},{:.3},{:.3}",
+        row.policy_loss,
+        row.value_loss,
+        row.entropy,
+        row.approx_kl,
+        row.clip_fraction,
+        row.explained_variance,
+        row.learning_rate,
+        row.steps_per_second,
+        t.env_s,
+        t.inference_s,
+        t.learn_s,
+        t.total_s
+    ));
+    out
+}
+
+/// Runs (or resumes) training of `scenario` into `out`.
+pub fn run(
+    scenario: &Scenario,
+    robot: &Robot,
+    o: &Overrides,
+    start: &Start,
+    out: &Path,
+    progress: &mut dyn Progress,
+) -> Result<Outcome, String> {
+    let record_path = out.join("run.json");
+    // A resume takes the stored run's settings unless told otherwise.
+    let mut o = o.clone();
+    if let Start::Resume = start {
+        let text = std::fs::read_to_string(&record_path)
+            .map_err(|e| format!("{}: cannot resume: {e}", record_path.display()))?;
+        let stored: RunRecord = serde_json::from_str(&text)
+            .map_err(|e| format!("{}: malformed: {e}", record_path.display()))?;
+        o.steps = o.steps.or(Some(stored.spec.total_steps));
+        o.seed = o.seed.or(Some(stored.spec.seed));
+        o.envs = o.envs.or(Some(stored.envs));
+    }
+    let (spec, envs, threads) = settings(scenario, &o);
+    spec.ppo.check(envs)?;
+    let hash = config_hash(scenario, &spec, envs);
+    let task = ShootingTask::new(scenario, robot, envs, threads)?;
+    train_task(scenario, spec, task, threads, &hash, start, out, progress)
+}
+
+/// As [`run`], over any task (the built-in one in tests).
+#[allow(clippy::too_many_arguments, reason = "the parts of a run")]
+pub fn train_task<T: VecTask>(
+    scenario: &Scenario,
+    spec: TrainSpec,
+    task: T,
+    threads: usize,
+    hash: &str,
+    start: &Start,
+    out: &Path,
+    progress: &mut dyn Progress,
+) -> Result<Outcome, String> {
+    let device = Device::flex();
+    let ckpt = out.join("checkpoint.bin");
+    let log = out.join("log.csv");
+    let envs = task.envs();
+    let terms = task.term_names();
+    let mut trainer = match start {
+        Start::Resume => checkpoint::resume(&ckpt, task, &device, hash)?,
+        Start::Fresh | Start::InitFrom(_) => {
+            if ckpt.exists() {
+                return Err(format!(
+                    "{}: a run is already there; resume it with --resume, or choose another \
+                     --out",
+                    out.display()
+                ));
+            }
+            match start {
+                Start::InitFrom(p) => checkpoint::init_from(p, spec.clone(), task, &device)?,
+                _ => Trainer::new(spec.clone(), task, &device)?,
+            }
+        }
+    };
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let record = RunRecord {
+        config_hash: hash.to_owned(),
+        scenario: scenario.spec().name.clone(),
+        spec: trainer.spec.clone(),
+        envs,
+        threads,
+        init_from: match start {
+            Start::InitFrom(p) => Some(p.clone()),
+            _ => None,
+        },
+    };
+    if !matches!(start, Start::Resume) {
+        checkpoint::write_atomic(&out.join("scenario.ron"), scenario.to_ron().as_bytes())?;
+        let json = serde_json::to_string_pretty(&record).expect("serialises");
+        checkpoint::write_atomic(&out.join("run.json"), json.as_bytes())?;
+    }
+    // The log holds exactly the checkpoint's updates before this invocation appends.
+    let mut lines = vec![header(&terms)];
+    if let Start::Resume = start {
+        let text = std::fs::read_to_string(&log).unwrap_or_default();
+        lines.extend(
+            text.lines()
+                .skip(1)
+                .take(trainer.updates as usize)
+                .map(str::to_owned),
+        );
+    }
+    checkpoint::write_atomic(&log, (lines.join("\n") + "\n").as_bytes())?;
+    let mut file = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&log)
+        .map_err(|e| format!("{}: {e}", log.display()))?;
+
+    let total = trainer.total_updates();
+    progress.start(trainer.updates, total, trainer.steps);
+    let mut rows = Vec::new();
+    while !trainer.finished() {
+        let row = trainer.update()?;
+        writeln!(file, "{}", csv_row(&row)).map_err(|e| format!("{}: {e}", log.display()))?;
+        let boundary = trainer
+            .updates
+            .is_multiple_of(trainer.spec.checkpoint_every);
+        if boundary || trainer.finished() {
+            file.flush()
+                .map_err(|e| format!("{}: {e}", log.display()))?;
+            checkpoint::save(&trainer, &ckpt, hash)?;
+        }
+        progress.update(&row, total);
+        rows.push(row);
+        if progress.should_stop() {
+            break;
+        }
+    }
+    progress.finish();
+    Ok(Outcome {
+        checkpoint: ckpt,
+        log,
+        rows,
+        updates: trainer.updates,
+    })
+}
+
+/// Where a run reports its progress.
+pub trait Progress {
+    /// Before the first update of this invocation.
+    fn start(&mut self, done: u64, total: u64, steps: u64);
+    /// After each update.
+    fn update(&mut self, row: &UpdateRow, total: u64);
+    /// At the end.
+    fn finish(&mut self);
+    /// Whether to stop after the current update (a stopped run resumes from its last
+    /// checkpoint).
+    fn should_stop(&self) -> bool {
+        false
+    }
+}
+
+/// No progress output.
+pub struct Silent;
+
+impl Progress for Silent {
+    fn start(&mut self, _: u64, _: u64, _: u64) {}
+    fn update(&mut self, _: &UpdateRow, _: u64) {}
+    fn finish(&mut self) {}
+}
+
+/// A progress bar with ETA on a terminal, one plain line per update otherwise (standard error).
+pub struct Console {
+    bar: Option<indicatif::ProgressBar>,
+    started: std::time::Instant,
+    first: u64,
+}
+
+impl Console {
+    /// Chooses the bar or plain lines by whether standard error is a terminal.
+    pub fn new() -> Console {
+        use std::io::IsTerminal;
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::new(0);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:30} {pos}/{len} updates · {elapsed_precise} · ETA {eta} · {msg}",
+                )
+                .expect("valid template"),
+            );
+            bar
+        });
+        Console {
+            bar,
+            started: std::time::Instant::now(),
+            first: 0,
+        }
+    }
+}
+
+impl Default for Console {
+    fn default() -> Self {
+        Console::new()
+    }
+}
+
+fn summary(row: &UpdateRow) -> String {
+    format!(
+        "{} steps · return {:.3} · success {:.1}% · {:.0} steps/s",
+        row.env_steps,
+        row.mean_return,
+        100.0 * row.success_rate,
+        row.steps_per_second
+    )
+}
+
+impl Progress for Console {
+    fn start(&mut self, done: u64, total: u64, steps: u64) {
+        self.started = std::time::Instant::now();
+        self.first = done;
+        match &self.bar {
+            Some(bar) => {
+                bar.set_length(total);
+                bar.set_position(done);
+            }
+            None => eprintln!("training: update {done} of {total} done, {steps} steps"),
+        }
+    }
+
+    fn update(&mut self, row: &UpdateRow, total: u64) {
+        match &self.bar {
+            Some(bar) => {
+                bar.set_position(row.update);
+                bar.set_message(summary(row));
+            }
+            None => {
+                let done = (row.update - self.first) as f64;
+                let left = total.saturating_sub(row.update) as f64;
+                let eta = self.started.elapsed().as_secs_f64() / done.max(1.0) * left;
+                eprintln!(
+                    "update {}/{total} · {} · ETA {}",
+                    row.update,
+                    summary(row),
+                    hms(eta)
+                );
+            }
+        }
+    }
+
+    fn finish(&mut self) {
+        if let Some(bar) = &self.bar {
+            bar.finish();
+        }
+    }
+}
+
+/// Seconds as `1h02m03s`.
+pub fn hms(s: f64) -> String {
+    let s = s.max(0.0).round() as u64;
+    format!("{}h{:02}m{:02}s", s / 3600, s / 60 % 60, s % 60)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rl::config::{Activation, NetConfig, PpoConfig};
+    use crate::rl::toy::PointReach;
+
+    fn spec(total_steps: u64) -> TrainSpec {
+        TrainSpec {
+            ppo: PpoConfig {
+                buffer_size: 512,
+                batch_size: 128,
+                ..PpoConfig::default()
+            },
+            net: NetConfig {
+                hidden: vec![32],
+                activation: Activation::Tanh,
+                ..NetConfig::default()
+            },
+            seed: 5,
+            total_steps,
+            checkpoint_every: 2,
+        }
+    }
+
+    fn toy() -> PointReach {
+        PointReach::new(8, &mut crate::rl::ppo::env_rngs(0, 8))
+    }
+
+    /// Stops after `after` updates of this invocation.
+    struct StopAfter(u64, u64);
+
+    impl Progress for StopAfter {
+        fn start(&mut self, _: u64, _: u64, _: u64) {}
+        fn update(&mut self, _: &UpdateRow, _: u64) {
+            self.1 += 1;
+        }
+        fn finish(&mut self) {}
+        fn should_stop(&self) -> bool {
+            self.1 >= self.0
+        }
+    }
+
+    /// The log without its wall-clock columns.
+    fn log_without_timing(dir: &Path) -> Vec<String> {
+        let text = std::fs::read_to_string(dir.join("log.csv")).unwrap();
+        text.lines()
+            .map(|l| {
+                let cols: Vec<&str> = l.split(',').collect();
+                cols[..cols.len() - 5].join(",")
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_stopped_run_resumes_to_the_same_log_and_policy() {
+        let scenario = Scenario::load("scenarios/near_ball.ron".as_ref()).unwrap();
+        let root = std::env::temp_dir().join(format!("soccer_train_{}", std::process::id()));
+        let (whole, parts) = (root.join("whole"), root.join("parts"));
+        let s = spec(7 * 512);
+        let run = |dir: &Path, start: &Start, p: &mut dyn Progress| {
+            train_task(&scenario, s.clone(), toy(), 1, "h", start, dir, p)
+        };
+        let done = run(&whole, &Start::Fresh, &mut Silent).unwrap();
+        assert_eq!(done.updates, 7);
+        // Stopped after 3 updates: the checkpoint holds 2, the log 3 rows until the resume.
+        run(&parts, &Start::Fresh, &mut StopAfter(3, 0)).unwrap();
+        assert_eq!(log_without_timing(&parts).len(), 1 + 3);
+        let again = run(&parts, &Start::Fresh, &mut Silent);
+        assert!(again.unwrap_err().contains("already there"));
+        let rest = run(&parts, &Start::Resume, &mut Silent).unwrap();
+        assert_eq!(rest.rows.first().map(|r| r.update), Some(3));
+        assert_eq!(log_without_timing(&parts), log_without_timing(&whole));
+        let policy = |dir: &Path| {
+            let stored = checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
+            stored.policy(&Device::flex()).unwrap()
+        };
+        let obs: Vec<f32> = (0..12).map(|k| (k as f32).sin()).collect();
+        assert_eq!(policy(&whole).act(&obs, 4), policy(&parts).act(&obs, 4));
+        std::fs::remove_dir_all(&root).ok();
+    }
+}
