@@ -139,13 +139,29 @@ Examples:
         #[arg(long, default_value = "assets/robots/r1/r1.ron")]
         robot: PathBuf,
     },
-    /// Check a curriculum, then run its stages in order.
+    /// Check a curriculum, then run its stages in order into a run folder.
     #[command(after_help = "\
+The run folder (default runs/<curriculum name>) holds curriculum.ron (resolved), its hash and one
+folder per stage; a Train stage's folder is a training run (see `engine train --help`). A stopped
+run continues with --resume: finished stages are skipped, an unfinished Train stage continues
+from its last checkpoint, a changed curriculum is refused. Stages this build cannot run yet stop
+the run with a message naming what is missing (exit status 1).
+
 Examples:
-  engine run curricula/spatial_adaptive.ron")]
+  engine run curricula/spatial_adaptive.ron
+  engine run curricula/spatial_adaptive.ron --resume runs/spatial_adaptive")]
     Run {
         /// The curriculum file.
         curriculum: PathBuf,
+        /// The run folder.
+        #[arg(long, conflicts_with = "resume")]
+        out: Option<PathBuf>,
+        /// Continue the run in this folder.
+        #[arg(long)]
+        resume: Option<PathBuf>,
+        /// The robot's drive file.
+        #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+        robot: PathBuf,
     },
 }
 
@@ -298,7 +314,12 @@ pub fn main(cli: Cli) -> ExitCode {
             let goal = crate::sim::GoalGeometry::from_scenario(scenario.spec());
             bench_physics(envs, seconds, threads, &robot, params, goal)
         })(),
-        Command::Run { curriculum } => run(&curriculum),
+        Command::Run {
+            curriculum,
+            out,
+            resume,
+            robot,
+        } => run(&curriculum, out, resume, robot),
         Command::Bench {
             what:
                 BenchKind::Ppo {
@@ -398,7 +419,9 @@ impl Failure {
             | Failure::Usage(_)
             | Failure::Robot(_)
             | Failure::Run(RunError::Config(_)) => 2,
-            Failure::Run(RunError::NotRunnable { .. }) | Failure::Io(_) | Failure::Train(_) => 1,
+            Failure::Run(RunError::NotRunnable { .. } | RunError::Stage { .. })
+            | Failure::Io(_)
+            | Failure::Train(_) => 1,
         }
     }
 }
@@ -523,13 +546,27 @@ fn sample(
     Ok(ExitCode::SUCCESS)
 }
 
-fn run(path: &std::path::Path) -> Result<ExitCode, Failure> {
-    match pipeline::run(path) {
-        Ok(c) => {
+fn run(
+    path: &std::path::Path,
+    out: Option<PathBuf>,
+    resume: Option<PathBuf>,
+    robot: PathBuf,
+) -> Result<ExitCode, Failure> {
+    let opts = pipeline::RunOptions {
+        out: resume.clone().or(out),
+        resume: resume.is_some(),
+        robot,
+    };
+    let mut progress = |stage: &str| -> Box<dyn crate::train::Progress> {
+        eprintln!("stage `{stage}` (Train)");
+        Box::new(crate::train::Console::new())
+    };
+    match pipeline::run(path, &opts, &mut progress) {
+        Ok(summary) => {
             println!(
-                "curriculum `{}`: {} stages done",
-                c.file().name,
-                c.stages().len()
+                "{}: {} stages done",
+                summary.dir.display(),
+                summary.done.len()
             );
             Ok(ExitCode::SUCCESS)
         }

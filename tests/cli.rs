@@ -108,14 +108,42 @@ fn sample_json_gives_cells_per_partition() {
 }
 
 #[test]
-fn run_says_which_stage_cannot_run_yet() {
-    let out = engine(&["run", "curricula/spatial_adaptive.ron"]);
-    assert_eq!(out.status.code(), Some(1));
+fn run_trains_its_train_stages_then_says_which_stage_cannot_run_yet() {
+    let dir = std::env::temp_dir().join(format!("soccer_cli_run_{}", std::process::id()));
+    let out_dir = crate::util::display(&dir);
+    let curriculum = "tests/fixtures/curricula/tiny.ron";
+    let out = engine(&["run", curriculum, "--out", &out_dir]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     let err = stderr(&out);
     assert!(
-        err.contains("stage `near_ball` (Train) cannot run yet"),
+        err.contains("stage `eval` (Evaluate) cannot run yet"),
         "{err}"
     );
+    for file in [
+        "curriculum.ron",
+        "curriculum.sha256",
+        "first/checkpoint.bin",
+        "second/log.csv",
+    ] {
+        assert!(dir.join(file).exists(), "{file}");
+    }
+    let second = std::fs::read_to_string(dir.join("second/run.json")).expect("run.json");
+    assert!(
+        second.contains("first/checkpoint.bin"),
+        "starts from the first stage: {second}"
+    );
+    // Resuming skips the finished stages and stops at the same place.
+    let again = engine(&["run", curriculum, "--resume", &out_dir]);
+    assert_eq!(again.status.code(), Some(1));
+    assert!(
+        !stderr(&again).contains("update 1/"),
+        "nothing retrained: {}",
+        stderr(&again)
+    );
+    assert!(stderr(&again).contains("stage `eval` (Evaluate) cannot run yet"));
+    let fresh = engine(&["run", curriculum, "--out", &out_dir]);
+    assert!(stderr(&fresh).contains("--resume"), "{}", stderr(&fresh));
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -146,9 +174,17 @@ fn train_writes_a_run_that_resumes_and_refuses_a_changed_config() {
     let fixture = "tests/fixtures/train/tiny.ron";
     let out = engine(&["train", fixture, "--out", &out_dir]);
     assert!(out.status.success(), "{}", stderr(&out));
-    assert!(stdout(&out).contains("trained 2 updates"), "{}", stdout(&out));
+    assert!(
+        stdout(&out).contains("trained 2 updates"),
+        "{}",
+        stdout(&out)
+    );
     let log = std::fs::read_to_string(dir.join("log.csv")).expect("log");
-    assert_eq!(log.lines().count(), 3, "header and one row per update:\n{log}");
+    assert_eq!(
+        log.lines().count(),
+        3,
+        "header and one row per update:\n{log}"
+    );
     assert!(log.starts_with("update,env_steps,episodes"), "{log}");
     for file in ["checkpoint.bin", "run.json", "scenario.ron"] {
         assert!(dir.join(file).exists(), "{file}");
@@ -164,6 +200,10 @@ fn train_writes_a_run_that_resumes_and_refuses_a_changed_config() {
     assert!(resumed.status.success(), "{}", stderr(&resumed));
     let changed = engine(&["train", fixture, "--resume", &out_dir, "--steps", "256"]);
     assert_eq!(changed.status.code(), Some(1));
-    assert!(stderr(&changed).contains("refusing to resume"), "{}", stderr(&changed));
+    assert!(
+        stderr(&changed).contains("refusing to resume"),
+        "{}",
+        stderr(&changed)
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
