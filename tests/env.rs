@@ -8,12 +8,18 @@ use soccer_engine::task::env::{Controller, GaitOnly, PhysicsEdge, VecEnv};
 use soccer_engine::task::phases::Phase;
 use soccer_engine::task::rewards::End;
 
-#[test]
-fn the_gait_prior_alone_from_p1_falls_and_its_episode_is_recorded() {
+/// `n` environments of the full-region scenario with the R1, and the ball stream of seed 7.
+fn full_region(n: usize) -> (Scenario, VecEnv, rng::ChaCha8Rng) {
     let scenario = Scenario::load("scenarios/full_region.ron".as_ref()).expect("loads");
     let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
     let mut r = rng::stream(7, rng::BALL_STREAM);
-    let mut env = VecEnv::new(&scenario, &robot, 1, &mut r).expect("env");
+    let env = VecEnv::new(&scenario, &robot, n, &mut r).expect("env");
+    (scenario, env, r)
+}
+
+#[test]
+fn the_gait_prior_alone_from_p1_falls_and_its_episode_is_recorded() {
+    let (scenario, mut env, mut r) = full_region(1);
     env.reset_with(0, Point::new(2.2, 0.0));
     let mut controller = GaitOnly;
     let mut actions = vec![[0.0; 12]; 1];
@@ -57,10 +63,7 @@ fn the_gait_prior_alone_from_p1_falls_and_its_episode_is_recorded() {
 /// episode passes MoveToKickPoint -> FaceGoal -> KickTrain before the gait prior topples the robot.
 #[test]
 fn a_ball_just_ahead_walks_the_episode_through_the_phases() {
-    let scenario = Scenario::load("scenarios/full_region.ron".as_ref()).expect("loads");
-    let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
-    let mut r = rng::stream(7, rng::BALL_STREAM);
-    let mut env = VecEnv::new(&scenario, &robot, 1, &mut r).expect("env");
+    let (_, mut env, mut r) = full_region(1);
     env.reset_with(0, Point::new(-0.55, 0.0));
     let mut text = String::new();
     let mut controller = GaitOnly;
@@ -117,10 +120,7 @@ fn a_ball_just_ahead_walks_the_episode_through_the_phases() {
 fn task_code_allocates_nothing_between_episode_ends() {
     use std::sync::Arc;
     use std::sync::atomic::{AtomicU64, Ordering};
-    let scenario = Scenario::load("scenarios/full_region.ron".as_ref()).expect("loads");
-    let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
-    let mut r = rng::stream(7, rng::BALL_STREAM);
-    let mut env = VecEnv::new(&scenario, &robot, 4, &mut r).expect("env");
+    let (_, mut env, mut r) = full_region(4);
     for (i, x) in [2.2, 3.0, 4.0, 5.0].into_iter().enumerate() {
         env.reset_with(i, Point::new(x, 1.0));
     }
