@@ -21,6 +21,7 @@ pub mod rng;
 pub mod robot;
 pub mod sampling;
 pub mod sim;
+pub mod stats;
 pub mod task;
 pub mod train;
 
