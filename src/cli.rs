@@ -139,6 +139,41 @@ Examples:
         #[arg(long, default_value = "assets/robots/r1/r1.ron")]
         robot: PathBuf,
     },
+    /// Evaluate a controller on an evaluation scenario: one row per trial, then a summary.
+    #[command(after_help = "\
+Rows (CSV: index, x, y, the cell in every partition, outcome, time_s, attempts, touches) go to
+--out or standard output; the summary (goals with the 95 % Wilson interval, falls, timeouts,
+failures, mean time to goal, per-cell rates of the first partition) to standard error. The rows
+do not depend on --envs.
+
+Examples:
+  engine eval scenarios/eval_200.ron --policy runs/full_region/checkpoint.bin --out eval.csv
+  engine eval scenarios/fixed_positions.ron --gait-only --time-limit 25")]
+    Eval {
+        /// The evaluation scenario.
+        scenario: PathBuf,
+        /// A checkpoint whose policy plays the trials.
+        #[arg(long, required_unless_present_any = ["gait_only", "baseline"], conflicts_with_all = ["gait_only", "baseline"])]
+        policy: Option<PathBuf>,
+        /// The gait prior alone (zero residuals).
+        #[arg(long, conflicts_with = "baseline")]
+        gait_only: bool,
+        /// The rule-driven baseline.
+        #[arg(long)]
+        baseline: bool,
+        /// Seconds per trial (default: the scenario's limit).
+        #[arg(long)]
+        time_limit: Option<f64>,
+        /// Trials run side by side.
+        #[arg(long, default_value_t = 64)]
+        envs: usize,
+        /// Write the rows here instead of standard output.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// The robot's drive file.
+        #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+        robot: PathBuf,
+    },
     /// Check a curriculum, then run its stages in order into a run folder.
     #[command(after_help = "\
 The run folder (default runs/<curriculum name>) holds curriculum.ron (resolved), its hash and one
@@ -343,6 +378,53 @@ pub fn main(cli: Cli) -> ExitCode {
                 activation,
                 learner_only,
             )
+        })(),
+        Command::Eval {
+            scenario,
+            policy,
+            gait_only,
+            baseline,
+            time_limit,
+            envs,
+            out,
+            robot,
+        } => (|| {
+            let scenario = Scenario::load(&scenario)?;
+            let robot = crate::robot::Robot::load(&robot)?;
+            if baseline {
+                return Err(Failure::Train(
+                    "the rule-driven baseline is not built yet".into(),
+                ));
+            }
+            let controller = match policy {
+                Some(path) => {
+                    let stored = crate::rl::checkpoint::read(&path).map_err(Failure::Train)?;
+                    let p = stored
+                        .policy(&burn::tensor::Device::flex())
+                        .map_err(Failure::Train)?;
+                    crate::eval::Controller::Policy(Box::new(p))
+                }
+                None if gait_only => crate::eval::Controller::GaitOnly,
+                None => unreachable!("clap requires a controller"),
+            };
+            if scenario.evaluation_trials().is_none() {
+                return Err(Failure::Usage(format!(
+                    "{}: not an evaluation scenario (its protocol is Training)",
+                    scenario.spec().name
+                )));
+            }
+            let rows = crate::eval::evaluate(&scenario, &robot, &controller, time_limit, envs)
+                .map_err(Failure::Train)?;
+            let csv = crate::eval::rows_csv(&scenario, &rows);
+            match out {
+                Some(path) => {
+                    crate::rl::checkpoint::write_atomic(&path, csv.as_bytes())
+                        .map_err(Failure::Train)?;
+                }
+                None => print!("{csv}"),
+            }
+            eprint!("{}", crate::eval::summary(&scenario, &rows));
+            Ok(ExitCode::SUCCESS)
         })(),
         Command::Train {
             scenario,

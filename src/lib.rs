@@ -12,6 +12,7 @@ pub mod cli;
 pub mod config;
 pub mod control;
 pub mod error;
+pub mod eval;
 pub mod geometry;
 pub mod partition;
 pub mod pipeline;

@@ -16,7 +16,10 @@ pub fn wilson(successes: u64, trials: u64, z: f64) -> (f64, f64) {
     let centre = p + z2 / (2.0 * n);
     let half = z * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
     let d = 1.0 + z2 / n;
-    (((centre - half) / d).max(0.0), ((centre + half) / d).min(1.0))
+    (
+        ((centre - half) / d).max(0.0),
+        ((centre + half) / d).min(1.0),
+    )
 }
 
 /// The two-sided exact McNemar test: with `b` and `c` the two discordant pair counts (a succeeded
@@ -51,7 +54,10 @@ mod tests {
     fn wilson_matches_the_paper() {
         // Table IV: 131/200 → 58.7 %-71.7 %.
         let (lo, hi) = wilson(131, 200, Z95);
-        assert!((lo - 0.587).abs() < 5e-4 && (hi - 0.717).abs() < 5e-4, "{lo} {hi}");
+        assert!(
+            (lo - 0.587).abs() < 5e-4 && (hi - 0.717).abs() < 5e-4,
+            "{lo} {hi}"
+        );
     }
 
     #[test]
@@ -68,8 +74,16 @@ mod tests {
     #[test]
     fn mcnemar_matches_the_paper() {
         // Section IV-C: 32 vs 46 discordant pairs → p = 0.141; Table VI: 18 vs 3 → p = 0.0015.
-        assert!((mcnemar_exact(32, 46) - 0.141).abs() < 5e-4, "{}", mcnemar_exact(32, 46));
-        assert!((mcnemar_exact(18, 3) - 0.0015).abs() < 5e-5, "{}", mcnemar_exact(18, 3));
+        assert!(
+            (mcnemar_exact(32, 46) - 0.141).abs() < 5e-4,
+            "{}",
+            mcnemar_exact(32, 46)
+        );
+        assert!(
+            (mcnemar_exact(18, 3) - 0.0015).abs() < 5e-5,
+            "{}",
+            mcnemar_exact(18, 3)
+        );
         assert_eq!(mcnemar_exact(3, 18), mcnemar_exact(18, 3), "symmetric");
     }
 

@@ -644,9 +644,11 @@ impl SimWorld {
             let (mb, _) = joints.multibody_joints.get_mut(*first).expect("multibody");
             for (k, &link) in h.links.iter().enumerate() {
                 let link = mb.link_mut(link).expect("link");
+                // Back to 0 (q + -q is exactly 0), then to the nominal angle exactly: a reset
+                // leaves no trace of the previous episode's angle.
                 let q = link.joint.coords()[3];
-                link.joint
-                    .apply_displacement(&[robot.nominal[k] as f32 - q]);
+                link.joint.apply_displacement(&[-q]);
+                link.joint.apply_displacement(&[robot.nominal[k] as f32]);
                 link.joint
                     .set_spring(3, robot.kp[k] as f32, robot.nominal[k] as f32);
             }

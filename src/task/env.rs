@@ -132,6 +132,8 @@ pub struct VecEnv {
     physics_wall_s: f64,
     /// Called around every physics step, when set.
     probe: Option<PhysicsProbe>,
+    /// Episode time limit, seconds (the scenario's unless set).
+    episode_s: f64,
 }
 
 impl VecEnv {
@@ -178,6 +180,7 @@ impl VecEnv {
             standing_height: robot.standing_root_height() as f32,
             physics_wall_s: 0.0,
             probe: None,
+            episode_s: spec.limits.episode_s.get(),
         };
         for i in 0..n {
             let ball = env.sampler.sample(rng)?;
@@ -218,6 +221,11 @@ impl VecEnv {
     /// Whether there are no environments.
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
+    }
+
+    /// Sets the episode time limit (an evaluation protocol's own limit), seconds.
+    pub fn set_time_limit(&mut self, seconds: f64) {
+        self.episode_s = seconds;
     }
 
     /// The current phase of environment `i`.
@@ -375,7 +383,7 @@ impl VecEnv {
             }
         }
         let phases = &spec.task.phases;
-        let episode_s = spec.limits.episode_s.get();
+        let episode_s = self.episode_s;
         for (i, &b) in before.iter().enumerate() {
             let input = self.phase_input(i);
             let t = self.envs[i].steps as f64 * dt;

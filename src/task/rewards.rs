@@ -37,7 +37,7 @@ pub struct StepView {
 }
 
 /// How an episode ends.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum End {
     /// The ball went in.
     Goal,

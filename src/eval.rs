@@ -1,0 +1,281 @@
+//! Evaluating a controller over an evaluation scenario's trials: every trial is one episode from
+//! its ball position with the protocol's time limit, and gives one row (index, position, cell in
+//! every partition, outcome, time, attempts, touches). Trials run side by side in waves of `envs`
+//! environments, each wave in a freshly built world: a reset slot keeps traces of its previous
+//! episode (rapier's contact warm-start), a fresh one does not, and the physics of a slot does
+//! not depend on the others; the policy runs in fixed, padded batches. So each trial depends only
+//! on its position and the controller, and the rows do not depend on the number of slots.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::Scenario;
+use crate::geometry::Point;
+use crate::rl::ppo::Policy;
+use crate::robot::Robot;
+use crate::task::env::VecEnv;
+use crate::task::layout::OBSERVATION_LEN;
+use crate::task::rewards::End;
+
+/// Rows of inference per batch: the policy always sees batches of this size (padded), so a row's
+/// actions do not depend on how many trials run at once.
+const BATCH: usize = 64;
+
+/// Who plays the trials.
+pub enum Controller {
+    /// A learned policy (its deterministic mean actions).
+    Policy(Box<Policy>),
+    /// The periodic gait prior alone (zero residuals).
+    GaitOnly,
+}
+
+/// One trial's result.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrialRow {
+    /// Trial index, from 0.
+    pub index: usize,
+    /// Ball start, x (m).
+    pub x: f64,
+    /// Ball start, y (m).
+    pub y: f64,
+    /// The position's cell in each partition, in the scenario's order.
+    pub cells: Vec<String>,
+    /// How the episode ended.
+    pub outcome: End,
+    /// Episode time, seconds.
+    pub time_s: f64,
+    /// Attempts started.
+    pub attempts: u32,
+    /// First effective touches.
+    pub touches: u32,
+}
+
+/// Runs every trial of `scenario` (an evaluation scenario) with `controller`, `envs` at a time,
+/// each with `time_limit_s` (the scenario's limit when `None`).
+pub fn evaluate(
+    scenario: &Scenario,
+    robot: &Robot,
+    controller: &Controller,
+    time_limit_s: Option<f64>,
+    envs: usize,
+) -> Result<Vec<TrialRow>, String> {
+    let positions = scenario
+        .evaluation_positions()
+        .ok_or_else(|| {
+            format!(
+                "scenario `{}` is not an evaluation scenario",
+                scenario.spec().name
+            )
+        })?
+        .map_err(|e| e.to_string())?;
+    let envs = envs.clamp(1, positions.len().max(1));
+    let limit = time_limit_s.unwrap_or(scenario.spec().limits.episode_s.get());
+    let mut rows = Vec::with_capacity(positions.len());
+    // Balls drawn at resets are replaced by the trials' positions at once.
+    let mut scratch = crate::rng::stream(0, "unused");
+    let mut flat = vec![0.0f32; BATCH * OBSERVATION_LEN];
+    for (wave, chunk) in positions.chunks(envs).enumerate() {
+        let n = chunk.len();
+        let mut env = VecEnv::new(scenario, robot, n, &mut scratch).map_err(|e| e.to_string())?;
+        env.set_time_limit(limit);
+        for (i, &p) in chunk.iter().enumerate() {
+            env.reset_with(i, p);
+        }
+        let mut ended: Vec<Option<TrialRow>> = vec![None; n];
+        let mut actions = vec![[0.0f32; 12]; n];
+        while ended.iter().any(Option::is_none) {
+            if let Controller::Policy(policy) = controller {
+                for (obs, acts) in env.obs.chunks(BATCH).zip(actions.chunks_mut(BATCH)) {
+                    flat.iter_mut().for_each(|v| *v = 0.0);
+                    for (k, o) in obs.iter().enumerate() {
+                        flat[k * OBSERVATION_LEN..(k + 1) * OBSERVATION_LEN].copy_from_slice(o);
+                    }
+                    let a = policy.act(&flat, BATCH);
+                    for (k, act) in acts.iter_mut().enumerate() {
+                        act.copy_from_slice(&a[k * 12..(k + 1) * 12]);
+                    }
+                }
+            }
+            env.step(&actions, &mut scratch)
+                .map_err(|e| e.to_string())?;
+            for (i, slot) in ended.iter_mut().enumerate() {
+                let Some(info) = env.infos[i].take() else {
+                    continue;
+                };
+                if slot.is_some() {
+                    continue; // a finished trial's slot plays on until the wave ends
+                }
+                let p = chunk[i];
+                *slot = Some(TrialRow {
+                    index: wave * envs + i,
+                    x: p.x,
+                    y: p.y,
+                    cells: cells_of(scenario, p),
+                    outcome: info.outcome,
+                    time_s: info.time_s,
+                    attempts: info.attempts,
+                    touches: info.touches,
+                });
+            }
+        }
+        rows.extend(
+            ended
+                .into_iter()
+                .map(|r| r.expect("every trial of the wave ended")),
+        );
+    }
+    Ok(rows)
+}
+
+/// The cell of `p` in every partition of `scenario`.
+pub fn cells_of(scenario: &Scenario, p: Point) -> Vec<String> {
+    scenario
+        .partitions()
+        .iter()
+        .map(|part| part.cells()[part.cell_of(p)].name.clone())
+        .collect()
+}
+
+/// Trial rows as CSV: `index,x,y,<partition>...,outcome,time_s,attempts,touches`.
+pub fn rows_csv(scenario: &Scenario, rows: &[TrialRow]) -> String {
+    let mut out = String::from("index,x,y");
+    for p in scenario.partitions() {
+        out.push(',');
+        out.push_str(p.name());
+    }
+    out.push_str(",outcome,time_s,attempts,touches\n");
+    for r in rows {
+        out.push_str(&format!("{},{:.6},{:.6}", r.index, r.x, r.y));
+        for c in &r.cells {
+            out.push(',');
+            out.push_str(c);
+        }
+        out.push_str(&format!(
+            ",{},{:.2},{},{}\n",
+            outcome_name(r.outcome),
+            r.time_s,
+            r.attempts,
+            r.touches
+        ));
+    }
+    out
+}
+
+/// The outcome as the rows write it.
+pub fn outcome_name(o: End) -> &'static str {
+    match o {
+        End::Goal => "goal",
+        End::Fall => "fall",
+        End::Timeout => "timeout",
+        End::Failure => "failure",
+    }
+}
+
+/// A summary table of rows: successes with the Wilson interval, falls, timeouts, failures, mean
+/// time over successes, and the rate per cell of the first partition.
+pub fn summary(scenario: &Scenario, rows: &[TrialRow]) -> String {
+    use crate::stats::{Z95, wilson};
+    let n = rows.len() as u64;
+    let count = |o: End| rows.iter().filter(|r| r.outcome == o).count() as u64;
+    let goals = count(End::Goal);
+    let (lo, hi) = wilson(goals, n, Z95);
+    let times: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.outcome == End::Goal)
+        .map(|r| r.time_s)
+        .collect();
+    let mean_time = if times.is_empty() {
+        "-".to_owned()
+    } else {
+        format!("{:.1} s", times.iter().sum::<f64>() / times.len() as f64)
+    };
+    let pct = |k: u64, n: u64| 100.0 * k as f64 / n.max(1) as f64;
+    let mut out = format!(
+        "goals {goals}/{n} ({:.1} %, 95 % Wilson {:.1}-{:.1} %), falls {}, timeouts {}, failures {}, mean time to goal {mean_time}\n",
+        pct(goals, n),
+        100.0 * lo,
+        100.0 * hi,
+        count(End::Fall),
+        count(End::Timeout),
+        count(End::Failure),
+    );
+    if let Some(part) = scenario.partitions().first() {
+        out.push_str(&format!(
+            "{:<16} {:>7} {:>7} {:>15}\n",
+            part.name(),
+            "goals",
+            "trials",
+            "Wilson 95 %"
+        ));
+        for cell in part.cells() {
+            let mine: Vec<&TrialRow> = rows.iter().filter(|r| r.cells[0] == cell.name).collect();
+            let k = mine.iter().filter(|r| r.outcome == End::Goal).count() as u64;
+            let m = mine.len() as u64;
+            let (lo, hi) = wilson(k, m, Z95);
+            out.push_str(&format!(
+                "{:<16} {k:>7} {m:>7} {:>6.1}-{:>5.1} %\n",
+                cell.name,
+                100.0 * lo,
+                100.0 * hi
+            ));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::train::{Overrides, Silent, Start};
+
+    fn fixture(path: &str) -> Scenario {
+        Scenario::load(path.as_ref()).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn rows_do_not_depend_on_how_many_trials_run_at_once() {
+        let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).unwrap();
+        let eval = fixture("tests/fixtures/eval/three_points.ron");
+        // A (barely) trained policy from the tiny training fixture.
+        let dir = std::env::temp_dir().join(format!("soccer_eval_{}", std::process::id()));
+        let train = fixture("tests/fixtures/train/tiny.ron");
+        crate::train::run(
+            &train,
+            &robot,
+            &Overrides::default(),
+            &Start::Fresh,
+            &dir,
+            &mut Silent,
+        )
+        .unwrap();
+        let stored = crate::rl::checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
+        let policy = Controller::Policy(Box::new(
+            stored.policy(&burn::tensor::Device::flex()).unwrap(),
+        ));
+        for controller in [&policy, &Controller::GaitOnly] {
+            let one = evaluate(&eval, &robot, controller, Some(3.0), 1).unwrap();
+            let three = evaluate(&eval, &robot, controller, Some(3.0), 3).unwrap();
+            let two = evaluate(&eval, &robot, controller, Some(3.0), 2).unwrap();
+            assert_eq!(one.len(), 6, "3 points x 2 rounds");
+            assert_eq!(one, three);
+            assert_eq!(one, two);
+            assert!(one.iter().all(|r| r.time_s <= 3.0 + 1e-9));
+            assert_eq!(one[0].x, one[3].x, "rounds repeat the positions");
+        }
+        let rows = evaluate(&eval, &robot, &Controller::GaitOnly, Some(3.0), 2).unwrap();
+        assert!(
+            rows.iter().all(|r| r.outcome == End::Fall),
+            "the gait alone falls: {rows:?}"
+        );
+        let csv = rows_csv(&eval, &rows);
+        assert!(
+            csv.starts_with("index,x,y,quadrants,outcome,time_s,attempts,touches\n0,"),
+            "{csv}"
+        );
+        let text = summary(&eval, &rows);
+        assert!(
+            text.starts_with("goals 0/6 (0.0 %, 95 % Wilson 0.0-39.0 %), falls 6"),
+            "{text}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
