@@ -7,8 +7,10 @@
 //! final checkpoint. Resuming a run skips finished `Train` stages and continues an unfinished one
 //! from its last checkpoint; a changed curriculum is refused.
 //!
-//! Evaluation, diagnosis and comparison need parts of the engine that are not built yet, so those
-//! stages say plainly what they are missing instead of pretending to run.
+//! `Evaluate` stages write `rows.csv` (one row per trial), `summary.txt` and `rows.json`;
+//! `Compare` stages the four pair counts and the exact McNemar p-value. Diagnosis, training on a
+//! diagnosed cell and the rule-driven baseline are not built yet: those stages say plainly what
+//! they are missing instead of pretending to run.
 
 use std::path::{Path, PathBuf};
 
@@ -47,18 +49,15 @@ pub fn missing_capability(stage: &Stage) -> Option<&'static str> {
     match stage {
         Stage::Train { ball: Some(_), .. } => Some(
             "a Train stage with its own `ball` distribution trains on a diagnosed cell, which needs \
-             evaluation and diagnosis, not built yet",
+             diagnosis, not built yet",
         ),
         Stage::Train { .. } => None,
-        Stage::Evaluate { .. } => Some(
-            "evaluating a controller over a protocol (per-trial rows, statistics) is not built yet",
-        ),
-        Stage::Diagnose { .. } => Some(
-            "diagnosis needs the per-trial results of an evaluation, which this build cannot produce yet",
-        ),
-        Stage::Compare { .. } => Some(
-            "comparison needs the per-trial results of two evaluations, which this build cannot produce yet",
-        ),
+        Stage::Evaluate {
+            controller: crate::config::curriculum::Controller::Baseline,
+            ..
+        } => Some("the rule-driven baseline is not built yet"),
+        Stage::Evaluate { .. } | Stage::Compare { .. } => None,
+        Stage::Diagnose { .. } => Some("diagnosis (choosing a weak cell) is not built yet"),
     }
 }
 
@@ -136,15 +135,29 @@ pub fn run(
                 reason,
             });
         }
-        let Stage::Train {
-            name,
-            scenario,
-            env_steps,
-            init_from,
-            ..
-        } = stage
-        else {
-            unreachable!("only Train stages run in this build");
+        let (name, scenario, env_steps, init_from) = match stage {
+            Stage::Train {
+                name,
+                scenario,
+                env_steps,
+                init_from,
+                ..
+            } => (name, scenario, env_steps, init_from),
+            Stage::Evaluate { name, .. } | Stage::Compare { name, .. } => {
+                let stage_dir = dir.join(name);
+                if !stage_dir.join(ROWS).exists() {
+                    eprintln!("stage `{name}` ({})", stage.kind());
+                    run_other(&curriculum, stage, &dir, &robot).map_err(|message| {
+                        RunError::Stage {
+                            stage: name.clone(),
+                            message,
+                        }
+                    })?;
+                }
+                done.push(name.clone());
+                continue;
+            }
+            Stage::Diagnose { .. } => unreachable!("refused above"),
         };
         let failed = |message: String| RunError::Stage {
             stage: name.clone(),
@@ -195,4 +208,86 @@ pub fn run(
         done.push(name.clone());
     }
     Ok(RunSummary { dir, done })
+}
+
+/// The file an `Evaluate` or `Compare` stage writes last; its presence marks the stage done.
+const ROWS: &str = "rows.json";
+
+/// Runs an `Evaluate` stage (rows, CSV, summary) or a `Compare` stage (paired counts, McNemar).
+fn run_other(
+    curriculum: &Curriculum,
+    stage: &Stage,
+    dir: &Path,
+    robot: &crate::robot::Robot,
+) -> Result<(), String> {
+    use crate::config::curriculum::Controller as C;
+    use crate::eval::{Controller, TrialRow, evaluate, rows_csv, summary};
+    use crate::rl::checkpoint::write_atomic;
+    let stage_dir = dir.join(stage.name());
+    std::fs::create_dir_all(&stage_dir).map_err(|e| format!("{}: {e}", stage_dir.display()))?;
+    match stage {
+        Stage::Evaluate {
+            scenario,
+            controller,
+            time_limit_s,
+            ..
+        } => {
+            let scenario = curriculum
+                .scenario(scenario)
+                .expect("the checker loaded every scenario");
+            let stored = |path: PathBuf| -> Result<Controller, String> {
+                let s = crate::rl::checkpoint::read(&path)?;
+                Ok(Controller::Policy(Box::new(
+                    s.policy(&burn::tensor::Device::flex())?,
+                )))
+            };
+            let controller = match controller {
+                C::Policy(train) => stored(dir.join(train).join("checkpoint.bin"))?,
+                C::Checkpoint(path) => stored(crate::config::relative_to(curriculum.path(), path))?,
+                C::GaitOnly => Controller::GaitOnly,
+                C::Baseline => unreachable!("refused above"),
+            };
+            let limit = time_limit_s.map(|t| t.get());
+            let rows = evaluate(scenario, robot, &controller, limit, 64)?;
+            let text = summary(scenario, &rows);
+            eprint!("{text}");
+            write_atomic(
+                &stage_dir.join("rows.csv"),
+                rows_csv(scenario, &rows).as_bytes(),
+            )?;
+            write_atomic(&stage_dir.join("summary.txt"), text.as_bytes())?;
+            let json = serde_json::to_string(&rows).expect("serialises");
+            write_atomic(&stage_dir.join(ROWS), json.as_bytes())
+        }
+        Stage::Compare { a, b, .. } => {
+            let load = |name: &str| -> Result<Vec<TrialRow>, String> {
+                let path = dir.join(name).join(ROWS);
+                let text = std::fs::read_to_string(&path)
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+            };
+            let (ra, rb) = (load(a)?, load(b)?);
+            let pairs = crate::stats::Pairs::of(
+                ra.iter()
+                    .map(|r| r.outcome == crate::task::rewards::End::Goal),
+                rb.iter()
+                    .map(|r| r.outcome == crate::task::rewards::End::Goal),
+            )
+            .ok_or_else(|| format!("`{a}` and `{b}` have different numbers of trials"))?;
+            let text = format!(
+                "{a} vs {b}: both scored {}, only {a} {}, only {b} {}, neither {}; \
+                 two-sided exact McNemar p = {:.4}\n",
+                pairs.both,
+                pairs.only_a,
+                pairs.only_b,
+                pairs.neither,
+                crate::stats::mcnemar_exact(pairs.only_a, pairs.only_b)
+            );
+            eprint!("{text}");
+            write_atomic(&stage_dir.join("summary.txt"), text.as_bytes())?;
+            let json = serde_json::to_string(&pairs).expect("serialises");
+            write_atomic(&stage_dir.join(ROWS), json.as_bytes())
+        }
+        _ => unreachable!("Train and Diagnose run elsewhere"),
+    }
 }

@@ -46,6 +46,46 @@ pub fn mcnemar_exact(b: u64, c: u64) -> f64 {
     (2.0 * tail).min(1.0)
 }
 
+/// The four counts of paired outcomes (the same positions in the same order).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Pairs {
+    /// Both succeeded.
+    pub both: u64,
+    /// Only the first succeeded.
+    pub only_a: u64,
+    /// Only the second succeeded.
+    pub only_b: u64,
+    /// Neither succeeded.
+    pub neither: u64,
+}
+
+impl Pairs {
+    /// Counts the pairs of two equally long outcome sequences; `None` when the lengths differ.
+    pub fn of(
+        a: impl ExactSizeIterator<Item = bool>,
+        b: impl ExactSizeIterator<Item = bool>,
+    ) -> Option<Pairs> {
+        if a.len() != b.len() {
+            return None;
+        }
+        let mut p = Pairs {
+            both: 0,
+            only_a: 0,
+            only_b: 0,
+            neither: 0,
+        };
+        for (x, y) in a.zip(b) {
+            match (x, y) {
+                (true, true) => p.both += 1,
+                (true, false) => p.only_a += 1,
+                (false, true) => p.only_b += 1,
+                (false, false) => p.neither += 1,
+            }
+        }
+        Some(p)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -85,6 +125,15 @@ mod tests {
             mcnemar_exact(18, 3)
         );
         assert_eq!(mcnemar_exact(3, 18), mcnemar_exact(18, 3), "symmetric");
+    }
+
+    #[test]
+    fn pairs_count_each_combination() {
+        let a = [true, true, false, false, true];
+        let b = [true, false, true, false, false];
+        let p = Pairs::of(a.into_iter(), b.into_iter()).unwrap();
+        assert_eq!((p.both, p.only_a, p.only_b, p.neither), (1, 2, 1, 1));
+        assert!(Pairs::of([true].into_iter(), [].into_iter()).is_none());
     }
 
     #[test]

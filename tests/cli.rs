@@ -116,7 +116,7 @@ fn run_trains_its_train_stages_then_says_which_stage_cannot_run_yet() {
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     let err = stderr(&out);
     assert!(
-        err.contains("stage `eval` (Evaluate) cannot run yet"),
+        err.contains("stage `diagnose` (Diagnose) cannot run yet"),
         "{err}"
     );
     for file in [
@@ -124,9 +124,20 @@ fn run_trains_its_train_stages_then_says_which_stage_cannot_run_yet() {
         "curriculum.sha256",
         "first/checkpoint.bin",
         "second/log.csv",
+        "eval_first/rows.csv",
+        "eval_gait/summary.txt",
+        "first_vs_gait/summary.txt",
     ] {
         assert!(dir.join(file).exists(), "{file}");
     }
+    let rows = std::fs::read_to_string(dir.join("eval_gait/rows.csv")).expect("rows");
+    assert_eq!(
+        rows.lines().count(),
+        1 + 6,
+        "header and 3 positions x 2 rounds:\n{rows}"
+    );
+    let compare = std::fs::read_to_string(dir.join("first_vs_gait/summary.txt")).expect("compare");
+    assert!(compare.contains("McNemar p = "), "{compare}");
     let second = std::fs::read_to_string(dir.join("second/run.json")).expect("run.json");
     assert!(
         second.contains("first/checkpoint.bin"),
@@ -135,12 +146,16 @@ fn run_trains_its_train_stages_then_says_which_stage_cannot_run_yet() {
     // Resuming skips the finished stages and stops at the same place.
     let again = engine(&["run", curriculum, "--resume", &out_dir]);
     assert_eq!(again.status.code(), Some(1));
+    let again_err = stderr(&again);
     assert!(
-        !stderr(&again).contains("update 1/"),
-        "nothing retrained: {}",
-        stderr(&again)
+        !again_err.contains("update 1/"),
+        "nothing retrained: {again_err}"
     );
-    assert!(stderr(&again).contains("stage `eval` (Evaluate) cannot run yet"));
+    assert!(
+        !again_err.contains("stage `eval_first`"),
+        "nothing re-evaluated: {again_err}"
+    );
+    assert!(again_err.contains("stage `diagnose` (Diagnose) cannot run yet"));
     let fresh = engine(&["run", curriculum, "--out", &out_dir]);
     assert!(stderr(&fresh).contains("--resume"), "{}", stderr(&fresh));
     std::fs::remove_dir_all(&dir).ok();
