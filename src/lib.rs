@@ -11,6 +11,7 @@ pub mod bench;
 pub mod cli;
 pub mod config;
 pub mod control;
+pub mod diagnose;
 pub mod error;
 pub mod eval;
 pub mod geometry;

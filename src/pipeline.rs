@@ -8,9 +8,10 @@
 //! from its last checkpoint; a changed curriculum is refused.
 //!
 //! `Evaluate` stages write `rows.csv` (one row per trial), `summary.txt` and `rows.json`;
-//! `Compare` stages the four pair counts and the exact McNemar p-value. Diagnosis, training on a
-//! diagnosed cell and the rule-driven baseline are not built yet: those stages say plainly what
-//! they are missing instead of pretending to run.
+//! `Compare` stages the four pair counts and the exact McNemar p-value; `Diagnose` stages the
+//! per-cell table and the chosen cell, which a later `Train` stage's `Chosen(..)` ball trains on.
+//! The rule-driven baseline is not built yet: a stage that needs it says so instead of pretending
+//! to run.
 
 use std::path::{Path, PathBuf};
 
@@ -47,17 +48,12 @@ pub enum RunError {
 /// What the stage kind needs that this build does not have, or `None` when it can run.
 pub fn missing_capability(stage: &Stage) -> Option<&'static str> {
     match stage {
-        Stage::Train { ball: Some(_), .. } => Some(
-            "a Train stage with its own `ball` distribution trains on a diagnosed cell, which needs \
-             diagnosis, not built yet",
-        ),
         Stage::Train { .. } => None,
         Stage::Evaluate {
             controller: crate::config::curriculum::Controller::Baseline,
             ..
         } => Some("the rule-driven baseline is not built yet"),
-        Stage::Evaluate { .. } | Stage::Compare { .. } => None,
-        Stage::Diagnose { .. } => Some("diagnosis (choosing a weak cell) is not built yet"),
+        Stage::Evaluate { .. } | Stage::Compare { .. } | Stage::Diagnose { .. } => None,
     }
 }
 
@@ -135,15 +131,17 @@ pub fn run(
                 reason,
             });
         }
-        let (name, scenario, env_steps, init_from) = match stage {
+        let (name, scenario, env_steps, init_from, ball) = match stage {
             Stage::Train {
                 name,
                 scenario,
                 env_steps,
                 init_from,
-                ..
-            } => (name, scenario, env_steps, init_from),
-            Stage::Evaluate { name, .. } | Stage::Compare { name, .. } => {
+                ball,
+            } => (name, scenario, env_steps, init_from, ball),
+            Stage::Evaluate { name, .. }
+            | Stage::Compare { name, .. }
+            | Stage::Diagnose { name, .. } => {
                 let stage_dir = dir.join(name);
                 if !stage_dir.join(ROWS).exists() {
                     eprintln!("stage `{name}` ({})", stage.kind());
@@ -157,7 +155,6 @@ pub fn run(
                 done.push(name.clone());
                 continue;
             }
-            Stage::Diagnose { .. } => unreachable!("refused above"),
         };
         let failed = |message: String| RunError::Stage {
             stage: name.clone(),
@@ -166,6 +163,13 @@ pub fn run(
         let scenario = curriculum
             .scenario(scenario)
             .expect("the checker loaded every scenario");
+        let scenario = match ball {
+            Some(d) => scenario
+                .with_ball(with_chosen(d, &dir).map_err(failed)?)
+                .map_err(|e| failed(format!("its ball distribution: {e}")))?,
+            None => scenario.clone(),
+        };
+        let scenario = &scenario;
         let stage_dir = dir.join(name);
         let overrides = Overrides {
             steps: Some(env_steps.get()),
@@ -288,6 +292,82 @@ fn run_other(
             let json = serde_json::to_string(&pairs).expect("serialises");
             write_atomic(&stage_dir.join(ROWS), json.as_bytes())
         }
-        _ => unreachable!("Train and Diagnose run elsewhere"),
+        Stage::Diagnose {
+            evaluation,
+            partition,
+            rule,
+            ..
+        } => {
+            let Some(Stage::Evaluate { scenario, .. }) =
+                curriculum.stages().iter().find(|s| s.name() == evaluation)
+            else {
+                unreachable!("the checker resolved the evaluation")
+            };
+            let scenario = curriculum
+                .scenario(scenario)
+                .expect("the checker loaded every scenario");
+            let path = dir.join(evaluation).join(ROWS);
+            let text =
+                std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+            let rows: Vec<TrialRow> =
+                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+            let cells = crate::diagnose::cell_results(scenario, &rows, partition)?;
+            let chosen = crate::diagnose::choose(&cells, rule)?;
+            let d = crate::diagnose::Diagnosis {
+                partition: partition.clone(),
+                rule: rule.clone(),
+                chosen,
+                cells,
+            };
+            let text = crate::diagnose::table(&d);
+            eprint!("{text}");
+            write_atomic(&stage_dir.join("summary.txt"), text.as_bytes())?;
+            let json = serde_json::to_string_pretty(&d).expect("serialises");
+            write_atomic(&stage_dir.join(ROWS), json.as_bytes())
+        }
+        Stage::Train { .. } => unreachable!("Train stages run in `run`"),
     }
+}
+
+/// `d` with every `Chosen(diagnosis, share)` replaced by the cells that diagnosis chose (read from
+/// its stage folder).
+fn with_chosen(
+    d: &crate::sampling::Distribution,
+    dir: &Path,
+) -> Result<crate::sampling::Distribution, String> {
+    use crate::sampling::{Component, Distribution};
+    Ok(match d {
+        Distribution::Chosen {
+            diagnosis,
+            other_cells_share,
+        } => {
+            let path = dir.join(diagnosis).join(ROWS);
+            let text =
+                std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+            let found: crate::diagnose::Diagnosis =
+                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+            crate::diagnose::chosen_distribution(&found, other_cells_share.get())
+        }
+        Distribution::Mixture(parts) => Distribution::Mixture(
+            parts
+                .iter()
+                .map(|c| {
+                    Ok(Component {
+                        weight: c.weight,
+                        of: with_chosen(&c.of, dir)?,
+                    })
+                })
+                .collect::<Result<_, String>>()?,
+        ),
+        Distribution::Difference { from, minus } => Distribution::Difference {
+            from: Box::new(with_chosen(from, dir)?),
+            minus: minus.clone(),
+        },
+        Distribution::Frozen { n, seed, from } => Distribution::Frozen {
+            n: *n,
+            seed: *seed,
+            from: Box::new(with_chosen(from, dir)?),
+        },
+        other => other.clone(),
+    })
 }

@@ -116,7 +116,7 @@ fn run_trains_its_train_stages_then_says_which_stage_cannot_run_yet() {
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     let err = stderr(&out);
     assert!(
-        err.contains("stage `diagnose` (Diagnose) cannot run yet"),
+        err.contains("stage `eval_rule` (Evaluate) cannot run yet"),
         "{err}"
     );
     for file in [
@@ -127,6 +127,8 @@ fn run_trains_its_train_stages_then_says_which_stage_cannot_run_yet() {
         "eval_first/rows.csv",
         "eval_gait/summary.txt",
         "first_vs_gait/summary.txt",
+        "diagnose/summary.txt",
+        "weak/checkpoint.bin",
     ] {
         assert!(dir.join(file).exists(), "{file}");
     }
@@ -155,7 +157,12 @@ fn run_trains_its_train_stages_then_says_which_stage_cannot_run_yet() {
         !again_err.contains("stage `eval_first`"),
         "nothing re-evaluated: {again_err}"
     );
-    assert!(again_err.contains("stage `diagnose` (Diagnose) cannot run yet"));
+    assert!(again_err.contains("stage `eval_rule` (Evaluate) cannot run yet"));
+    let weak = std::fs::read_to_string(dir.join("weak/scenario.ron")).expect("scenario");
+    assert!(
+        weak.contains("lower_left"),
+        "trained on the diagnosed cell:\n{weak}"
+    );
     let fresh = engine(&["run", curriculum, "--out", &out_dir]);
     assert!(stderr(&fresh).contains("--resume"), "{}", stderr(&fresh));
     std::fs::remove_dir_all(&dir).ok();

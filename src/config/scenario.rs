@@ -598,6 +598,22 @@ impl Scenario {
         &self.files
     }
 
+    /// The same scenario with its ball distribution replaced by `ball` (resolved against this
+    /// scenario's field and partitions).
+    pub fn with_ball(&self, ball: Distribution) -> Result<Scenario, String> {
+        let sampler = ball
+            .resolve(&self.sampling_context())
+            .map_err(|p| p.kind.to_string())?;
+        let mut spec = self.spec.clone();
+        spec.ball = ball;
+        Ok(Scenario {
+            spec,
+            partitions: self.partitions.clone(),
+            sampler,
+            files: self.files.clone(),
+        })
+    }
+
     /// The resolved partitions, in the order written.
     pub fn partitions(&self) -> &[Arc<Partition>] {
         &self.partitions
