@@ -217,6 +217,13 @@ pub fn run(
 /// The file an `Evaluate` or `Compare` stage writes last; its presence marks the stage done.
 const ROWS: &str = "rows.json";
 
+/// The stored result of the earlier stage `name` (its `rows.json`).
+fn stage_result<T: serde::de::DeserializeOwned>(dir: &Path, name: &str) -> Result<T, String> {
+    let path = dir.join(name).join(ROWS);
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: malformed: {e}", path.display()))
+}
+
 /// Runs an `Evaluate` stage (rows, CSV, summary) or a `Compare` stage (paired counts, McNemar).
 fn run_other(
     curriculum: &Curriculum,
@@ -264,13 +271,8 @@ fn run_other(
             write_atomic(&stage_dir.join(ROWS), json.as_bytes())
         }
         Stage::Compare { a, b, .. } => {
-            let load = |name: &str| -> Result<Vec<TrialRow>, String> {
-                let path = dir.join(name).join(ROWS);
-                let text = std::fs::read_to_string(&path)
-                    .map_err(|e| format!("{}: {e}", path.display()))?;
-                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
-            };
-            let (ra, rb) = (load(a)?, load(b)?);
+            let (ra, rb): (Vec<TrialRow>, Vec<TrialRow>) =
+                (stage_result(dir, a)?, stage_result(dir, b)?);
             let pairs = crate::stats::Pairs::of(
                 ra.iter()
                     .map(|r| r.outcome == crate::task::rewards::End::Goal),
@@ -306,11 +308,7 @@ fn run_other(
             let scenario = curriculum
                 .scenario(scenario)
                 .expect("the checker loaded every scenario");
-            let path = dir.join(evaluation).join(ROWS);
-            let text =
-                std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-            let rows: Vec<TrialRow> =
-                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+            let rows: Vec<TrialRow> = stage_result(dir, evaluation)?;
             let cells = crate::diagnose::cell_results(scenario, &rows, partition)?;
             let chosen = crate::diagnose::choose(&cells, rule)?;
             let d = crate::diagnose::Diagnosis {
@@ -341,11 +339,7 @@ fn with_chosen(
             diagnosis,
             other_cells_share,
         } => {
-            let path = dir.join(diagnosis).join(ROWS);
-            let text =
-                std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-            let found: crate::diagnose::Diagnosis =
-                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+            let found: crate::diagnose::Diagnosis = stage_result(dir, diagnosis)?;
             crate::diagnose::chosen_distribution(&found, other_cells_share.get())
         }
         Distribution::Mixture(parts) => Distribution::Mixture(
