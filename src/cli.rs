@@ -392,17 +392,13 @@ pub fn main(cli: Cli) -> ExitCode {
             let scenario = Scenario::load(&scenario)?;
             let robot = crate::robot::Robot::load(&robot)?;
             if baseline {
-                return Err(Failure::Train(
+                return Err(Failure::Failed(
                     "the rule-driven baseline is not built yet".into(),
                 ));
             }
             let controller = match policy {
                 Some(path) => {
-                    let stored = crate::rl::checkpoint::read(&path).map_err(Failure::Train)?;
-                    let p = stored
-                        .policy(&burn::tensor::Device::flex())
-                        .map_err(Failure::Train)?;
-                    crate::eval::Controller::Policy(Box::new(p))
+                    crate::eval::Controller::from_checkpoint(&path).map_err(Failure::Failed)?
                 }
                 None if gait_only => crate::eval::Controller::GaitOnly,
                 None => unreachable!("clap requires a controller"),
@@ -414,12 +410,12 @@ pub fn main(cli: Cli) -> ExitCode {
                 )));
             }
             let rows = crate::eval::evaluate(&scenario, &robot, &controller, time_limit, envs)
-                .map_err(Failure::Train)?;
+                .map_err(Failure::Failed)?;
             let csv = crate::eval::rows_csv(&scenario, &rows);
             match out {
                 Some(path) => {
                     crate::rl::checkpoint::write_atomic(&path, csv.as_bytes())
-                        .map_err(Failure::Train)?;
+                        .map_err(Failure::Failed)?;
                 }
                 None => print!("{csv}"),
             }
@@ -457,7 +453,7 @@ pub fn main(cli: Cli) -> ExitCode {
             };
             let mut progress = crate::train::Console::new();
             let done = crate::train::run(&scenario, &robot, &o, &start, &out, &mut progress)
-                .map_err(Failure::Train)?;
+                .map_err(Failure::Failed)?;
             println!(
                 "trained {} updates; checkpoint {}, log {}",
                 done.updates,
@@ -489,7 +485,7 @@ enum Failure {
     #[error("{0}")]
     Usage(String),
     #[error("{0}")]
-    Train(String),
+    Failed(String),
     #[error("{0}")]
     Io(#[from] io::Error),
 }
@@ -503,7 +499,7 @@ impl Failure {
             | Failure::Run(RunError::Config(_)) => 2,
             Failure::Run(RunError::NotRunnable { .. } | RunError::Stage { .. })
             | Failure::Io(_)
-            | Failure::Train(_) => 1,
+            | Failure::Failed(_) => 1,
         }
     }
 }
@@ -923,10 +919,10 @@ fn bench_ppo(
     let (mut spec, envs, threads) = crate::train::settings(scenario, &o);
     spec.net = net;
     let task = crate::rl::task::ShootingTask::new(scenario, robot, envs, threads)
-        .map_err(Failure::Train)?;
+        .map_err(Failure::Failed)?;
     let mut trainer = crate::rl::ppo::Trainer::new(spec, task, &burn::tensor::Device::flex())
-        .map_err(Failure::Train)?;
-    let row = trainer.update().map_err(Failure::Train)?;
+        .map_err(Failure::Failed)?;
+    let row = trainer.update().map_err(Failure::Failed)?;
     let tm = &row.timing;
     let period = scenario.spec().task.actions.decision_period.get() as f64;
     let share = |x: f64| 100.0 * x / tm.total_s;

@@ -28,6 +28,15 @@ pub enum Controller {
     GaitOnly,
 }
 
+impl Controller {
+    /// The policy stored in the checkpoint at `path`, on the CPU backend.
+    pub fn from_checkpoint(path: &std::path::Path) -> Result<Controller, String> {
+        let stored = crate::rl::checkpoint::read(path)?;
+        let policy = stored.policy(&burn::tensor::Device::flex())?;
+        Ok(Controller::Policy(Box::new(policy)))
+    }
+}
+
 /// One trial's result.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrialRow {
@@ -206,16 +215,16 @@ pub fn summary(scenario: &Scenario, rows: &[TrialRow]) -> String {
             "trials",
             "Wilson 95 %"
         ));
-        for cell in part.cells() {
-            let mine: Vec<&TrialRow> = rows.iter().filter(|r| r.cells[0] == cell.name).collect();
-            let k = mine.iter().filter(|r| r.outcome == End::Goal).count() as u64;
-            let m = mine.len() as u64;
-            let (lo, hi) = wilson(k, m, Z95);
+        let cells = crate::diagnose::cell_results(scenario, rows, part.name())
+            .expect("the scenario's own partition");
+        for c in cells {
             out.push_str(&format!(
-                "{:<16} {k:>7} {m:>7} {:>6.1}-{:>5.1} %\n",
-                cell.name,
-                100.0 * lo,
-                100.0 * hi
+                "{:<16} {:>7} {:>7} {:>6.1}-{:>5.1} %\n",
+                c.cell,
+                c.goals,
+                c.trials,
+                100.0 * c.wilson.0,
+                100.0 * c.wilson.1
             ));
         }
     }

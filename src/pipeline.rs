@@ -181,8 +181,7 @@ pub fn run(
             let stored = crate::rl::checkpoint::read(&ckpt).map_err(failed)?;
             let h = &stored.header;
             let (spec, envs, _) = train::settings(scenario, &overrides);
-            let per = (spec.ppo.rollout_len(envs) * envs) as u64;
-            if h.counters.updates >= spec.total_steps.div_ceil(per).max(1) {
+            if h.counters.updates >= spec.total_updates(envs) {
                 done.push(name.clone());
                 continue; // finished before the resume
             }
@@ -246,15 +245,14 @@ fn run_other(
             let scenario = curriculum
                 .scenario(scenario)
                 .expect("the checker loaded every scenario");
-            let stored = |path: PathBuf| -> Result<Controller, String> {
-                let s = crate::rl::checkpoint::read(&path)?;
-                Ok(Controller::Policy(Box::new(
-                    s.policy(&burn::tensor::Device::flex())?,
-                )))
-            };
             let controller = match controller {
-                C::Policy(train) => stored(dir.join(train).join("checkpoint.bin"))?,
-                C::Checkpoint(path) => stored(crate::config::relative_to(curriculum.path(), path))?,
+                C::Policy(train) => {
+                    Controller::from_checkpoint(&dir.join(train).join("checkpoint.bin"))?
+                }
+                C::Checkpoint(path) => Controller::from_checkpoint(&crate::config::relative_to(
+                    curriculum.path(),
+                    path,
+                ))?,
                 C::GaitOnly => Controller::GaitOnly,
                 C::Baseline => unreachable!("refused above"),
             };

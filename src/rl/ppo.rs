@@ -45,6 +45,15 @@ pub struct TrainSpec {
     pub checkpoint_every: u64,
 }
 
+impl TrainSpec {
+    /// Updates a run of `envs` environments makes in all: `total_steps` over the experiences of
+    /// one rollout, rounded up.
+    pub fn total_updates(&self, envs: usize) -> u64 {
+        let per = (self.ppo.rollout_len(envs) * envs) as u64;
+        self.total_steps.div_ceil(per).max(1)
+    }
+}
+
 /// One row of the training log: what one update saw and did.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct UpdateRow {
@@ -213,8 +222,7 @@ impl<T: VecTask> Trainer<T> {
 
     /// Updates the run will make in all.
     pub fn total_updates(&self) -> u64 {
-        let per = (self.spec.ppo.rollout_len(self.task.envs()) * self.task.envs()) as u64;
-        self.spec.total_steps.div_ceil(per).max(1)
+        self.spec.total_updates(self.task.envs())
     }
 
     /// Whether the run has made all its updates.
@@ -229,12 +237,7 @@ impl<T: VecTask> Trainer<T> {
 
     /// The current policy, for acting without gradients.
     pub fn policy(&self) -> Policy {
-        Policy {
-            model: self.model.valid(),
-            norm: self.norm.clone(),
-            activation: self.act_fn(),
-            device: self.model.valid().log_std.device(),
-        }
+        Policy::from_parts(self.model.valid(), self.norm.clone(), self.act_fn())
     }
 
     /// One PPO update: a rollout of `buffer_size / envs` steps of every environment, GAE, then
