@@ -227,7 +227,7 @@ pub fn resume<T: VecTask>(
         h.normalizer.clone(),
         rng,
         envs,
-        (c.steps, c.updates, c.episodes),
+        c,
     )
 }
 

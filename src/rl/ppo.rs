@@ -197,7 +197,7 @@ impl<T: VecTask> Trainer<T> {
         norm: Normalizer,
         rng: ChaCha8Rng,
         boundary_rngs: Vec<ChaCha8Rng>,
-        counters: (u64, u64, u64),
+        counters: &Counters,
     ) -> Result<Trainer<T>, String> {
         let n = task.envs();
         let mut t = Trainer {
@@ -210,9 +210,9 @@ impl<T: VecTask> Trainer<T> {
             env_rngs: boundary_rngs,
             boundary_rngs: Vec::new(),
             device: device.clone().autodiff(),
-            steps: counters.0,
-            updates: counters.1,
-            episodes: counters.2,
+            steps: counters.steps,
+            updates: counters.updates,
+            episodes: counters.episodes,
             ep_return: vec![0.0; n],
             seg_len: vec![0; n],
         };
