@@ -144,7 +144,7 @@ Examples:
 Rows (CSV: index, x, y, the cell in every partition, outcome, time_s, attempts, touches) go to
 --out or standard output; the summary (goals with the 95 % Wilson interval, falls, timeouts,
 failures, mean time to goal, per-cell rates of the first partition) to standard error. The rows
-do not depend on --envs.
+do not depend on --envs or --threads.
 
 Examples:
   engine eval scenarios/eval_200.ron --policy runs/full_region/checkpoint.bin --out eval.csv
@@ -164,9 +164,12 @@ Examples:
         /// Seconds per trial (default: the scenario's limit).
         #[arg(long)]
         time_limit: Option<f64>,
-        /// Trials run side by side.
+        /// Trials run side by side (at most) in each wave.
         #[arg(long, default_value_t = 64)]
         envs: usize,
+        /// Worker threads the waves are shared over (default: every core).
+        #[arg(long)]
+        threads: Option<usize>,
         /// Write the rows here instead of standard output.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -174,13 +177,28 @@ Examples:
         #[arg(long, default_value = "assets/robots/r1/r1.ron")]
         robot: PathBuf,
     },
+    /// Rebuild a run folder's report (report.md, report.json, tables/, plots/) from its stored
+    /// rows and logs.
+    #[command(after_help = "\
+Reads only what the stages stored (curriculum.ron, rows.json, scenario.ron, log.csv, the
+diagnoses); the same folder always gives byte-identical files.
+
+Example:
+  engine report runs/quickstart")]
+    Report {
+        /// The run folder.
+        dir: PathBuf,
+    },
     /// Check a curriculum, then run its stages in order into a run folder.
     #[command(after_help = "\
 The run folder (default runs/<curriculum name>) holds curriculum.ron (resolved), its hash and one
 folder per stage; a Train stage's folder is a training run (see `engine train --help`). A stopped
 run continues with --resume: finished stages are skipped, an unfinished Train stage continues
-from its last checkpoint, a changed curriculum is refused. Stages this build cannot run yet stop
-the run with a message naming what is missing (exit status 1).
+from its last checkpoint, a changed curriculum is refused. Ctrl-C stops at the next training
+checkpoint (every `checkpoint_every` updates) or before the next evaluation wave, leaving a run that resumes
+(exit status 130). Stages this build cannot run yet stop the run with a message naming what is
+missing (exit status 1). At the end, or wherever the run stopped, the report of the stages done
+is written: report.md, report.json, tables/*.csv and plots/*.png|svg (see `engine report`).
 
 Examples:
   engine run curricula/spatial_adaptive.ron
@@ -355,6 +373,15 @@ pub fn main(cli: Cli) -> ExitCode {
             resume,
             robot,
         } => run(&curriculum, out, resume, robot),
+        Command::Report { dir } => match crate::report::write(&dir) {
+            Ok(w) => {
+                for f in &w.files {
+                    println!("{}", dir.join(f).display());
+                }
+                Ok(ExitCode::SUCCESS)
+            }
+            Err(e) => Err(Failure::Failed(e)),
+        },
         Command::Bench {
             what:
                 BenchKind::Ppo {
@@ -386,9 +413,11 @@ pub fn main(cli: Cli) -> ExitCode {
             baseline,
             time_limit,
             envs,
+            threads,
             out,
             robot,
         } => (|| {
+            let stop = crate::interrupt::Stop::ctrl_c();
             let scenario = Scenario::load(&scenario)?;
             let robot = crate::robot::Robot::load(&robot)?;
             if baseline {
@@ -409,8 +438,17 @@ pub fn main(cli: Cli) -> ExitCode {
                     scenario.spec().name
                 )));
             }
-            let rows = crate::eval::evaluate(&scenario, &robot, &controller, time_limit, envs)
-                .map_err(Failure::Failed)?;
+            let threads = threads
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let rows = crate::eval::evaluate(
+                &scenario,
+                &robot,
+                &controller,
+                time_limit,
+                (envs, threads),
+                &stop,
+            )
+            .map_err(Failure::Failed)?;
             let csv = crate::eval::rows_csv(&scenario, &rows);
             match out {
                 Some(path) => {
@@ -451,6 +489,7 @@ pub fn main(cli: Cli) -> ExitCode {
             } else {
                 out
             };
+            crate::interrupt::Stop::ctrl_c();
             let mut progress = crate::train::Console::new();
             let done = crate::train::run(&scenario, &robot, &o, &start, &out, &mut progress)
                 .map_err(Failure::Failed)?;
@@ -497,6 +536,7 @@ impl Failure {
             | Failure::Usage(_)
             | Failure::Robot(_)
             | Failure::Run(RunError::Config(_)) => 2,
+            Failure::Run(RunError::Interrupted { .. }) => 130,
             Failure::Run(RunError::NotRunnable { .. } | RunError::Stage { .. })
             | Failure::Io(_)
             | Failure::Failed(_) => 1,
@@ -634,6 +674,7 @@ fn run(
         out: resume.clone().or(out),
         resume: resume.is_some(),
         robot,
+        stop: crate::interrupt::Stop::ctrl_c(),
     };
     let mut progress = |stage: &str| -> Box<dyn crate::train::Progress> {
         eprintln!("stage `{stage}` (Train)");
@@ -642,9 +683,10 @@ fn run(
     match pipeline::run(path, &opts, &mut progress) {
         Ok(summary) => {
             println!(
-                "{}: {} stages done",
+                "{}: {} stages done; report {}",
                 summary.dir.display(),
-                summary.done.len()
+                summary.done.len(),
+                summary.report.display()
             );
             Ok(ExitCode::SUCCESS)
         }

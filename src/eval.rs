@@ -21,6 +21,7 @@ use crate::task::rewards::End;
 const BATCH: usize = 64;
 
 /// Who plays the trials.
+#[derive(Clone)]
 pub enum Controller {
     /// A learned policy (its deterministic mean actions).
     Policy(Box<Policy>),
@@ -58,14 +59,17 @@ pub struct TrialRow {
     pub touches: u32,
 }
 
-/// Runs every trial of `scenario` (an evaluation scenario) with `controller`, `envs` at a time,
-/// each with `time_limit_s` (the scenario's limit when `None`).
+/// Runs every trial of `scenario` (an evaluation scenario) with `controller`, at most `envs` at a
+/// time in each wave, equal waves shared out over `threads` worker threads, each trial with `time_limit_s`
+/// (the scenario's limit when `None`). Stops with an error before the next wave once `stop` is
+/// set.
 pub fn evaluate(
     scenario: &Scenario,
     robot: &Robot,
     controller: &Controller,
     time_limit_s: Option<f64>,
-    envs: usize,
+    (envs, threads): (usize, usize),
+    stop: &crate::interrupt::Stop,
 ) -> Result<Vec<TrialRow>, String> {
     let positions = scenario
         .evaluation_positions()
@@ -76,63 +80,111 @@ pub fn evaluate(
             )
         })?
         .map_err(|e| e.to_string())?;
-    let envs = envs.clamp(1, positions.len().max(1));
+    let n = positions.len().max(1);
+    let threads = threads.clamp(1, n);
+    // As many waves as `envs` allows, rounded up to a multiple of the threads, then equal waves:
+    // the threads get equal work (the rows do not depend on the wave size).
+    let waves = n.div_ceil(envs.clamp(1, n)).div_ceil(threads) * threads;
+    let envs = n.div_ceil(waves.min(n));
     let limit = time_limit_s.unwrap_or(scenario.spec().limits.episode_s.get());
+    let waves: Vec<&[Point]> = positions.chunks(envs).collect();
+    let threads = threads.clamp(1, waves.len().max(1));
+    let wave = |controller: &Controller, k: usize| {
+        if stop.requested() {
+            return Err("interrupted".to_owned());
+        }
+        run_wave(scenario, robot, controller, limit, k * envs, waves[k])
+    };
+    let mut done: Vec<(usize, Result<Vec<TrialRow>, String>)> = if threads == 1 {
+        (0..waves.len()).map(|k| (k, wave(controller, k))).collect()
+    } else {
+        std::thread::scope(|s| {
+            let workers: Vec<_> = (0..threads)
+                .map(|t| {
+                    let mine = controller.clone();
+                    let wave = &wave;
+                    let n = waves.len();
+                    s.spawn(move || {
+                        (t..n)
+                            .step_by(threads)
+                            .map(|k| (k, wave(&mine, k)))
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            workers
+                .into_iter()
+                .flat_map(|w| w.join().expect("an evaluation worker panicked"))
+                .collect()
+        })
+    };
+    done.sort_by_key(|(k, _)| *k);
     let mut rows = Vec::with_capacity(positions.len());
+    for (_, wave_rows) in done {
+        rows.extend(wave_rows?);
+    }
+    Ok(rows)
+}
+
+/// One wave: the trials at `chunk` (numbered from `first`), side by side in a fresh world.
+fn run_wave(
+    scenario: &Scenario,
+    robot: &Robot,
+    controller: &Controller,
+    limit: f64,
+    first: usize,
+    chunk: &[Point],
+) -> Result<Vec<TrialRow>, String> {
     // Balls drawn at resets are replaced by the trials' positions at once.
     let mut scratch = crate::rng::stream(0, "unused");
     let mut flat = vec![0.0f32; BATCH * OBSERVATION_LEN];
-    for (wave, chunk) in positions.chunks(envs).enumerate() {
-        let n = chunk.len();
-        let mut env = VecEnv::new(scenario, robot, n, &mut scratch).map_err(|e| e.to_string())?;
-        env.set_time_limit(limit);
-        for (i, &p) in chunk.iter().enumerate() {
-            env.reset_with(i, p);
-        }
-        let mut ended: Vec<Option<TrialRow>> = vec![None; n];
-        let mut actions = vec![[0.0f32; 12]; n];
-        while ended.iter().any(Option::is_none) {
-            if let Controller::Policy(policy) = controller {
-                for (obs, acts) in env.obs.chunks(BATCH).zip(actions.chunks_mut(BATCH)) {
-                    flat.iter_mut().for_each(|v| *v = 0.0);
-                    for (k, o) in obs.iter().enumerate() {
-                        flat[k * OBSERVATION_LEN..(k + 1) * OBSERVATION_LEN].copy_from_slice(o);
-                    }
-                    let a = policy.act(&flat, BATCH);
-                    for (k, act) in acts.iter_mut().enumerate() {
-                        act.copy_from_slice(&a[k * 12..(k + 1) * 12]);
-                    }
-                }
-            }
-            env.step(&actions, &mut scratch)
-                .map_err(|e| e.to_string())?;
-            for (i, slot) in ended.iter_mut().enumerate() {
-                let Some(info) = env.infos[i].take() else {
-                    continue;
-                };
-                if slot.is_some() {
-                    continue; // a finished trial's slot plays on until the wave ends
-                }
-                let p = chunk[i];
-                *slot = Some(TrialRow {
-                    index: wave * envs + i,
-                    x: p.x,
-                    y: p.y,
-                    cells: cells_of(scenario, p),
-                    outcome: info.outcome,
-                    time_s: info.time_s,
-                    attempts: info.attempts,
-                    touches: info.touches,
-                });
-            }
-        }
-        rows.extend(
-            ended
-                .into_iter()
-                .map(|r| r.expect("every trial of the wave ended")),
-        );
+    let n = chunk.len();
+    let mut env = VecEnv::new(scenario, robot, n, &mut scratch).map_err(|e| e.to_string())?;
+    env.set_time_limit(limit);
+    for (i, &p) in chunk.iter().enumerate() {
+        env.reset_with(i, p);
     }
-    Ok(rows)
+    let mut ended: Vec<Option<TrialRow>> = vec![None; n];
+    let mut actions = vec![[0.0f32; 12]; n];
+    while ended.iter().any(Option::is_none) {
+        if let Controller::Policy(policy) = controller {
+            for (obs, acts) in env.obs.chunks(BATCH).zip(actions.chunks_mut(BATCH)) {
+                flat.iter_mut().for_each(|v| *v = 0.0);
+                for (k, o) in obs.iter().enumerate() {
+                    flat[k * OBSERVATION_LEN..(k + 1) * OBSERVATION_LEN].copy_from_slice(o);
+                }
+                let a = policy.act(&flat, BATCH);
+                for (k, act) in acts.iter_mut().enumerate() {
+                    act.copy_from_slice(&a[k * 12..(k + 1) * 12]);
+                }
+            }
+        }
+        env.step(&actions, &mut scratch)
+            .map_err(|e| e.to_string())?;
+        for (i, slot) in ended.iter_mut().enumerate() {
+            let Some(info) = env.infos[i].take() else {
+                continue;
+            };
+            if slot.is_some() {
+                continue; // a finished trial's slot plays on until the wave ends
+            }
+            let p = chunk[i];
+            *slot = Some(TrialRow {
+                index: first + i,
+                x: p.x,
+                y: p.y,
+                cells: cells_of(scenario, p),
+                outcome: info.outcome,
+                time_s: info.time_s,
+                attempts: info.attempts,
+                touches: info.touches,
+            });
+        }
+    }
+    Ok(ended
+        .into_iter()
+        .map(|r| r.expect("every trial of the wave ended"))
+        .collect())
 }
 
 /// The cell of `p` in every partition of `scenario`.
@@ -234,6 +286,7 @@ pub fn summary(scenario: &Scenario, rows: &[TrialRow]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::interrupt::Stop;
     use crate::train::{Overrides, Silent, Start};
 
     fn fixture(path: &str) -> Scenario {
@@ -261,16 +314,31 @@ mod tests {
             stored.policy(&burn::tensor::Device::flex()).unwrap(),
         ));
         for controller in [&policy, &Controller::GaitOnly] {
-            let one = evaluate(&eval, &robot, controller, Some(3.0), 1).unwrap();
-            let three = evaluate(&eval, &robot, controller, Some(3.0), 3).unwrap();
-            let two = evaluate(&eval, &robot, controller, Some(3.0), 2).unwrap();
+            let one = evaluate(&eval, &robot, controller, Some(3.0), (1, 1), &Stop::new()).unwrap();
+            let three =
+                evaluate(&eval, &robot, controller, Some(3.0), (3, 1), &Stop::new()).unwrap();
+            let two = evaluate(&eval, &robot, controller, Some(3.0), (2, 1), &Stop::new()).unwrap();
+            let two_threads =
+                evaluate(&eval, &robot, controller, Some(3.0), (2, 2), &Stop::new()).unwrap();
+            let again =
+                evaluate(&eval, &robot, controller, Some(3.0), (1, 2), &Stop::new()).unwrap();
+            assert_eq!(one, two_threads, "waves over two threads");
+            assert_eq!(one, again, "one trial per wave, two threads");
             assert_eq!(one.len(), 6, "3 points x 2 rounds");
             assert_eq!(one, three);
             assert_eq!(one, two);
             assert!(one.iter().all(|r| r.time_s <= 3.0 + 1e-9));
             assert_eq!(one[0].x, one[3].x, "rounds repeat the positions");
         }
-        let rows = evaluate(&eval, &robot, &Controller::GaitOnly, Some(3.0), 2).unwrap();
+        let rows = evaluate(
+            &eval,
+            &robot,
+            &Controller::GaitOnly,
+            Some(3.0),
+            (2, 2),
+            &Stop::new(),
+        )
+        .unwrap();
         assert!(
             rows.iter().all(|r| r.outcome == End::Fall),
             "the gait alone falls: {rows:?}"

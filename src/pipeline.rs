@@ -35,6 +35,12 @@ pub enum RunError {
         /// What is missing.
         reason: &'static str,
     },
+    /// Occurs when a stop was asked for (Ctrl-C): the run resumes with `--resume`.
+    #[error("interrupted in stage `{stage}`; the run resumes with --resume")]
+    Interrupted {
+        /// The stage that was running or next.
+        stage: String,
+    },
     /// Occurs when a stage fails while running, or the run folder cannot be used.
     #[error("stage `{stage}`: {message}")]
     Stage {
@@ -66,6 +72,9 @@ pub struct RunOptions {
     pub resume: bool,
     /// The robot's drive file.
     pub robot: PathBuf,
+    /// Looked at between stages and evaluation waves; training stops through its progress
+    /// reporter. A stopped run resumes.
+    pub stop: crate::interrupt::Stop,
 }
 
 /// The stages a run finished.
@@ -75,6 +84,8 @@ pub struct RunSummary {
     pub dir: PathBuf,
     /// Labels of the stages done (run now or before a resume).
     pub done: Vec<String>,
+    /// The report written at the end.
+    pub report: PathBuf,
 }
 
 /// Loads and checks the curriculum at `path`, then runs its stages in order until one cannot
@@ -123,7 +134,41 @@ pub fn run(
     }
     let robot = crate::robot::Robot::load(&opts.robot).map_err(|e| folder(e.to_string()))?;
     let mut done = Vec::new();
+    let result = run_stages(&curriculum, &dir, opts, &robot, progress, &mut done);
+    // The report covers whatever is done, also when a stage stopped the run.
+    match (result, crate::report::write(&dir)) {
+        (Ok(()), Ok(_)) => Ok(RunSummary {
+            report: dir.join("report.md"),
+            dir,
+            done,
+        }),
+        (Ok(()), Err(message)) => Err(RunError::Stage {
+            stage: "report".into(),
+            message,
+        }),
+        (Err(e), Ok(_)) => Err(e),
+        (Err(e), Err(message)) => {
+            eprintln!("warning: no report: {message}");
+            Err(e)
+        }
+    }
+}
+
+/// Runs the stages of `curriculum` in order into `dir`, pushing the label of each one done.
+fn run_stages(
+    curriculum: &Curriculum,
+    dir: &Path,
+    opts: &RunOptions,
+    robot: &crate::robot::Robot,
+    progress: &mut dyn FnMut(&str) -> Box<dyn Progress>,
+    done: &mut Vec<String>,
+) -> Result<(), RunError> {
     for stage in curriculum.stages() {
+        if opts.stop.requested() {
+            return Err(RunError::Interrupted {
+                stage: stage.name().to_owned(),
+            });
+        }
         if let Some(reason) = missing_capability(stage) {
             return Err(RunError::NotRunnable {
                 stage: stage.name().to_owned(),
@@ -145,10 +190,16 @@ pub fn run(
                 let stage_dir = dir.join(name);
                 if !stage_dir.join(ROWS).exists() {
                     eprintln!("stage `{name}` ({})", stage.kind());
-                    run_other(&curriculum, stage, &dir, &robot).map_err(|message| {
-                        RunError::Stage {
-                            stage: name.clone(),
-                            message,
+                    run_other(curriculum, stage, dir, robot, &opts.stop).map_err(|message| {
+                        if opts.stop.requested() {
+                            RunError::Interrupted {
+                                stage: name.clone(),
+                            }
+                        } else {
+                            RunError::Stage {
+                                stage: name.clone(),
+                                message,
+                            }
                         }
                     })?;
                 }
@@ -165,7 +216,7 @@ pub fn run(
             .expect("the checker loaded every scenario");
         let scenario = match ball {
             Some(d) => scenario
-                .with_ball(with_chosen(d, &dir).map_err(failed)?)
+                .with_ball(with_chosen(d, dir).map_err(failed)?)
                 .map_err(|e| failed(format!("its ball distribution: {e}")))?,
             None => scenario.clone(),
         };
@@ -199,29 +250,27 @@ pub fn run(
             )));
         }
         let mut reporter = progress(name);
-        train::run(
+        let trained = train::run(
             scenario,
-            &robot,
+            robot,
             &overrides,
             &start,
             &stage_dir,
             reporter.as_mut(),
         )
         .map_err(failed)?;
+        let (spec, envs, _) = train::settings(scenario, &overrides);
+        if trained.updates < spec.total_updates(envs) {
+            return Err(RunError::Interrupted {
+                stage: name.clone(),
+            });
+        }
         done.push(name.clone());
     }
-    Ok(RunSummary { dir, done })
+    Ok(())
 }
 
-/// The file an `Evaluate` or `Compare` stage writes last; its presence marks the stage done.
-const ROWS: &str = "rows.json";
-
-/// The stored result of the earlier stage `name` (its `rows.json`).
-fn stage_result<T: serde::de::DeserializeOwned>(dir: &Path, name: &str) -> Result<T, String> {
-    let path = dir.join(name).join(ROWS);
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: malformed: {e}", path.display()))
-}
+use crate::report::{DONE as ROWS, stage_result};
 
 /// Runs an `Evaluate` stage (rows, CSV, summary) or a `Compare` stage (paired counts, McNemar).
 fn run_other(
@@ -229,6 +278,7 @@ fn run_other(
     stage: &Stage,
     dir: &Path,
     robot: &crate::robot::Robot,
+    stop: &crate::interrupt::Stop,
 ) -> Result<(), String> {
     use crate::config::curriculum::Controller as C;
     use crate::eval::{Controller, TrialRow, evaluate, rows_csv, summary};
@@ -257,8 +307,13 @@ fn run_other(
                 C::Baseline => unreachable!("refused above"),
             };
             let limit = time_limit_s.map(|t| t.get());
-            let rows = evaluate(scenario, robot, &controller, limit, 64)?;
+            let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let rows = evaluate(scenario, robot, &controller, limit, (64, threads), stop)?;
             let text = summary(scenario, &rows);
+            write_atomic(
+                &stage_dir.join(crate::report::SCENARIO),
+                scenario.to_ron().as_bytes(),
+            )?;
             eprint!("{text}");
             write_atomic(
                 &stage_dir.join("rows.csv"),
@@ -308,12 +363,37 @@ fn run_other(
                 .expect("the checker loaded every scenario");
             let rows: Vec<TrialRow> = stage_result(dir, evaluation)?;
             let cells = crate::diagnose::cell_results(scenario, &rows, partition)?;
-            let chosen = crate::diagnose::choose(&cells, rule)?;
+            let held = match rule {
+                crate::config::curriculum::SelectionRule::ConfirmedOnHoldout {
+                    holdout, ..
+                } => {
+                    let rows: Vec<TrialRow> = stage_result(dir, holdout)?;
+                    let Some(Stage::Evaluate { scenario: hs, .. }) =
+                        curriculum.stages().iter().find(|s| s.name() == holdout)
+                    else {
+                        unreachable!("the checker resolved the holdout")
+                    };
+                    let hs = curriculum
+                        .scenario(hs)
+                        .expect("the checker loaded every scenario");
+                    Some((
+                        holdout.as_str(),
+                        crate::diagnose::cell_results(hs, &rows, partition)?,
+                    ))
+                }
+                _ => None,
+            };
+            let (chosen, holdout) = crate::diagnose::choose(
+                &cells,
+                rule,
+                held.as_ref().map(|(n, c)| (*n, c.as_slice())),
+            )?;
             let d = crate::diagnose::Diagnosis {
                 partition: partition.clone(),
                 rule: rule.clone(),
                 chosen,
                 cells,
+                holdout,
             };
             let text = crate::diagnose::table(&d);
             eprint!("{text}");

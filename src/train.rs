@@ -274,6 +274,7 @@ pub fn train_task<T: VecTask>(
     let total = trainer.total_updates();
     progress.start(trainer.updates, total, trainer.steps);
     let mut rows = Vec::new();
+    let mut stopping = false;
     while !trainer.finished() {
         let row = trainer.update()?;
         writeln!(file, "{}", csv_row(&row)).map_err(|e| format!("{}: {e}", log.display()))?;
@@ -287,7 +288,10 @@ pub fn train_task<T: VecTask>(
         }
         progress.update(&row, total);
         rows.push(row);
-        if progress.should_stop() {
+        // A stop waits for the next checkpoint: environments restart at checkpoints, so a
+        // resume from one continues exactly as the uninterrupted run would.
+        stopping |= progress.should_stop();
+        if stopping && boundary {
             break;
         }
     }
@@ -308,8 +312,8 @@ pub trait Progress {
     fn update(&mut self, row: &UpdateRow, total: u64);
     /// At the end.
     fn finish(&mut self);
-    /// Whether to stop after the current update (a stopped run resumes from its last
-    /// checkpoint).
+    /// Whether to stop: asked after each update; training then goes on to the next checkpoint
+    /// and stops there, so that the run resumes exactly.
     fn should_stop(&self) -> bool {
         false
     }
@@ -407,6 +411,11 @@ impl Progress for Console {
             bar.finish();
         }
     }
+
+    /// Ctrl-C (see [`crate::interrupt`]).
+    fn should_stop(&self) -> bool {
+        crate::interrupt::ctrl_c_requested()
+    }
 }
 
 /// Seconds as `1h02m03s`.
@@ -479,13 +488,13 @@ mod tests {
         };
         let done = run(&whole, &Start::Fresh, &mut Silent).unwrap();
         assert_eq!(done.updates, 7);
-        // Stopped after 3 updates: the checkpoint holds 2, the log 3 rows until the resume.
+        // Asked to stop after 3 updates: it goes on to the checkpoint at 4.
         run(&parts, &Start::Fresh, &mut StopAfter(3, 0)).unwrap();
-        assert_eq!(log_without_timing(&parts).len(), 1 + 3);
+        assert_eq!(log_without_timing(&parts).len(), 1 + 4);
         let again = run(&parts, &Start::Fresh, &mut Silent);
         assert!(again.unwrap_err().contains("already there"));
         let rest = run(&parts, &Start::Resume, &mut Silent).unwrap();
-        assert_eq!(rest.rows.first().map(|r| r.update), Some(3));
+        assert_eq!(rest.rows.first().map(|r| r.update), Some(5));
         assert_eq!(log_without_timing(&parts), log_without_timing(&whole));
         let policy = |dir: &Path| {
             let stored = checkpoint::read(&dir.join("checkpoint.bin")).unwrap();

@@ -179,7 +179,7 @@ fn run_refuses_an_invalid_curriculum_with_status_2() {
 
 #[test]
 fn help_explains_each_command_with_an_example() {
-    for cmd in ["validate", "sample", "run"] {
+    for cmd in ["validate", "sample", "run", "report", "eval"] {
         let out = engine(&[cmd, "--help"]);
         assert!(out.status.success());
         assert!(

@@ -33,3 +33,6 @@ mod layout;
 
 /// The shooting environment: a scripted episode.
 mod env;
+
+/// Reports: the paper's tables from fixture rows, plots, rebuilding, resuming a run.
+mod report;

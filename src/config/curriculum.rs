@@ -114,6 +114,19 @@ pub enum SelectionRule {
     },
     /// A cell named by hand, as the paper did.
     Named(String),
+    /// Beyond the paper: a weakness confirmed on a holdout set. `holdout` is an earlier
+    /// `Evaluate` stage of the same controller on positions drawn with another seed. Among the
+    /// cells with at least `min_trials` trials in both evaluations whose holdout rate is below
+    /// the holdout's overall rate, the one of lowest Wilson upper bound on the diagnosed
+    /// evaluation is chosen; when no cell is confirmed, the lowest on the diagnosed evaluation is
+    /// chosen and the stage reports it unconfirmed. A later `Compare` of two evaluations on the
+    /// holdout positions then tests the chosen cell on positions the diagnosis never saw.
+    ConfirmedOnHoldout {
+        /// The holdout `Evaluate` stage.
+        holdout: String,
+        /// Fewest trials a cell needs in each evaluation to be considered.
+        min_trials: NonZeroUsize,
+    },
 }
 
 impl Stage {
@@ -301,7 +314,12 @@ impl Checker<'_> {
                 rule,
                 ..
             } => {
-                let Stage::Evaluate { scenario, .. } = refer(evaluation, "Evaluate")? else {
+                let Stage::Evaluate {
+                    scenario,
+                    controller: ec,
+                    ..
+                } = refer(evaluation, "Evaluate")?
+                else {
                     unreachable!("find_stage checks the kind")
                 };
                 let scenario = &self.scenarios[scenario.as_str()];
@@ -321,6 +339,42 @@ impl Checker<'_> {
                     )
                     .locate(src));
                 };
+                if let SelectionRule::ConfirmedOnHoldout { holdout, .. } = rule {
+                    let Stage::Evaluate {
+                        scenario: hs,
+                        controller: hc,
+                        ..
+                    } = refer(holdout, "Evaluate")?
+                    else {
+                        unreachable!("find_stage checks the kind")
+                    };
+                    let held = &self.scenarios[hs.as_str()];
+                    let why = if hc != ec {
+                        Some(format!(
+                            "the holdout `{holdout}` must evaluate the same controller as `{evaluation}`"
+                        ))
+                    } else if held.evaluation_positions().and_then(Result::ok)
+                        == scenario.evaluation_positions().and_then(Result::ok)
+                    {
+                        Some(format!(
+                            "the holdout `{holdout}` evaluates the same positions as `{evaluation}`: draw it with another seed"
+                        ))
+                    } else if held.partition(partition).map(|p| p.cell_names())
+                        != Some(part.cell_names())
+                    {
+                        Some(format!(
+                            "the holdout's scenario `{}` must define partition `{partition}` with the same cells",
+                            held.name()
+                        ))
+                    } else {
+                        None
+                    };
+                    if let Some(why) = why {
+                        return Err(
+                            Problem::in_owner(&owner, holdout, ErrorKind::Invalid(why)).locate(src)
+                        );
+                    }
+                }
                 if let SelectionRule::Named(cell) = rule
                     && part.cell_index(cell).is_none()
                 {

@@ -1,0 +1,468 @@
+//! The report's plots, each drawn once per backend (SVG text and an RGB buffer encoded as PNG):
+//! the outcome map of every evaluation (successes red, failures blue at their ball positions,
+//! with the field, the goal, the partition and the robot's start, as the paper's Fig. 4), the
+//! per-cell success heatmaps of every comparison (before and after side by side) and the training
+//! curves of every training stage. Text is set in DejaVu Sans, embedded in the binary, so the
+//! PNGs need no system fonts and come out the same on every machine.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::tables::{CompareStats, Rate};
+use super::{Evaluation, Report};
+use crate::config::Scenario;
+use crate::geometry::Rect;
+use crate::partition::CellRegion;
+use crate::task::rewards::End;
+
+/// DejaVu Sans (Bitstream Vera license, `assets/fonts/DejaVuSans.LICENSE`).
+const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+/// The family name the plots ask for.
+const FAMILY: &str = "sans-serif";
+
+/// Size of the outcome maps, pixels.
+pub const MAP_SIZE: (u32, u32) = (1000, 720);
+/// Size of a comparison's heatmaps, pixels.
+pub const CELLS_SIZE: (u32, u32) = (1200, 520);
+/// Size of the training curves, pixels.
+pub const TRAINING_SIZE: (u32, u32) = (1000, 700);
+
+/// One plot in both formats.
+pub struct Plot {
+    /// File stem under `plots/`.
+    pub name: String,
+    /// The SVG document.
+    pub svg: String,
+    /// The PNG file.
+    pub png: Vec<u8>,
+    /// Width and height, pixels.
+    pub size: (u32, u32),
+}
+
+type Drawn = Result<(), String>;
+
+/// Points of one line, in data coordinates.
+type Curve = Vec<(f64, f64)>;
+
+/// Every plot of `report`.
+pub fn plots(report: &Report) -> Result<Vec<Plot>, String> {
+    register_font();
+    let mut out = Vec::new();
+    if !report.training.is_empty() {
+        out.push(render("training".into(), TRAINING_SIZE, &|a| {
+            training(a, report)
+        })?);
+    }
+    for c in &report.comparisons {
+        let (Some(ea), Some(eb)) = (report.evaluation(&c.a), report.evaluation(&c.b)) else {
+            continue;
+        };
+        if c.partition.is_none() {
+            continue;
+        }
+        out.push(render(format!("{}_cells", c.stage), CELLS_SIZE, &|a| {
+            cells(a, c, ea, eb)
+        })?);
+    }
+    for e in &report.evaluations {
+        out.push(render(
+            format!("{}_outcomes", e.stats.stage),
+            MAP_SIZE,
+            &|a| outcomes(a, e),
+        )?);
+    }
+    Ok(out)
+}
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
+            .unwrap_or_else(|_| panic!("the embedded font parses"));
+    });
+}
+
+/// Draws with `draw` on both backends (SVG, then an RGB buffer encoded as PNG).
+fn render(
+    name: String,
+    size: (u32, u32),
+    draw: &dyn Fn(Area<'_, '_>) -> Drawn,
+) -> Result<Plot, String> {
+    let mut svg = String::new();
+    {
+        let area = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        draw(Area::Svg(&area))?;
+        area.present().map_err(|e| e.to_string())?;
+    }
+    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    {
+        let area = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        draw(Area::Bitmap(&area))?;
+        area.present().map_err(|e| e.to_string())?;
+    }
+    let mut png_bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut png_bytes, size.0, size.1);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc.write_header().map_err(|e| e.to_string())?;
+        w.write_image_data(&rgb).map_err(|e| e.to_string())?;
+    }
+    Ok(Plot {
+        name,
+        svg,
+        png: png_bytes,
+        size,
+    })
+}
+
+/// The drawing area of either backend.
+#[derive(Clone, Copy)]
+enum Area<'r, 'b> {
+    Svg(&'r DrawingArea<SVGBackend<'b>, Shift>),
+    Bitmap(&'r DrawingArea<BitMapBackend<'b>, Shift>),
+}
+
+/// Calls the generic drawing function `$f` with the concrete area.
+macro_rules! on_area {
+    ($area:expr, $f:ident ( $($arg:expr),* )) => {
+        match $area {
+            Area::Svg(a) => $f(a, $($arg),*),
+            Area::Bitmap(a) => $f(a, $($arg),*),
+        }
+    };
+}
+
+fn outcomes(area: Area<'_, '_>, e: &Evaluation) -> Drawn {
+    on_area!(area, draw_outcomes(e))
+}
+
+fn cells(area: Area<'_, '_>, c: &CompareStats, a: &Evaluation, b: &Evaluation) -> Drawn {
+    on_area!(area, draw_cells(c, a, b))
+}
+
+fn training(area: Area<'_, '_>, r: &Report) -> Drawn {
+    on_area!(area, draw_training(r))
+}
+
+fn err<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}
+
+/// The plotted extent of a scenario: the ball region, the goal and the robot start, with a margin.
+fn extent(s: &Scenario) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
+    let f = s.field_bounds();
+    let start = super::tables::start_of(s);
+    let mut xs = vec![f.x.lo, f.x.hi, start.x];
+    let mut ys = vec![f.y.lo, f.y.hi, start.y];
+    for p in goal_outline(s) {
+        xs.push(p.0);
+        ys.push(p.1);
+    }
+    let lo = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min) - 0.5;
+    let hi = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max) + 0.5;
+    (lo(&xs)..hi(&xs), lo(&ys)..hi(&ys))
+}
+
+/// The goal as a path: post, back of the net, back of the net, post.
+fn goal_outline(s: &Scenario) -> Vec<(f64, f64)> {
+    let g = &s.spec().field.goal;
+    let (cx, cy, f) = (g.x_m.get(), g.y_m.get(), g.facing_deg.get().to_radians());
+    let (w, d) = (g.mouth_width_m.get() / 2.0, g.depth_m.get());
+    // Along the mouth (perpendicular to the facing) and into the net (against the facing).
+    let (mx, my) = (-f.sin(), f.cos());
+    let (nx, ny) = (-f.cos(), -f.sin());
+    let post = |sign: f64| (cx + sign * w * mx, cy + sign * w * my);
+    let (a, b) = (post(1.0), post(-1.0));
+    vec![
+        a,
+        (a.0 + d * nx, a.1 + d * ny),
+        (b.0 + d * nx, b.1 + d * ny),
+        b,
+    ]
+}
+
+/// The rectangles of `s`'s first partition's cells, clipped to the ball region (the rest cell of
+/// a rectangle partition is the region itself, drawn first).
+fn cell_rects(s: &Scenario) -> Vec<(String, Rect)> {
+    let field = s.field_bounds();
+    let Some(part) = s.partitions().first() else {
+        return Vec::new();
+    };
+    part.cells()
+        .iter()
+        .filter_map(|c| match &c.region {
+            CellRegion::Rect(r) => r.intersect(&field).map(|r| (c.name.clone(), r)),
+            CellRegion::Rest(_) => Some((c.name.clone(), field)),
+        })
+        .collect()
+}
+
+fn draw_outcomes<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, e: &Evaluation) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let s = &e.scenario;
+    let (xr, yr) = extent(s);
+    let o = &e.stats.overall;
+    let title = format!(
+        "{}: {}/{} goals ({:.1}%), red success, blue failure",
+        e.stats.stage,
+        o.goals,
+        o.trials,
+        100.0 * o.rate
+    );
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (FAMILY, 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(xr, yr)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .label_style((FAMILY, 14))
+        .draw()
+        .map_err(err)?;
+    let field = s.field_bounds();
+    let grey = RGBColor(120, 120, 120);
+    for (_, r) in cell_rects(s) {
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(r.x.lo, r.y.lo), (r.x.hi, r.y.hi)],
+                grey.stroke_width(1),
+            )))
+            .map_err(err)?;
+    }
+    chart
+        .draw_series(std::iter::once(Rectangle::new(
+            [(field.x.lo, field.y.lo), (field.x.hi, field.y.hi)],
+            BLACK.stroke_width(2),
+        )))
+        .map_err(err)?;
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            goal_outline(s),
+            BLACK.stroke_width(3),
+        )))
+        .map_err(err)?;
+    let start = super::tables::start_of(s);
+    chart
+        .draw_series(std::iter::once(TriangleMarker::new(
+            (start.x, start.y),
+            9,
+            BLACK.filled(),
+        )))
+        .map_err(err)?;
+    let (red, blue) = (RGBColor(214, 39, 40), RGBColor(31, 119, 180));
+    chart
+        .draw_series(e.rows.iter().map(|r| {
+            let c = if r.outcome == End::Goal { red } else { blue };
+            Circle::new((r.x, r.y), 4, c.mix(0.85).filled())
+        }))
+        .map_err(err)?;
+    Ok(())
+}
+
+/// A success rate's colour: blue at 0, pale yellow at one half, red at 1.
+fn rate_colour(r: &Rate) -> RGBColor {
+    if r.trials == 0 {
+        return RGBColor(220, 220, 220);
+    }
+    let stops = [
+        (49.0, 54.0, 149.0),
+        (255.0, 255.0, 191.0),
+        (165.0, 0.0, 38.0),
+    ];
+    let t = r.rate.clamp(0.0, 1.0) * 2.0;
+    let (a, b, u) = if t <= 1.0 {
+        (stops[0], stops[1], t)
+    } else {
+        (stops[1], stops[2], t - 1.0)
+    };
+    let mix = |x: f64, y: f64| (x + (y - x) * u).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+fn draw_cells<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    c: &CompareStats,
+    ea: &Evaluation,
+    eb: &Evaluation,
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let (left, right) = root.split_horizontally(CELLS_SIZE.0 / 2);
+    let s = &ea.scenario;
+    let field = s.field_bounds();
+    let part = c.partition.as_deref().unwrap_or("");
+    let index = s.partitions().iter().position(|p| p.name() == part);
+    for (area, e, pick) in [
+        (
+            &left,
+            ea,
+            (|x: &super::tables::CellChange| x.a) as fn(&_) -> Rate,
+        ),
+        (&right, eb, |x: &super::tables::CellChange| x.b),
+    ] {
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("{} on {part}", e.stats.stage), (FAMILY, 20))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(44)
+            .build_cartesian_2d(field.x.lo..field.x.hi, field.y.lo..field.y.hi)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .label_style((FAMILY, 13))
+            .draw()
+            .map_err(err)?;
+        let Some(k) = index else { continue };
+        let partition = &s.partitions()[k];
+        // The rest cell (if any) fills the region first; rectangles go on top.
+        let mut order: Vec<usize> = (0..partition.cells().len()).collect();
+        order.sort_by_key(|&i| !matches!(partition.cells()[i].region, CellRegion::Rest(_)));
+        for i in order {
+            let cell = &partition.cells()[i];
+            let r = match &cell.region {
+                CellRegion::Rect(r) => match r.intersect(&field) {
+                    Some(r) => r,
+                    None => continue,
+                },
+                CellRegion::Rest(_) => field,
+            };
+            let Some(change) = c.cells.iter().find(|x| x.cell == cell.name) else {
+                continue;
+            };
+            let rate = pick(change);
+            chart
+                .draw_series([
+                    Rectangle::new(
+                        [(r.x.lo, r.y.lo), (r.x.hi, r.y.hi)],
+                        rate_colour(&rate).filled(),
+                    ),
+                    Rectangle::new([(r.x.lo, r.y.lo), (r.x.hi, r.y.hi)], BLACK.stroke_width(1)),
+                ])
+                .map_err(err)?;
+            if matches!(cell.region, CellRegion::Rect(_)) {
+                let counts = if rate.trials == 0 {
+                    "no trials".to_owned()
+                } else {
+                    format!("{}/{} ({:.0}%)", rate.goals, rate.trials, 100.0 * rate.rate)
+                };
+                let (cx, cy) = ((r.x.lo + r.x.hi) / 2.0, (r.y.lo + r.y.hi) / 2.0);
+                let dy = 0.05 * field.y.width();
+                let style = TextStyle::from((FAMILY, 15).into_font()).pos(
+                    plotters::style::text_anchor::Pos::new(
+                        plotters::style::text_anchor::HPos::Center,
+                        plotters::style::text_anchor::VPos::Center,
+                    ),
+                );
+                chart
+                    .draw_series([
+                        Text::new(cell.name.clone(), (cx, cy + dy), style.clone()),
+                        Text::new(counts, (cx, cy - dy), style.clone()),
+                    ])
+                    .map_err(err)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn draw_training<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &Report) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let (top, bottom) = root.split_vertically(TRAINING_SIZE.1 / 2);
+    // Stages one after another on the step axis.
+    let mut offset = 0u64;
+    let mut series: Vec<(String, Curve, Curve)> = Vec::new();
+    for t in &r.training {
+        let xs: Vec<f64> = t.env_steps.iter().map(|s| (offset + s) as f64).collect();
+        series.push((
+            t.stage.clone(),
+            xs.iter()
+                .copied()
+                .zip(t.mean_return.iter().copied())
+                .collect(),
+            xs.iter()
+                .copied()
+                .zip(t.success_rate.iter().map(|s| 100.0 * s))
+                .collect(),
+        ));
+        offset += t.env_steps.last().copied().unwrap_or(0);
+    }
+    let x_max = (offset as f64 * 1.03).max(1.0);
+    let returns = series.iter().flat_map(|s| s.1.iter().map(|p| p.1));
+    let (lo, hi) = returns.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    let pad = ((hi - lo) * 0.1).max(0.05);
+    for (area, which, range, desc) in [
+        (&top, 1usize, (lo - pad)..(hi + pad), "mean episode return"),
+        (&bottom, 2usize, -2.0..102.0, "rollout success (%)"),
+    ] {
+        let mut chart = ChartBuilder::on(area)
+            .caption(desc, (FAMILY, 18))
+            .margin(10)
+            .x_label_area_size(36)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..x_max, range)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .light_line_style(RGBColor(238, 238, 238))
+            .x_desc("environment steps (stages in order)")
+            .label_style((FAMILY, 13))
+            .x_label_formatter(&|v| steps_text(*v))
+            .draw()
+            .map_err(err)?;
+        for (i, (stage, ret, success)) in series.iter().enumerate() {
+            let colour = Palette99::pick(i).to_rgba();
+            let points = if which == 1 { ret } else { success };
+            chart
+                .draw_series(LineSeries::new(
+                    points.iter().copied(),
+                    colour.stroke_width(2),
+                ))
+                .map_err(err)?
+                .label(stage.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
+            // Markers, so that a stage of one update shows too.
+            chart
+                .draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))
+                .map_err(err)?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font((FAMILY, 13))
+            .draw()
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// A step count as `40k` or `1.5M`.
+fn steps_text(v: f64) -> String {
+    if v.abs() >= 1e6 {
+        format!("{:.1}M", v / 1e6)
+    } else if v.abs() >= 1e3 {
+        format!("{:.0}k", v / 1e3)
+    } else {
+        format!("{v:.0}")
+    }
+}
