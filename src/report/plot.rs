@@ -6,6 +6,7 @@
 //! PNGs need no system fonts and come out the same on every machine.
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::tables::{CompareStats, Rate};
@@ -213,21 +214,7 @@ where
         o.trials,
         100.0 * o.rate
     );
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, (FAMILY, 22))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(xr, yr)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .label_style((FAMILY, 14))
-        .draw()
-        .map_err(err)?;
+    let mut chart = field_axes(root, &title, 22, (xr, yr))?;
     let field = s.field_bounds();
     let grey = RGBColor(120, 120, 120);
     for (_, r) in cell_rects(s) {
@@ -266,6 +253,34 @@ where
         }))
         .map_err(err)?;
     Ok(())
+}
+
+/// Axes in metres over the field, without grid lines, under `title`.
+fn field_axes<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    title_px: u32,
+    (xr, yr): (std::ops::Range<f64>, std::ops::Range<f64>),
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, String>
+where
+    DB::ErrorType: 'static,
+{
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FAMILY, title_px))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(xr, yr)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .label_style((FAMILY, 14))
+        .draw()
+        .map_err(err)?;
+    Ok(chart)
 }
 
 /// A success rate's colour: blue at 0, pale yellow at one half, red at 1.
@@ -311,21 +326,9 @@ where
         ),
         (&right, eb, |x: &super::tables::CellChange| x.b),
     ] {
-        let mut chart = ChartBuilder::on(area)
-            .caption(format!("{} on {part}", e.stats.stage), (FAMILY, 20))
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(44)
-            .build_cartesian_2d(field.x.lo..field.x.hi, field.y.lo..field.y.hi)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("x (m)")
-            .y_desc("y (m)")
-            .label_style((FAMILY, 13))
-            .draw()
-            .map_err(err)?;
+        let title = format!("{} on {part}", e.stats.stage);
+        let ranges = (field.x.lo..field.x.hi, field.y.lo..field.y.hi);
+        let mut chart = field_axes(area, &title, 20, ranges)?;
         let Some(k) = index else { continue };
         let partition = &s.partitions()[k];
         // The rest cell (if any) fills the region first; rectangles go on top.
