@@ -7,8 +7,7 @@ use crate::config::Scenario;
 use crate::config::curriculum::SelectionRule;
 use crate::eval::TrialRow;
 use crate::sampling::{Component, Distribution, Region};
-use crate::stats::{Z95, wilson};
-use crate::task::rewards::End;
+use crate::stats::Rate;
 
 /// One cell's results.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -70,18 +69,17 @@ pub fn cell_results(
         .cells()
         .iter()
         .map(|c| {
-            let mine = rows.iter().filter(|r| r.cells[index] == c.name);
-            let (mut goals, mut trials) = (0u64, 0u64);
-            for r in mine {
-                trials += 1;
-                goals += u64::from(r.outcome == End::Goal);
-            }
+            let r = Rate::of(
+                rows.iter()
+                    .filter(|r| r.cells[index] == c.name)
+                    .map(TrialRow::scored),
+            );
             CellResult {
                 cell: c.name.clone(),
-                goals,
-                trials,
-                rate: (trials > 0).then(|| goals as f64 / trials as f64),
-                wilson: wilson(goals, trials, Z95),
+                goals: r.goals,
+                trials: r.trials,
+                rate: (r.trials > 0).then_some(r.rate),
+                wilson: (r.wilson_lo, r.wilson_hi),
             }
         })
         .collect())
@@ -313,6 +311,7 @@ pub fn markdown(d: &Diagnosis) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stats::{Z95, wilson};
     use std::num::NonZeroUsize;
 
     fn cell(name: &str, goals: u64, trials: u64) -> CellResult {

@@ -59,6 +59,13 @@ pub struct TrialRow {
     pub touches: u32,
 }
 
+impl TrialRow {
+    /// Whether the trial scored.
+    pub fn scored(&self) -> bool {
+        self.outcome == End::Goal
+    }
+}
+
 /// Runs every trial of `scenario` (an evaluation scenario) with `controller`, at most `envs` at a
 /// time in each wave, equal waves shared out over `threads` worker threads, each trial with `time_limit_s`
 /// (the scenario's limit when `None`). Stops with an error before the next wave once `stop` is
@@ -234,27 +241,22 @@ pub fn outcome_name(o: End) -> &'static str {
 /// A summary table of rows: successes with the Wilson interval, falls, timeouts, failures, mean
 /// time over successes, and the rate per cell of the first partition.
 pub fn summary(scenario: &Scenario, rows: &[TrialRow]) -> String {
-    use crate::stats::{Z95, wilson};
-    let n = rows.len() as u64;
-    let count = |o: End| rows.iter().filter(|r| r.outcome == o).count() as u64;
-    let goals = count(End::Goal);
-    let (lo, hi) = wilson(goals, n, Z95);
+    use crate::stats::{MeanSd, Rate};
+    let count = |o: End| rows.iter().filter(|r| r.outcome == o).count();
+    let all = Rate::of(rows.iter().map(TrialRow::scored));
     let times: Vec<f64> = rows
         .iter()
-        .filter(|r| r.outcome == End::Goal)
+        .filter(|r| r.scored())
         .map(|r| r.time_s)
         .collect();
-    let mean_time = if times.is_empty() {
-        "-".to_owned()
-    } else {
-        format!("{:.1} s", times.iter().sum::<f64>() / times.len() as f64)
-    };
-    let pct = |k: u64, n: u64| 100.0 * k as f64 / n.max(1) as f64;
+    let mean_time = MeanSd::of(&times).map_or("-".to_owned(), |t| format!("{:.1} s", t.mean));
     let mut out = format!(
-        "goals {goals}/{n} ({:.1} %, 95 % Wilson {:.1}-{:.1} %), falls {}, timeouts {}, failures {}, mean time to goal {mean_time}\n",
-        pct(goals, n),
-        100.0 * lo,
-        100.0 * hi,
+        "goals {}/{} ({:.1} %, 95 % Wilson {:.1}-{:.1} %), falls {}, timeouts {}, failures {}, mean time to goal {mean_time}\n",
+        all.goals,
+        all.trials,
+        100.0 * all.rate,
+        100.0 * all.wilson_lo,
+        100.0 * all.wilson_hi,
         count(End::Fall),
         count(End::Timeout),
         count(End::Failure),

@@ -327,10 +327,8 @@ fn run_other(
             let (ra, rb): (Vec<TrialRow>, Vec<TrialRow>) =
                 (stage_result(dir, a)?, stage_result(dir, b)?);
             let pairs = crate::stats::Pairs::of(
-                ra.iter()
-                    .map(|r| r.outcome == crate::task::rewards::End::Goal),
-                rb.iter()
-                    .map(|r| r.outcome == crate::task::rewards::End::Goal),
+                ra.iter().map(TrialRow::scored),
+                rb.iter().map(TrialRow::scored),
             )
             .ok_or_else(|| format!("`{a}` and `{b}` have different numbers of trials"))?;
             let text = format!(

@@ -1,5 +1,5 @@
 //! The statistics the paper reports (section IV): success rates with 95 % Wilson score intervals,
-//! and the two-sided exact McNemar test on paired outcomes.
+//! means with standard deviations, and the two-sided exact McNemar test on paired outcomes.
 
 /// z for a two-sided 95 % interval.
 pub const Z95: f64 = 1.959_963_984_540_054;
@@ -44,6 +44,77 @@ pub fn mcnemar_exact(b: u64, c: u64) -> f64 {
     let max = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let tail = max.exp() * terms.iter().map(|t| (t - max).exp()).sum::<f64>();
     (2.0 * tail).min(1.0)
+}
+
+/// Successes out of trials, with the 95 % Wilson interval.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Rate {
+    /// Goals.
+    pub goals: u64,
+    /// Trials.
+    pub trials: u64,
+    /// goals / trials (0 without trials).
+    pub rate: f64,
+    /// Lower end of the 95 % Wilson interval.
+    pub wilson_lo: f64,
+    /// Upper end of the 95 % Wilson interval.
+    pub wilson_hi: f64,
+}
+
+impl Rate {
+    /// The rate of successes among `outcomes` (true for a success).
+    pub fn of(outcomes: impl IntoIterator<Item = bool>) -> Rate {
+        let (mut goals, mut trials) = (0, 0);
+        for scored in outcomes {
+            trials += 1;
+            goals += u64::from(scored);
+        }
+        Rate::new(goals, trials)
+    }
+
+    /// `goals` out of `trials`.
+    pub fn new(goals: u64, trials: u64) -> Rate {
+        let (wilson_lo, wilson_hi) = wilson(goals, trials, Z95);
+        Rate {
+            goals,
+            trials,
+            rate: if trials == 0 {
+                0.0
+            } else {
+                goals as f64 / trials as f64
+            },
+            wilson_lo,
+            wilson_hi,
+        }
+    }
+}
+
+/// Mean and population standard deviation.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct MeanSd {
+    /// How many values.
+    pub n: usize,
+    /// Their mean.
+    pub mean: f64,
+    /// Their population standard deviation.
+    pub sd: f64,
+}
+
+impl MeanSd {
+    /// Mean and standard deviation of `values`; none when there are none.
+    pub fn of(values: &[f64]) -> Option<MeanSd> {
+        if values.is_empty() {
+            return None;
+        }
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+        Some(MeanSd {
+            n: values.len(),
+            mean,
+            sd: var.sqrt(),
+        })
+    }
 }
 
 /// The four counts of paired outcomes (the same positions in the same order).

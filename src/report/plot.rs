@@ -14,7 +14,6 @@ use super::{Evaluation, Report};
 use crate::config::Scenario;
 use crate::geometry::Rect;
 use crate::partition::CellRegion;
-use crate::task::rewards::End;
 
 /// DejaVu Sans (Bitstream Vera license, `assets/fonts/DejaVuSans.LICENSE`).
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -248,7 +247,7 @@ where
     let (red, blue) = (RGBColor(214, 39, 40), RGBColor(31, 119, 180));
     chart
         .draw_series(e.rows.iter().map(|r| {
-            let c = if r.outcome == End::Goal { red } else { blue };
+            let c = if r.scored() { red } else { blue };
             Circle::new((r.x, r.y), 4, c.mix(0.85).filled())
         }))
         .map_err(err)?;

@@ -11,51 +11,9 @@ use crate::diagnose::Diagnosis;
 use crate::eval::TrialRow;
 use crate::geometry::Point;
 use crate::sampling::Distribution;
-use crate::stats::{Pairs, Z95, mcnemar_exact, wilson};
+pub use crate::stats::{MeanSd, Rate};
+use crate::stats::{Pairs, mcnemar_exact};
 use crate::task::rewards::End;
-
-/// Successes out of trials, with the 95 % Wilson interval.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Rate {
-    /// Goals.
-    pub goals: u64,
-    /// Trials.
-    pub trials: u64,
-    /// goals / trials (0 without trials).
-    pub rate: f64,
-    /// Lower end of the 95 % Wilson interval.
-    pub wilson_lo: f64,
-    /// Upper end of the 95 % Wilson interval.
-    pub wilson_hi: f64,
-}
-
-impl Rate {
-    /// The rate of goals among `rows`.
-    pub fn of<'a>(rows: impl IntoIterator<Item = &'a TrialRow>) -> Rate {
-        let (mut goals, mut trials) = (0, 0);
-        for r in rows {
-            trials += 1;
-            goals += u64::from(r.outcome == End::Goal);
-        }
-        Rate::new(goals, trials)
-    }
-
-    /// `goals` out of `trials`.
-    pub fn new(goals: u64, trials: u64) -> Rate {
-        let (wilson_lo, wilson_hi) = wilson(goals, trials, Z95);
-        Rate {
-            goals,
-            trials,
-            rate: if trials == 0 {
-                0.0
-            } else {
-                goals as f64 / trials as f64
-            },
-            wilson_lo,
-            wilson_hi,
-        }
-    }
-}
 
 /// One cell's rate.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -76,34 +34,6 @@ pub struct PartitionRates {
     /// Population standard deviation of the cell rates in percentage points, over the cells with
     /// trials (the paper's "Reg. SD"); none with fewer than two such cells.
     pub sd_points: Option<f64>,
-}
-
-/// Mean and population standard deviation.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct MeanSd {
-    /// How many values.
-    pub n: usize,
-    /// Their mean.
-    pub mean: f64,
-    /// Their population standard deviation.
-    pub sd: f64,
-}
-
-impl MeanSd {
-    /// Mean and standard deviation of `values`; none when there are none.
-    pub fn of(values: &[f64]) -> Option<MeanSd> {
-        if values.is_empty() {
-            return None;
-        }
-        let n = values.len() as f64;
-        let mean = values.iter().sum::<f64>() / n;
-        let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
-        Some(MeanSd {
-            n: values.len(),
-            mean,
-            sd: var.sqrt(),
-        })
-    }
 }
 
 /// Everything a report says of one evaluation.
@@ -157,7 +87,7 @@ pub fn eval_stats(
     let count = |o: End| rows.iter().filter(|r| r.outcome == o).count() as u64;
     let times: Vec<f64> = rows
         .iter()
-        .filter(|r| r.outcome == End::Goal)
+        .filter(|r| r.scored())
         .map(|r| r.time_s)
         .collect();
     EvalStats {
@@ -165,7 +95,7 @@ pub fn eval_stats(
         controller,
         scenario: scenario.name().to_owned(),
         time_limit_s,
-        overall: Rate::of(rows),
+        overall: Rate::of(rows.iter().map(TrialRow::scored)),
         falls: count(End::Fall),
         timeouts: count(End::Timeout),
         failures: count(End::Failure),
@@ -191,7 +121,11 @@ pub fn partition_rates(
         .iter()
         .map(|c| Labelled {
             label: c.clone(),
-            rate: Rate::of(rows.iter().filter(|r| r.cells.get(index) == Some(c))),
+            rate: Rate::of(
+                rows.iter()
+                    .filter(|r| r.cells.get(index) == Some(c))
+                    .map(TrialRow::scored),
+            ),
         })
         .collect();
     PartitionRates {
@@ -239,7 +173,7 @@ fn positions(scenario: &Scenario, rows: &[TrialRow]) -> Option<Vec<Position>> {
                     label: names[k].clone().unwrap_or_else(|| format!("#{}", k + 1)),
                     x: first.x,
                     y: first.y,
-                    rate: Rate::of(mine.iter().copied()),
+                    rate: Rate::of(mine.iter().map(|r| r.scored())),
                 })
             })
             .collect(),
@@ -307,13 +241,12 @@ pub fn compare_stats(
     partitions: &[(String, Vec<String>)],
     diagnosis: Option<(&str, &Diagnosis, bool)>,
 ) -> CompareStats {
-    let goal = |r: &TrialRow| r.outcome == End::Goal;
     let pairs_of = |keep: &dyn Fn(&TrialRow) -> bool| {
         let (xa, xb): (Vec<bool>, Vec<bool>) = ra
             .iter()
             .zip(rb)
             .filter(|(x, _)| keep(x))
-            .map(|(x, y)| (goal(x), goal(y)))
+            .map(|(x, y)| (x.scored(), y.scored()))
             .unzip();
         Pairs::of(xa.into_iter(), xb.into_iter()).expect("equal lengths")
     };
@@ -321,7 +254,7 @@ pub fn compare_stats(
     let both: Vec<(f64, f64)> = ra
         .iter()
         .zip(rb)
-        .filter(|(x, y)| goal(x) && goal(y))
+        .filter(|(x, y)| x.scored() && y.scored())
         .map(|(x, y)| (x.time_s, y.time_s))
         .collect();
     let both_scored_time_s = (!both.is_empty()).then(|| {
@@ -342,8 +275,8 @@ pub fn compare_stats(
                 let here = |r: &&TrialRow| r.cells.get(k) == Some(c);
                 CellChange {
                     cell: c.clone(),
-                    a: Rate::of(ra.iter().filter(here)),
-                    b: Rate::of(rb.iter().filter(here)),
+                    a: Rate::of(ra.iter().filter(here).map(TrialRow::scored)),
+                    b: Rate::of(rb.iter().filter(here).map(TrialRow::scored)),
                 }
             })
             .collect()
