@@ -13,7 +13,7 @@ use super::tables::{CompareStats, Rate};
 use super::{Evaluation, Report};
 use crate::config::Scenario;
 use crate::geometry::Rect;
-use crate::partition::CellRegion;
+use crate::partition::{Cell, CellRegion, Partition};
 
 /// DejaVu Sans (Bitstream Vera license, `assets/fonts/DejaVuSans.LICENSE`).
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -152,9 +152,9 @@ fn err<E: std::fmt::Display>(e: E) -> String {
 /// The plotted extent of a scenario: the ball region, the goal and the robot start, with a margin.
 fn extent(s: &Scenario) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
     let f = s.field_bounds();
-    let start = super::tables::start_of(s);
-    let mut xs = vec![f.x.lo, f.x.hi, start.x];
-    let mut ys = vec![f.y.lo, f.y.hi, start.y];
+    let start = start_of(s);
+    let mut xs = vec![f.x.lo, f.x.hi, start.0];
+    let mut ys = vec![f.y.lo, f.y.hi, start.1];
     for p in goal_outline(s) {
         xs.push(p.0);
         ys.push(p.1);
@@ -182,20 +182,25 @@ fn goal_outline(s: &Scenario) -> Vec<(f64, f64)> {
     ]
 }
 
-/// The rectangles of `s`'s first partition's cells, clipped to the ball region (the rest cell of
-/// a rectangle partition is the region itself, drawn first).
-fn cell_rects(s: &Scenario) -> Vec<(String, Rect)> {
-    let field = s.field_bounds();
-    let Some(part) = s.partitions().first() else {
-        return Vec::new();
-    };
-    part.cells()
+/// The cells of `part` as rectangles clipped to `field`, the rest cell of a rectangle partition
+/// (which is `field` itself) first, so that the rectangles drawn after it lie on top.
+fn cell_rects(part: &Partition, field: Rect) -> Vec<(&Cell, Rect)> {
+    let mut out: Vec<(&Cell, Rect)> = part
+        .cells()
         .iter()
         .filter_map(|c| match &c.region {
-            CellRegion::Rect(r) => r.intersect(&field).map(|r| (c.name.clone(), r)),
-            CellRegion::Rest(_) => Some((c.name.clone(), field)),
+            CellRegion::Rect(r) => r.intersect(&field).map(|r| (c, r)),
+            CellRegion::Rest(_) => Some((c, field)),
         })
-        .collect()
+        .collect();
+    out.sort_by_key(|(c, _)| !matches!(c.region, CellRegion::Rest(_)));
+    out
+}
+
+/// The robot's start position in `s`.
+fn start_of(s: &Scenario) -> (f64, f64) {
+    let r = &s.spec().robot;
+    (r.x_m.get(), r.y_m.get())
 }
 
 fn draw_outcomes<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, e: &Evaluation) -> Drawn
@@ -216,7 +221,11 @@ where
     let mut chart = field_axes(root, &title, 22, (xr, yr))?;
     let field = s.field_bounds();
     let grey = RGBColor(120, 120, 120);
-    for (_, r) in cell_rects(s) {
+    for (_, r) in s
+        .partitions()
+        .first()
+        .map_or_else(Vec::new, |p| cell_rects(p, field))
+    {
         chart
             .draw_series(std::iter::once(Rectangle::new(
                 [(r.x.lo, r.y.lo), (r.x.hi, r.y.hi)],
@@ -236,10 +245,9 @@ where
             BLACK.stroke_width(3),
         )))
         .map_err(err)?;
-    let start = super::tables::start_of(s);
     chart
         .draw_series(std::iter::once(TriangleMarker::new(
-            (start.x, start.y),
+            start_of(s),
             9,
             BLACK.filled(),
         )))
@@ -329,19 +337,7 @@ where
         let ranges = (field.x.lo..field.x.hi, field.y.lo..field.y.hi);
         let mut chart = field_axes(area, &title, 20, ranges)?;
         let Some(k) = index else { continue };
-        let partition = &s.partitions()[k];
-        // The rest cell (if any) fills the region first; rectangles go on top.
-        let mut order: Vec<usize> = (0..partition.cells().len()).collect();
-        order.sort_by_key(|&i| !matches!(partition.cells()[i].region, CellRegion::Rest(_)));
-        for i in order {
-            let cell = &partition.cells()[i];
-            let r = match &cell.region {
-                CellRegion::Rect(r) => match r.intersect(&field) {
-                    Some(r) => r,
-                    None => continue,
-                },
-                CellRegion::Rest(_) => field,
-            };
+        for (cell, r) in cell_rects(&s.partitions()[k], field) {
             let Some(change) = c.cells.iter().find(|x| x.cell == cell.name) else {
                 continue;
             };

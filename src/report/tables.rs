@@ -9,7 +9,6 @@ use serde::Serialize;
 use crate::config::Scenario;
 use crate::diagnose::Diagnosis;
 use crate::eval::TrialRow;
-use crate::geometry::Point;
 use crate::sampling::Distribution;
 pub use crate::stats::{MeanSd, Rate};
 use crate::stats::{Pairs, mcnemar_exact};
@@ -331,12 +330,6 @@ pub fn rate_text(r: &Rate) -> String {
         pct(r.wilson_lo),
         pct(r.wilson_hi)
     )
-}
-
-/// The robot's start position in `scenario`.
-pub fn start_of(scenario: &Scenario) -> Point {
-    let s = &scenario.spec().robot;
-    Point::new(s.x_m.get(), s.y_m.get())
 }
 
 #[cfg(test)]
