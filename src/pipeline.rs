@@ -351,34 +351,24 @@ fn run_other(
             rule,
             ..
         } => {
-            let Some(Stage::Evaluate { scenario, .. }) =
-                curriculum.stages().iter().find(|s| s.name() == evaluation)
-            else {
-                unreachable!("the checker resolved the evaluation")
+            // The per-cell results of an earlier evaluation on the diagnosed partition.
+            let cells_of = |evaluation: &str| {
+                let Some(Stage::Evaluate { scenario, .. }) =
+                    curriculum.stages().iter().find(|s| s.name() == evaluation)
+                else {
+                    unreachable!("the checker resolved the evaluation")
+                };
+                let scenario = curriculum
+                    .scenario(scenario)
+                    .expect("the checker loaded every scenario");
+                let rows: Vec<TrialRow> = stage_result(dir, evaluation)?;
+                crate::diagnose::cell_results(scenario, &rows, partition)
             };
-            let scenario = curriculum
-                .scenario(scenario)
-                .expect("the checker loaded every scenario");
-            let rows: Vec<TrialRow> = stage_result(dir, evaluation)?;
-            let cells = crate::diagnose::cell_results(scenario, &rows, partition)?;
+            let cells = cells_of(evaluation)?;
             let held = match rule {
                 crate::config::curriculum::SelectionRule::ConfirmedOnHoldout {
                     holdout, ..
-                } => {
-                    let rows: Vec<TrialRow> = stage_result(dir, holdout)?;
-                    let Some(Stage::Evaluate { scenario: hs, .. }) =
-                        curriculum.stages().iter().find(|s| s.name() == holdout)
-                    else {
-                        unreachable!("the checker resolved the holdout")
-                    };
-                    let hs = curriculum
-                        .scenario(hs)
-                        .expect("the checker loaded every scenario");
-                    Some((
-                        holdout.as_str(),
-                        crate::diagnose::cell_results(hs, &rows, partition)?,
-                    ))
-                }
+                } => Some((holdout.as_str(), cells_of(holdout)?)),
                 _ => None,
             };
             let (chosen, holdout) = crate::diagnose::choose(
