@@ -91,8 +91,8 @@ pub fn evaluate(
     let threads = threads.clamp(1, n);
     // As many waves as `envs` allows, rounded up to a multiple of the threads, then equal waves:
     // the threads get equal work (the rows do not depend on the wave size).
-    let waves = n.div_ceil(envs.clamp(1, n)).div_ceil(threads) * threads;
-    let envs = n.div_ceil(waves.min(n));
+    let wave_count = n.div_ceil(envs.clamp(1, n)).div_ceil(threads) * threads;
+    let envs = n.div_ceil(wave_count.min(n));
     let limit = time_limit_s.unwrap_or(scenario.spec().limits.episode_s.get());
     let waves: Vec<&[Point]> = positions.chunks(envs).collect();
     let threads = threads.clamp(1, waves.len().max(1));
