@@ -69,6 +69,8 @@ fn the_report_of_the_paper_fixture_shows_its_tables_and_plots_and_rebuilds_byte_
         "McNemar p = 0.0015",
         "| P5 | (-1.06, 2.72) | 5/5 | 1/5 |",
         "| `outcome_map` | Evaluate | not run |",
+        "| `weak_region` | Train | stopped after 3 of 4 updates |",
+        "| `full_region` | Train | done |",
     ] {
         assert!(md.contains(expected), "missing `{expected}` in\n{md}");
     }

@@ -42,13 +42,21 @@ fn stages(out: &mut String, r: &Report) {
     out.push_str("## Stages\n\n| stage | kind | status |\n| --- | --- | --- |\n");
     for s in &r.curriculum.stages {
         let pending = r.pending.iter().any(|(n, _)| n == s.name());
-        let _ = writeln!(
-            out,
-            "| `{}` | {} | {} |",
-            s.name(),
-            s.kind(),
-            if pending { "not run" } else { "done" }
-        );
+        let stopped = r
+            .training
+            .iter()
+            .find(|t| t.stage == s.name())
+            .filter(|t| (t.env_steps.len() as u64) < t.total_updates);
+        let status = match stopped {
+            _ if pending => "not run".to_owned(),
+            Some(t) => format!(
+                "stopped after {} of {} updates",
+                t.env_steps.len(),
+                t.total_updates
+            ),
+            None => "done".to_owned(),
+        };
+        let _ = writeln!(out, "| `{}` | {} | {status} |", s.name(), s.kind());
     }
     out.push('\n');
 }

@@ -24,6 +24,9 @@ use tables::{CompareStats, EvalStats};
 pub struct TrainLog {
     /// The stage.
     pub stage: String,
+    /// Updates of the stage's whole budget (from its `run.json`); the log holds fewer when the
+    /// stage was stopped.
+    pub total_updates: u64,
     /// Environment steps at the end of each update.
     pub env_steps: Vec<u64>,
     /// Mean episode return of each update's rollout.
@@ -91,6 +94,7 @@ struct ReportJson<'a> {
 struct TrainSummary<'a> {
     stage: &'a str,
     updates: usize,
+    total_updates: u64,
     env_steps: u64,
     first_return: Option<f64>,
     last_return: Option<f64>,
@@ -241,6 +245,7 @@ impl Report {
             .map(|t| TrainSummary {
                 stage: &t.stage,
                 updates: t.env_steps.len(),
+                total_updates: t.total_updates,
                 env_steps: t.env_steps.last().copied().unwrap_or(0),
                 first_return: t.mean_return.first().copied(),
                 last_return: t.mean_return.last().copied(),
@@ -307,8 +312,14 @@ fn controller_text(c: &Controller) -> String {
     }
 }
 
-/// The columns the report uses from a training log.
+/// The columns the report uses from a training log, and the stage's budget from its record.
 fn read_log(stage: &str, dir: &Path) -> Result<TrainLog, String> {
+    let record_path = dir.join("run.json");
+    let record: crate::train::RunRecord = serde_json::from_str(
+        &std::fs::read_to_string(&record_path)
+            .map_err(|e| format!("{}: {e}", record_path.display()))?,
+    )
+    .map_err(|e| format!("{}: malformed: {e}", record_path.display()))?;
     let path = dir.join("log.csv");
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut lines = text.lines();
@@ -322,6 +333,7 @@ fn read_log(stage: &str, dir: &Path) -> Result<TrainLog, String> {
     let (steps, ret, success) = (col("env_steps")?, col("mean_return")?, col("success_rate")?);
     let mut log = TrainLog {
         stage: stage.to_owned(),
+        total_updates: record.spec.total_updates(record.envs),
         env_steps: Vec::new(),
         mean_return: Vec::new(),
         success_rate: Vec::new(),
