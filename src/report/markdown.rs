@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use super::tables::{self, CompareStats, EvalStats, MeanSd, Rate, p_text, pct, rate_text};
+use super::tables::{CompareStats, EvalStats, MeanSd, Rate, p_text, pct, rate_text};
 use super::{Evaluation, Report};
 use crate::eval::outcome_name;
 
@@ -113,40 +113,26 @@ fn comparison(out: &mut String, r: &Report, c: &CompareStats) {
         "| Evaluation | Controller | Overall | {weak_head} | Reg. SD | Mean time |\n\
          | --- | --- | ---: | ---: | ---: | ---: |"
     );
-    let weak_rate = |pick: &dyn Fn(&tables::CellChange) -> Rate| {
-        c.weak.as_ref().map_or("-".to_owned(), |w| {
-            c.cells
-                .iter()
-                .find(|x| x.cell == w.cell)
-                .map_or("-".to_owned(), |x| pct(pick(x).rate))
-        })
-    };
-    let sd = |pick: &dyn Fn(&tables::CellChange) -> Rate| {
-        let cells: Vec<tables::Labelled> = c
-            .cells
-            .iter()
-            .map(|x| tables::Labelled {
-                label: x.cell.clone(),
-                rate: pick(x),
-            })
-            .collect();
-        tables::region_sd_points(&cells).map_or("-".to_owned(), |v| format!("{v:.2}"))
-    };
-    for (e, pick) in [
-        (
-            ea,
-            &(|x: &tables::CellChange| x.a) as &dyn Fn(&tables::CellChange) -> Rate,
-        ),
-        (eb, &|x: &tables::CellChange| x.b),
-    ] {
+    for e in [ea, eb] {
+        // The compared partition's rates, as the evaluation's own table has them.
+        let part = c
+            .partition
+            .as_ref()
+            .and_then(|name| e.stats.partitions.iter().find(|p| &p.partition == name));
+        let weak = c
+            .weak
+            .as_ref()
+            .and_then(|w| part?.cells.iter().find(|x| x.label == w.cell))
+            .map_or("-".to_owned(), |x| pct(x.rate.rate));
+        let sd = part
+            .and_then(|p| p.sd_points)
+            .map_or("-".to_owned(), |v| format!("{v:.2}"));
         let _ = writeln!(
             out,
-            "| `{}` | {} | {} | {} | {} | {} |",
+            "| `{}` | {} | {} | {weak} | {sd} | {} |",
             e.stats.stage,
             e.stats.controller,
             pct(e.stats.overall.rate),
-            weak_rate(pick),
-            sd(pick),
             time_text(e.stats.success_time_s)
         );
     }
