@@ -93,7 +93,8 @@ Examples:
     #[command(after_help = "\
 Examples:
   engine bench physics                       # N = 1 and N = 64, one thread
-  engine bench physics --envs 64 --threads 2 --seconds 5")]
+  engine bench physics --envs 64 --threads 2 --seconds 5
+  engine bench walk --commands 100")]
     Bench {
         /// What to measure.
         #[command(subcommand)]
@@ -148,7 +149,8 @@ do not depend on --envs or --threads.
 
 Examples:
   engine eval scenarios/eval_200.ron --policy runs/full_region/checkpoint.bin --out eval.csv
-  engine eval scenarios/fixed_positions.ron --gait-only --time-limit 25")]
+  engine eval scenarios/fixed_positions.ron --gait-only --time-limit 25
+  engine eval scenarios/fixed_positions.ron --baseline")]
     Eval {
         /// The evaluation scenario.
         scenario: PathBuf,
@@ -158,10 +160,17 @@ Examples:
         /// The gait prior alone (zero residuals).
         #[arg(long, conflicts_with = "baseline")]
         gait_only: bool,
-        /// The rule-driven baseline.
+        /// The rule-driven baseline (walking skill plus chasing and contact rules; 80 s per trial
+        /// unless --time-limit says otherwise).
         #[arg(long)]
         baseline: bool,
-        /// Seconds per trial (default: the scenario's limit).
+        /// The baseline's walking skill.
+        #[arg(long, default_value = "assets/walking/r1_walk.ron")]
+        walk_gains: PathBuf,
+        /// The baseline's chasing and contact rules.
+        #[arg(long, default_value = "assets/walking/baseline_rules.ron")]
+        rules: PathBuf,
+        /// Seconds per trial (default: the scenario's limit; 80 s for the baseline).
         #[arg(long)]
         time_limit: Option<f64>,
         /// Trials run side by side (at most) in each wave.
@@ -188,6 +197,45 @@ Example:
     Report {
         /// The run folder.
         dir: PathBuf,
+    },
+    /// Walk the robot alone on command with the baseline's walking skill; print the path walked
+    /// and whether it stayed up.
+    #[command(after_help = "\
+The robot starts standing at the scenario's start pose, holds the command for --seconds, then
+stands for --stand seconds. The command is clamped to the ranges of the gains file. Exit status 1
+if the robot fell.
+
+Examples:
+  engine walk --vx 0.3 --yaw-rate 0.2 --seconds 10
+  engine walk --vy -0.2 --seconds 5 --every 0.5")]
+    Walk {
+        /// Forward speed, m/s.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        vx: f64,
+        /// Lateral speed (to the left), m/s.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        vy: f64,
+        /// Yaw rate (counter-clockwise), rad/s.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        yaw_rate: f64,
+        /// Seconds the command is held.
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+        /// Seconds of standing after the command.
+        #[arg(long, default_value_t = 0.0)]
+        stand: f64,
+        /// Seconds between printed samples of the path.
+        #[arg(long, default_value_t = 1.0)]
+        every: f64,
+        /// The walking skill's gains.
+        #[arg(long, default_value = "assets/walking/r1_walk.ron")]
+        gains: PathBuf,
+        /// The scenario giving the field, the physics and the robot's start.
+        #[arg(long, default_value = "scenarios/fixed_positions.ron")]
+        scenario: PathBuf,
+        /// The robot's drive file.
+        #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+        robot: PathBuf,
     },
     /// Check a curriculum, then run its stages in order into a run folder.
     #[command(after_help = "\
@@ -221,6 +269,31 @@ Examples:
 /// What `engine bench` measures.
 #[derive(Debug, Subcommand)]
 pub enum BenchKind {
+    /// The baseline's walking skill: random commands (uniform over the gains' ranges, seeded),
+    /// each held from standing; speed-tracking error after the first seconds, and falls.
+    Walk {
+        /// Commands.
+        #[arg(long, default_value_t = 100)]
+        commands: usize,
+        /// Seconds each command is held.
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+        /// Seconds at the start left out of the tracking error (the command ramps up).
+        #[arg(long, default_value_t = 2.0)]
+        settle: f64,
+        /// Seed of the command draws.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The walking skill's gains.
+        #[arg(long, default_value = "assets/walking/r1_walk.ron")]
+        gains: PathBuf,
+        /// The scenario giving the field and the physics.
+        #[arg(long, default_value = "scenarios/fixed_positions.ron")]
+        scenario: PathBuf,
+        /// The robot's drive file.
+        #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+        robot: PathBuf,
+    },
     /// The learner: a PPO gradient step on a minibatch (forward, backward, Adam) and batched
     /// inference, for the scenario's networks; then one full training update on the shooting task
     /// with its time split into environments, inference and learning.
@@ -333,7 +406,41 @@ pub fn main(cli: Cli) -> ExitCode {
             format,
         } => sample(&scenario, seed, count, format),
         Command::Robot { file } => robot(&file),
+        Command::Walk {
+            vx,
+            vy,
+            yaw_rate,
+            seconds,
+            stand,
+            every,
+            gains,
+            scenario,
+            robot,
+        } => (|| {
+            let scenario = Scenario::load(&scenario)?;
+            let robot = crate::robot::Robot::load(&robot)?;
+            let gains = crate::walk::WalkGains::load(&gains)?;
+            let command = crate::walk::WalkCommand { vx, vy, yaw_rate };
+            walk(&scenario, &robot, &gains, command, seconds, stand, every)
+        })(),
         Command::Layout => layout(),
+        Command::Bench {
+            what:
+                BenchKind::Walk {
+                    commands,
+                    seconds,
+                    settle,
+                    seed,
+                    gains,
+                    scenario,
+                    robot,
+                },
+        } => (|| {
+            let scenario = Scenario::load(&scenario)?;
+            let robot = crate::robot::Robot::load(&robot)?;
+            let gains = crate::walk::WalkGains::load(&gains)?;
+            bench_walk(&scenario, &robot, &gains, commands, (seconds, settle), seed)
+        })(),
         Command::Bench {
             what:
                 BenchKind::Env {
@@ -411,6 +518,8 @@ pub fn main(cli: Cli) -> ExitCode {
             policy,
             gait_only,
             baseline,
+            walk_gains,
+            rules,
             time_limit,
             envs,
             threads,
@@ -420,16 +529,22 @@ pub fn main(cli: Cli) -> ExitCode {
             let stop = crate::interrupt::Stop::ctrl_c();
             let scenario = Scenario::load(&scenario)?;
             let robot = crate::robot::Robot::load(&robot)?;
-            if baseline {
-                return Err(Failure::Failed(
-                    "the rule-driven baseline is not built yet".into(),
-                ));
-            }
-            let controller = match policy {
-                Some(path) => {
-                    crate::eval::Controller::from_checkpoint(&path).map_err(Failure::Failed)?
+            let (controller, time_limit) = match policy {
+                Some(path) => (
+                    crate::eval::Controller::from_checkpoint(&path).map_err(Failure::Failed)?,
+                    time_limit,
+                ),
+                None if gait_only => (crate::eval::Controller::GaitOnly, time_limit),
+                None if baseline => {
+                    let b = crate::baseline::Baseline {
+                        walk: crate::walk::WalkGains::load(&walk_gains)?,
+                        rules: crate::baseline::Rules::load(&rules)?,
+                    };
+                    (
+                        crate::eval::Controller::Baseline(Box::new(b)),
+                        Some(time_limit.unwrap_or(crate::baseline::TIME_LIMIT_S)),
+                    )
                 }
-                None if gait_only => crate::eval::Controller::GaitOnly,
                 None => unreachable!("clap requires a controller"),
             };
             if scenario.evaluation_trials().is_none() {
@@ -694,6 +809,88 @@ fn run(
     }
 }
 
+fn walk(
+    scenario: &Scenario,
+    robot: &crate::robot::Robot,
+    gains: &crate::walk::WalkGains,
+    command: crate::walk::WalkCommand,
+    seconds: f64,
+    stand: f64,
+    every: f64,
+) -> Result<ExitCode, Failure> {
+    use crate::walk::{Segment, WalkCommand};
+    for (name, v) in [("--seconds", seconds), ("--stand", stand)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(Failure::Usage(format!(
+                "{name} must be a finite number >= 0, got {v}"
+            )));
+        }
+    }
+    if !(every.is_finite() && every > 0.0) {
+        return Err(Failure::Usage(format!(
+            "--every must be a finite number > 0, got {every}"
+        )));
+    }
+    let segments = [
+        Segment { command, seconds },
+        Segment {
+            command: WalkCommand::STAND,
+            seconds: stand,
+        },
+    ];
+    let w = crate::walk::walk(scenario, robot, gains, &segments);
+    let mut out = io::stdout().lock();
+    writeln!(
+        out,
+        "{:>6} {:>8} {:>8} {:>9} {:>8} {:>8}",
+        "t (s)", "x (m)", "y (m)", "yaw (°)", "height", "tilt (°)"
+    )?;
+    let total = seconds + stand;
+    let mut t = 0.0;
+    let end = w.end();
+    while t <= end.t + 1e-9 {
+        let s = w.at(t);
+        writeln!(
+            out,
+            "{:>6.2} {:>8.3} {:>8.3} {:>9.1} {:>8.3} {:>8.1}",
+            s.t,
+            s.x,
+            s.y,
+            s.yaw.to_degrees(),
+            s.height,
+            s.tilt.to_degrees()
+        )?;
+        t += every;
+    }
+    let start = w.path[0];
+    let (dx, dy) = (end.x - start.x, end.y - start.y);
+    let held = w.at(seconds);
+    let (hx, hy) = (held.x - start.x, held.y - start.y);
+    let c = start.yaw.cos();
+    let s = start.yaw.sin();
+    writeln!(
+        out,
+        "walked {:.2} m ({:+.2} m ahead, {:+.2} m left), turned {:+.1}°; mean over the command: {:+.2} m/s ahead, {:+.2} m/s left, {:+.2} rad/s",
+        dx.hypot(dy),
+        c * dx + s * dy,
+        -s * dx + c * dy,
+        (end.yaw - start.yaw).to_degrees(),
+        (c * hx + s * hy) / held.t.max(1e-9),
+        (-s * hx + c * hy) / held.t.max(1e-9),
+        (held.yaw - start.yaw) / held.t.max(1e-9),
+    )?;
+    Ok(match w.fell_at {
+        Some(t) => {
+            writeln!(out, "fell after {t:.2} s of {total:.2} s")?;
+            ExitCode::from(1)
+        }
+        None => {
+            writeln!(out, "stayed up for {total:.2} s")?;
+            ExitCode::SUCCESS
+        }
+    })
+}
+
 fn robot(path: &std::path::Path) -> Result<ExitCode, Failure> {
     use crate::robot::{JointKind, Robot, RobotModel};
     let is_urdf = path
@@ -879,6 +1076,80 @@ fn layout() -> Result<ExitCode, Failure> {
     )?;
     for (i, a) in ACTIONS.iter().enumerate() {
         writeln!(out, "  {i:<8} {a}")?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_walk(
+    scenario: &Scenario,
+    robot: &crate::robot::Robot,
+    gains: &crate::walk::WalkGains,
+    commands: usize,
+    (seconds, settle): (f64, f64),
+    seed: u64,
+) -> Result<ExitCode, Failure> {
+    use crate::walk::{Segment, Tracking, WalkCommand};
+    use rand::RngExt;
+    if !(seconds.is_finite() && settle >= 0.0 && settle < seconds) {
+        return Err(Failure::Usage(format!(
+            "--settle ({settle}) must lie in [0, --seconds ({seconds}))"
+        )));
+    }
+    let mut rng = rng::stream(seed, "walk_commands");
+    let r = &gains.ranges;
+    let mut draw = |(lo, hi): (f64, f64)| {
+        if hi > lo {
+            rng.random_range(lo..=hi)
+        } else {
+            lo
+        }
+    };
+    let mut out = io::stdout().lock();
+    writeln!(
+        out,
+        "{:>4} {:>6} {:>6} {:>6} | {:>6} {:>6} {:>6} | fell",
+        "#", "vx", "vy", "yaw", "got vx", "vy", "yaw"
+    )?;
+    let (mut falls, mut ev, mut ew, mut n_up) = (0, 0.0, 0.0, 0);
+    for k in 0..commands {
+        let command = WalkCommand {
+            vx: draw(r.vx),
+            vy: draw(r.vy),
+            yaw_rate: draw(r.yaw_rate),
+        };
+        let w = crate::walk::walk(scenario, robot, gains, &[Segment { command, seconds }]);
+        let t = Tracking::of(&w, command, settle);
+        writeln!(
+            out,
+            "{k:>4} {:>+6.2} {:>+6.2} {:>+6.2} | {:>+6.2} {:>+6.2} {:>+6.2} | {}",
+            command.vx,
+            command.vy,
+            command.yaw_rate,
+            t.speed.0,
+            t.speed.1,
+            t.yaw_rate,
+            if t.fell { "yes" } else { "no" }
+        )?;
+        if t.fell {
+            falls += 1;
+        } else {
+            n_up += 1;
+            ev += (t.speed.0 - command.vx).hypot(t.speed.1 - command.vy);
+            ew += (t.yaw_rate - command.yaw_rate).abs();
+        }
+    }
+    writeln!(
+        out,
+        "falls {falls}/{commands} ({:.1} %) within {seconds} s",
+        100.0 * falls as f64 / commands.max(1) as f64
+    )?;
+    if n_up > 0 {
+        writeln!(
+            out,
+            "over the {n_up} walks that stayed up: mean speed error |v - v_cmd| {:.3} m/s, mean yaw-rate error {:.3} rad/s",
+            ev / n_up as f64,
+            ew / n_up as f64
+        )?;
     }
     Ok(ExitCode::SUCCESS)
 }

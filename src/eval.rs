@@ -27,6 +27,8 @@ pub enum Controller {
     Policy(Box<Policy>),
     /// The periodic gait prior alone (zero residuals).
     GaitOnly,
+    /// The rule-driven baseline: walking skill plus chasing and contact rules.
+    Baseline(Box<crate::baseline::Baseline>),
 }
 
 impl Controller {
@@ -148,6 +150,9 @@ fn run_wave(
     let n = chunk.len();
     let mut env = VecEnv::new(scenario, robot, n, &mut scratch).map_err(|e| e.to_string())?;
     env.set_time_limit(limit);
+    if let Controller::Baseline(b) = controller {
+        env.use_baseline(b, robot);
+    }
     for (i, &p) in chunk.iter().enumerate() {
         env.reset_with(i, p);
     }
@@ -261,6 +266,34 @@ pub fn summary(scenario: &Scenario, rows: &[TrialRow]) -> String {
         count(End::Timeout),
         count(End::Failure),
     );
+    if let Some(positions) = crate::report::tables::positions(scenario, rows) {
+        // Table V form: one line per position of the fixed set, over its rounds.
+        let m = positions.len();
+        out.push_str(&format!(
+            "{:<8} {:>7} {:>7} {:>7} {:>6} {:>22}\n",
+            "position", "x", "y", "goals", "falls", "mean successful time"
+        ));
+        for (k, p) in positions.iter().enumerate() {
+            let mine: Vec<&TrialRow> = rows.iter().filter(|r| r.index % m == k).collect();
+            let falls = mine.iter().filter(|r| r.outcome == End::Fall).count();
+            let times: Vec<f64> = mine
+                .iter()
+                .filter(|r| r.scored())
+                .map(|r| r.time_s)
+                .collect();
+            let time = MeanSd::of(&times).map_or("-".to_owned(), |t| format!("{:.1} s", t.mean));
+            out.push_str(&format!(
+                "{:<8} {:>7.2} {:>7.2} {:>7} {:>6} {:>22}\n",
+                p.label,
+                p.x,
+                p.y,
+                format!("{}/{}", p.rate.goals, p.rate.trials),
+                falls,
+                time
+            ));
+        }
+        out.push_str(&format!("total    {}/{}\n", all.goals, all.trials));
+    }
     if let Some(part) = scenario.partitions().first() {
         out.push_str(&format!(
             "{:<16} {:>7} {:>7} {:>15}\n",

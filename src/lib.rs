@@ -7,6 +7,7 @@
 //! distribution algebra ([`sampling`]), spatial partitions ([`partition`]), the reward-term
 //! vocabulary ([`reward`]), seeded random streams ([`rng`]) and the `engine` command ([`cli`]).
 
+pub mod baseline;
 pub mod bench;
 pub mod cli;
 pub mod config;
@@ -28,6 +29,7 @@ pub mod sim;
 pub mod stats;
 pub mod task;
 pub mod train;
+pub mod walk;
 
 /// The types most users of the library need.
 pub mod prelude {

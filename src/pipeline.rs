@@ -54,12 +54,10 @@ pub enum RunError {
 /// What the stage kind needs that this build does not have, or `None` when it can run.
 pub fn missing_capability(stage: &Stage) -> Option<&'static str> {
     match stage {
-        Stage::Train { .. } => None,
-        Stage::Evaluate {
-            controller: crate::config::curriculum::Controller::Baseline,
-            ..
-        } => Some("the rule-driven baseline is not built yet"),
-        Stage::Evaluate { .. } | Stage::Compare { .. } | Stage::Diagnose { .. } => None,
+        Stage::Train { .. }
+        | Stage::Evaluate { .. }
+        | Stage::Compare { .. }
+        | Stage::Diagnose { .. } => None,
     }
 }
 
@@ -304,9 +302,12 @@ fn run_other(
                     path,
                 ))?,
                 C::GaitOnly => Controller::GaitOnly,
-                C::Baseline => unreachable!("refused above"),
+                C::Baseline => Controller::Baseline(Box::new(crate::baseline::Baseline::shipped())),
             };
-            let limit = time_limit_s.map(|t| t.get());
+            let limit = time_limit_s.map(|t| t.get()).or(match controller {
+                Controller::Baseline(_) => Some(crate::baseline::TIME_LIMIT_S),
+                _ => None,
+            });
             let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
             let rows = evaluate(scenario, robot, &controller, limit, (64, threads), stop)?;
             let text = summary(scenario, &rows);

@@ -108,17 +108,12 @@ fn sample_json_gives_cells_per_partition() {
 }
 
 #[test]
-fn run_trains_its_train_stages_then_says_which_stage_cannot_run_yet() {
+fn run_runs_every_stage_kind_and_resumes_without_redoing_any() {
     let dir = std::env::temp_dir().join(format!("soccer_cli_run_{}", std::process::id()));
     let out_dir = crate::util::display(&dir);
     let curriculum = "tests/fixtures/curricula/tiny.ron";
     let out = engine(&["run", curriculum, "--out", &out_dir]);
-    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
-    let err = stderr(&out);
-    assert!(
-        err.contains("stage `eval_rule` (Evaluate) cannot run yet"),
-        "{err}"
-    );
+    assert!(out.status.success(), "{}", stderr(&out));
     for file in [
         "curriculum.ron",
         "curriculum.sha256",
@@ -129,6 +124,7 @@ fn run_trains_its_train_stages_then_says_which_stage_cannot_run_yet() {
         "first_vs_gait/summary.txt",
         "diagnose/summary.txt",
         "weak/checkpoint.bin",
+        "eval_rule/rows.csv",
     ] {
         assert!(dir.join(file).exists(), "{file}");
     }
@@ -145,9 +141,9 @@ fn run_trains_its_train_stages_then_says_which_stage_cannot_run_yet() {
         second.contains("first/checkpoint.bin"),
         "starts from the first stage: {second}"
     );
-    // Resuming skips the finished stages and stops at the same place.
+    // Resuming a finished run redoes nothing.
     let again = engine(&["run", curriculum, "--resume", &out_dir]);
-    assert_eq!(again.status.code(), Some(1));
+    assert!(again.status.success(), "{}", stderr(&again));
     let again_err = stderr(&again);
     assert!(
         !again_err.contains("update 1/"),
@@ -157,7 +153,6 @@ fn run_trains_its_train_stages_then_says_which_stage_cannot_run_yet() {
         !again_err.contains("stage `eval_first`"),
         "nothing re-evaluated: {again_err}"
     );
-    assert!(again_err.contains("stage `eval_rule` (Evaluate) cannot run yet"));
     let weak = std::fs::read_to_string(dir.join("weak/scenario.ron")).expect("scenario");
     assert!(
         weak.contains("lower_left"),

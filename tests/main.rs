@@ -36,3 +36,6 @@ mod env;
 
 /// Reports: the paper's tables from fixture rows, plots, rebuilding, resuming a run.
 mod report;
+
+/// The baseline's walking skill (stand, walk, turn) and its rules scoring from P1.
+mod walk;

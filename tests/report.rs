@@ -128,13 +128,12 @@ fn a_run_interrupted_between_stages_resumes_to_the_same_report() {
         stop,
     };
     let silent = |_: &str| -> Box<dyn Progress> { Box::new(Silent) };
-    // Uninterrupted: every stage up to the baseline, which this build cannot run.
+    // Uninterrupted: every stage.
     let whole = scratch("whole");
-    let err = pipeline::run(curriculum, &opts(&whole, false, Stop::new()), &mut {
+    pipeline::run(curriculum, &opts(&whole, false, Stop::new()), &mut {
         silent
     })
-    .expect_err("stops at the baseline");
-    assert!(matches!(err, RunError::NotRunnable { .. }), "{err}");
+    .unwrap_or_else(|e| panic!("{e}"));
     // Interrupted as the second Train stage starts: it finishes, and the run stops before the
     // next stage.
     let parts = scratch("parts");
@@ -157,18 +156,17 @@ fn a_run_interrupted_between_stages_resumes_to_the_same_report() {
         "a report of the stages done"
     );
     assert!(!parts.join("eval_first").exists());
-    let err = pipeline::run(curriculum, &opts(&parts, true, Stop::new()), &mut {
+    pipeline::run(curriculum, &opts(&parts, true, Stop::new()), &mut {
         silent
     })
-    .expect_err("stops at the baseline");
-    assert!(matches!(err, RunError::NotRunnable { .. }), "{err}");
+    .unwrap_or_else(|e| panic!("{e}"));
     // Every artefact exists and reloads, and both runs report the same bytes.
     let report = report::Report::load(&parts).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(report.training.len(), 3);
-    assert_eq!(report.evaluations.len(), 2);
+    assert_eq!(report.evaluations.len(), 3);
     assert_eq!(report.diagnoses.len(), 1);
     assert_eq!(report.comparisons.len(), 1);
-    assert_eq!(report.pending, vec![("eval_rule".to_owned(), "Evaluate")]);
+    assert!(report.pending.is_empty(), "{:?}", report.pending);
     for stage in ["first", "second", "weak"] {
         soccer_engine::rl::checkpoint::read(&parts.join(stage).join("checkpoint.bin"))
             .unwrap_or_else(|e| panic!("{stage}: {e}"));

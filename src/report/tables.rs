@@ -146,7 +146,7 @@ pub fn region_sd_points(cells: &[Labelled]) -> Option<f64> {
 }
 
 /// Per-position rates when the protocol gives a finite ordered set round after round.
-fn positions(scenario: &Scenario, rows: &[TrialRow]) -> Option<Vec<Position>> {
+pub fn positions(scenario: &Scenario, rows: &[TrialRow]) -> Option<Vec<Position>> {
     use crate::config::scenario::{Protocol, Trials};
     let spec = scenario.spec();
     if !matches!(

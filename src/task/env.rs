@@ -134,6 +134,8 @@ pub struct VecEnv {
     probe: Option<PhysicsProbe>,
     /// Episode time limit, seconds (the scenario's unless set).
     episode_s: f64,
+    /// The rule-driven baseline, one agent per environment, when it plays instead of actions.
+    baseline: Option<Vec<crate::baseline::Agent>>,
 }
 
 impl VecEnv {
@@ -181,6 +183,7 @@ impl VecEnv {
             physics_wall_s: 0.0,
             probe: None,
             episode_s: spec.limits.episode_s.get(),
+            baseline: None,
         };
         for i in 0..n {
             let ball = env.sampler.sample(rng)?;
@@ -201,7 +204,23 @@ impl VecEnv {
         }
     }
 
+    /// From now on the rule-driven baseline plays every environment: the actions given to
+    /// [`VecEnv::step`] are ignored, and the joint targets come from the baseline's walking skill
+    /// and rules at every physics step.
+    pub fn use_baseline(&mut self, baseline: &crate::baseline::Baseline, robot: &Robot) {
+        let agent = crate::baseline::Agent::new(baseline, robot, self.dt);
+        self.baseline = Some(vec![agent; self.envs.len()]);
+    }
+
+    /// The baseline's agent in environment `i`, when the baseline plays.
+    pub fn baseline_agent(&self, i: usize) -> Option<&crate::baseline::Agent> {
+        self.baseline.as_ref().map(|a| &a[i])
+    }
+
     fn place(&mut self, i: usize, ball: Point) {
+        if let Some(agents) = &mut self.baseline {
+            agents[i].reset();
+        }
         self.world
             .reset(i, (ball.x as f32, ball.y as f32), Vec3::ZERO);
         self.envs[i] = self.fresh_state(ball);
@@ -356,6 +375,22 @@ impl VecEnv {
         }
         for _ in 0..period {
             for (i, env) in self.envs.iter_mut().enumerate() {
+                if let Some(agents) = &mut self.baseline {
+                    let st = &self.world.states;
+                    let (p, q, b) = (st.base_pos[i], st.base_quat[i], st.ball_pos[i]);
+                    let view = crate::baseline::View {
+                        phase: env.machine.phase,
+                        kick_point: env.machine.kick_point,
+                        base: Point::new(f64::from(p[0]), f64::from(p[1])),
+                        yaw: f64::from(heading(Quat::from_xyzw(q[0], q[1], q[2], q[3]))),
+                        ball: Point::new(f64::from(b[0]), f64::from(b[1])),
+                    };
+                    self.targets[i] =
+                        agents[i].targets(&crate::walk::Body::of(st, i), &view, &self.aim);
+                    env.gait_t += 1;
+                    env.steps += 1;
+                    continue;
+                }
                 let (c_t, c_g) = match env.machine.phase {
                     Phase::MoveToKickPoint => (a.approach_scale.get(), a.gait.approach_scale.get()),
                     Phase::FaceGoal => (a.approach_scale.get(), a.gait.align_scale.get()),

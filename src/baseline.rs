@@ -1,0 +1,349 @@
+//! The rule-driven baseline of paper section IV-E: the walking skill ([`crate::walk`]) steered by
+//! hand-written chasing and contact rules; nothing is learned and nothing kicks.
+//!
+//! It plays the same task as the learned system: the same phase machine (MoveToKickPoint →
+//! FaceGoal → KickTrain → PostKick, re-planned from the ball's new rest position), the same
+//! outcomes, the same evaluation and reports. Per phase:
+//! - **MoveToKickPoint**: walk to the behind-ball point p_k (Eq. 3): turn in place towards it when
+//!   it is far off the heading, walk while steering otherwise, and step sideways and turn to the
+//!   shooting direction in the last half metre. When the straight path passes the ball, a
+//!   waypoint beside the ball takes its place, so the robot goes round it rather than through it.
+//! - **FaceGoal**: hold the behind-ball point of the ball where it lies now while turning to the shooting direction and sliding sideways until
+//!   the ball sits in front of the kicking foot.
+//! - **KickTrain**: walk through the ball towards the goal, the ball in front of the kicking foot:
+//!   the foot's swing pushes it.
+//! - **PostKick**: keep following the ball from behind, ready for the next attempt.
+//!
+//! Every gain is in a RON file (`assets/walking/baseline_rules.ron`); [`Rules`] documents each.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::source::Source;
+use crate::control::LEG_JOINTS;
+use crate::error::ConfigError;
+use crate::geometry::{Point, wrap_angle};
+use crate::robot::Robot;
+use crate::task::behind_ball_target;
+use crate::task::phases::{Aim, Phase};
+use crate::walk::{Body, WalkCommand, WalkGains, Walker};
+
+/// The chasing and contact rules' settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename = "Rules", deny_unknown_fields)]
+pub struct Rules {
+    /// Walking speed towards a far target, m/s.
+    pub walk_speed: f64,
+    /// Heading error above which the robot turns in place before walking, degrees.
+    pub turn_in_place_deg: f64,
+    /// Yaw rate per radian of heading error, 1/s.
+    pub yaw_gain: f64,
+    /// Largest yaw rate turning in place, rad/s.
+    pub max_yaw_rate: f64,
+    /// Largest yaw rate while walking, rad/s.
+    pub walking_yaw_rate: f64,
+    /// Within this distance of its target the robot steps sideways and faces the shot, metres.
+    pub near_m: f64,
+    /// Speed per metre of offset near the target (forward and sideways), 1/s.
+    pub hold_gain: f64,
+    /// Largest forward and sideways speeds near the target, m/s.
+    pub hold_speed: (f64, f64),
+    /// A path passing the ball closer than this takes a waypoint beside it, metres.
+    pub clear_m: f64,
+    /// How far beside the ball the waypoint is, metres.
+    pub waypoint_m: f64,
+    /// Walking speed through the ball, m/s.
+    pub kick_speed: f64,
+    /// Lateral offset of the ball from the robot's axis while kicking (negative: the right
+    /// foot), metres.
+    pub kick_foot_m: f64,
+    /// Sideways speed per metre of the ball off the kicking line while kicking, 1/s.
+    pub kick_lateral_gain: f64,
+    /// Time constant of the heading the rules steer by, seconds: the base sways in yaw with
+    /// every step, and steering on that sway would feed it.
+    pub heading_filter_s: f64,
+}
+
+impl Rules {
+    /// Loads a rules file; errors name the file, line and column.
+    pub fn load(path: &Path) -> Result<Rules, ConfigError> {
+        Source::read(path)?.parse()
+    }
+
+    /// The shipped rules (`assets/walking/baseline_rules.ron`, embedded).
+    pub fn shipped() -> Rules {
+        ron::from_str(include_str!("../assets/walking/baseline_rules.ron"))
+            .expect("the shipped baseline rules parse")
+    }
+}
+
+/// The default time limit of a baseline evaluation (paper section IV-E), seconds.
+pub const TIME_LIMIT_S: f64 = 80.0;
+
+/// The baseline's settings: its walking skill and its rules.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Baseline {
+    /// The walking skill.
+    pub walk: WalkGains,
+    /// The chasing and contact rules.
+    pub rules: Rules,
+}
+
+impl Baseline {
+    /// The shipped walking skill and rules.
+    pub fn shipped() -> Baseline {
+        Baseline {
+            walk: WalkGains::r1(),
+            rules: Rules::shipped(),
+        }
+    }
+}
+
+/// What the rules see of one environment at one physics step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct View {
+    /// The phase.
+    pub phase: Phase,
+    /// The behind-ball point p_k of the attempt.
+    pub kick_point: Point,
+    /// Base position.
+    pub base: Point,
+    /// Heading, radians.
+    pub yaw: f64,
+    /// Ball position.
+    pub ball: Point,
+}
+
+/// The baseline playing one environment.
+#[derive(Clone, Debug)]
+pub struct Agent {
+    walker: Walker,
+    rules: Rules,
+    /// The filtered heading, radians.
+    heading: Option<f64>,
+    dt: f64,
+    /// The last command, for inspection.
+    pub command: WalkCommand,
+}
+
+impl Agent {
+    /// An agent for `robot` with physics step `dt`.
+    pub fn new(baseline: &Baseline, robot: &Robot, dt: f64) -> Agent {
+        Agent {
+            walker: Walker::new(baseline.walk.clone(), robot, dt),
+            rules: baseline.rules.clone(),
+            heading: None,
+            dt,
+            command: WalkCommand::STAND,
+        }
+    }
+
+    /// Back to standing for a new episode.
+    pub fn reset(&mut self) {
+        self.walker.reset();
+        self.heading = None;
+        self.command = WalkCommand::STAND;
+    }
+
+    /// The joint targets for this physics step.
+    pub fn targets(&mut self, body: &Body<'_>, view: &View, aim: &Aim) -> [f32; LEG_JOINTS] {
+        let k = (self.dt / self.rules.heading_filter_s.max(self.dt)).min(1.0);
+        let h = self.heading.get_or_insert(view.yaw);
+        *h = wrap_angle(*h + k * wrap_angle(view.yaw - *h));
+        let view = View { yaw: *h, ..*view };
+        self.command = command(&self.rules, &view, aim);
+        self.walker.targets(body, &self.command)
+    }
+}
+
+/// The walking command the rules give in `view`.
+pub fn command(r: &Rules, v: &View, aim: &Aim) -> WalkCommand {
+    let shot = (aim.goal.y - v.ball.y).atan2(aim.goal.x - v.ball.x);
+    match v.phase {
+        Phase::MoveToKickPoint => go_to(r, v, around_ball(r, v, v.kick_point), shot),
+        Phase::PostKick => {
+            let p_k = behind_ball_target(v.ball, aim.goal, aim.behind_ball_m, aim.into_goal);
+            go_to(r, v, around_ball(r, v, p_k), shot)
+        }
+        Phase::FaceGoal => {
+            // Behind the ball where it lies now (it may have rolled since p_k was set).
+            let p_k = behind_ball_target(v.ball, aim.goal, aim.behind_ball_m, aim.into_goal);
+            let mut c = go_to(r, v, p_k, shot);
+            // Slide until the ball is in front of the kicking foot.
+            let (_, lateral) = local(v, v.ball);
+            c.vy = (r.kick_lateral_gain * (lateral - r.kick_foot_m))
+                .clamp(-r.hold_speed.1, r.hold_speed.1);
+            c
+        }
+        Phase::KickTrain => {
+            let (_, lateral) = local(v, v.ball);
+            WalkCommand {
+                vx: r.kick_speed,
+                vy: (r.kick_lateral_gain * (lateral - r.kick_foot_m))
+                    .clamp(-r.hold_speed.1, r.hold_speed.1),
+                yaw_rate: (r.yaw_gain * wrap_angle(shot - v.yaw))
+                    .clamp(-r.walking_yaw_rate, r.walking_yaw_rate),
+            }
+        }
+    }
+}
+
+/// `p` in the robot's heading frame: (ahead, left) of the base.
+fn local(v: &View, p: Point) -> (f64, f64) {
+    let (c, s) = (v.yaw.cos(), v.yaw.sin());
+    let (dx, dy) = (p.x - v.base.x, p.y - v.base.y);
+    (c * dx + s * dy, -s * dx + c * dy)
+}
+
+/// The command that walks to `target`, arriving facing `face` (radians).
+fn go_to(r: &Rules, v: &View, target: Point, face: f64) -> WalkCommand {
+    let (ahead, left) = local(v, target);
+    let dist = ahead.hypot(left);
+    if dist > r.near_m {
+        let bearing = left.atan2(ahead);
+        if bearing.abs() > r.turn_in_place_deg.to_radians() {
+            return WalkCommand {
+                vx: 0.0,
+                vy: 0.0,
+                yaw_rate: (r.yaw_gain * bearing).clamp(-r.max_yaw_rate, r.max_yaw_rate),
+            };
+        }
+        return WalkCommand {
+            vx: r.walk_speed * bearing.cos(),
+            vy: 0.0,
+            yaw_rate: (r.yaw_gain * bearing).clamp(-r.walking_yaw_rate, r.walking_yaw_rate),
+        };
+    }
+    let (mx, my) = r.hold_speed;
+    WalkCommand {
+        vx: (r.hold_gain * ahead).clamp(-mx, mx),
+        vy: (r.hold_gain * left).clamp(-my, my),
+        yaw_rate: (r.yaw_gain * wrap_angle(face - v.yaw)).clamp(-r.max_yaw_rate, r.max_yaw_rate),
+    }
+}
+
+/// `target`, or a waypoint beside the ball when the straight path from the base to `target`
+/// passes the ball closer than `clear_m`.
+fn around_ball(r: &Rules, v: &View, target: Point) -> Point {
+    let (px, py) = (target.x - v.base.x, target.y - v.base.y);
+    let len2 = px * px + py * py;
+    if len2 < 1e-12 {
+        return target;
+    }
+    let (bx, by) = (v.ball.x - v.base.x, v.ball.y - v.base.y);
+    let t = ((bx * px + by * py) / len2).clamp(0.0, 1.0);
+    let (cx, cy) = (v.base.x + t * px - v.ball.x, v.base.y + t * py - v.ball.y);
+    if t <= 0.0 || t >= 1.0 || cx.hypot(cy) >= r.clear_m {
+        return target;
+    }
+    // Beside the ball, on the robot's side of the line from the ball to the target.
+    let len = len2.sqrt();
+    let (ux, uy) = (px / len, py / len);
+    let cross = ux * cy - uy * cx;
+    let s = if cross >= 0.0 { 1.0 } else { -1.0 };
+    Point::new(
+        v.ball.x - s * uy * r.waypoint_m,
+        v.ball.y + s * ux * r.waypoint_m,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn aim() -> Aim {
+        Aim {
+            goal: Point::new(7.0, 0.0),
+            into_goal: Point::new(1.0, 0.0),
+            behind_ball_m: 0.65,
+        }
+    }
+
+    fn view(phase: Phase, base: Point, yaw: f64, ball: Point) -> View {
+        let a = aim();
+        View {
+            phase,
+            kick_point: behind_ball_target(ball, a.goal, a.behind_ball_m, a.into_goal),
+            base,
+            yaw,
+            ball,
+        }
+    }
+
+    #[test]
+    fn a_far_kick_point_off_the_heading_is_turned_to_first() {
+        let r = Rules::shipped();
+        // Ball to the robot's left: turn left in place, no walking.
+        let v = view(
+            Phase::MoveToKickPoint,
+            Point::new(0.0, 0.0),
+            0.0,
+            Point::new(0.0, 3.0),
+        );
+        let c = command(&r, &v, &aim());
+        assert_eq!((c.vx, c.vy), (0.0, 0.0));
+        assert!(c.yaw_rate > 0.0);
+        // Straight ahead: walk.
+        let v = view(
+            Phase::MoveToKickPoint,
+            Point::new(0.0, 0.0),
+            0.0,
+            Point::new(3.0, 0.0),
+        );
+        let c = command(&r, &v, &aim());
+        assert!(c.vx > 0.0 && c.yaw_rate.abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_ball_in_the_way_sends_the_robot_round_it() {
+        let r = Rules::shipped();
+        // Robot between the ball and the goal, facing away from the goal: p_k lies beyond the
+        // ball, so the path passes through it.
+        let v = view(
+            Phase::MoveToKickPoint,
+            Point::new(0.0, 0.05),
+            std::f64::consts::PI,
+            Point::new(-2.0, 0.0),
+        );
+        let w = around_ball(&r, &v, v.kick_point);
+        assert!(
+            (w.y).abs() > r.waypoint_m * 0.9,
+            "waypoint beside the ball: {w:?}"
+        );
+        assert!((w.x + 2.0).abs() < 0.05, "level with the ball: {w:?}");
+        assert!(w.y > 0.0, "on the robot's side (it stands at y > 0)");
+        // A clear path keeps its target.
+        let v = view(
+            Phase::MoveToKickPoint,
+            Point::new(-4.0, 0.0),
+            0.0,
+            Point::new(-2.0, 0.0),
+        );
+        assert_eq!(around_ball(&r, &v, v.kick_point), v.kick_point);
+    }
+
+    #[test]
+    fn kicking_walks_through_the_ball_with_it_before_the_kicking_foot() {
+        let r = Rules::shipped();
+        let v = view(
+            Phase::KickTrain,
+            Point::new(1.0, 0.0),
+            0.0,
+            Point::new(1.6, r.kick_foot_m),
+        );
+        let c = command(&r, &v, &aim());
+        assert_eq!(c.vx, r.kick_speed);
+        assert!(c.vy.abs() < 1e-9, "ball on the kicking line: no sliding");
+        let v = view(
+            Phase::KickTrain,
+            Point::new(1.0, 0.0),
+            0.0,
+            Point::new(1.6, 0.2),
+        );
+        assert!(
+            command(&r, &v, &aim()).vy > 0.0,
+            "ball to the left: slide left"
+        );
+    }
+}

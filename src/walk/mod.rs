@@ -1,0 +1,430 @@
+//! The walking skill of the rule-driven baseline (paper section IV-E): a hand-written controller
+//! that makes the R1 walk on a velocity command (forward and lateral speed, yaw rate), stop and
+//! stand, on the robot's own PD drives.
+//!
+//! It is the paper's periodic gait prior (Eq. 2: legs alternate every T1 = 0.35 s, the swing leg
+//! lifted by hip -g, knee +2g, ankle -g) with balance feedback in the style of SIMBICON
+//! (Yin et al., 2007), all computed at every physics step from the body's tilt and velocities:
+//! - the stance hip holds the base upright (pitch and roll) in the world frame, as a torque;
+//! - the swing foot is placed by the speed error (forward and lateral), so the body is caught
+//!   where it falls to;
+//! - both ankles keep the feet level with the ground and add an ankle torque on tilt;
+//! - the hip yaws turn the pelvis a share of the commanded yaw rate per step.
+//!
+//! Every gain lives in a RON file (`assets/walking/r1_walk.ron`); [`WalkGains`] documents each.
+
+mod gains;
+mod run;
+
+pub use gains::{CommandRanges, WalkGains};
+pub use run::{Sample, Segment, Tracking, Walk, walk};
+
+use bevy::math::{EulerRot, Quat, Vec3};
+
+use std::sync::Arc;
+
+use crate::control::{GaitRad, LEG_JOINTS, gait_offsets, leg};
+use crate::robot::{Robot, RobotModel};
+use crate::sim::States;
+
+/// A velocity command in the robot's heading frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct WalkCommand {
+    /// Forward speed, m/s.
+    pub vx: f64,
+    /// Lateral speed (to the left), m/s.
+    pub vy: f64,
+    /// Yaw rate (counter-clockwise), rad/s.
+    pub yaw_rate: f64,
+}
+
+impl WalkCommand {
+    /// Standing still.
+    pub const STAND: WalkCommand = WalkCommand {
+        vx: 0.0,
+        vy: 0.0,
+        yaw_rate: 0.0,
+    };
+
+    /// Whether this command asks for no motion.
+    pub fn is_stand(&self) -> bool {
+        self.vx == 0.0 && self.vy == 0.0 && self.yaw_rate == 0.0
+    }
+}
+
+/// The body state the controller reads, one environment's slice of [`States`].
+#[derive(Clone, Copy, Debug)]
+pub struct Body<'a> {
+    /// Base position.
+    pub pos: Vec3,
+    /// Base orientation.
+    pub rot: Quat,
+    /// Base angular velocity, world axes.
+    pub angvel: Vec3,
+    /// Base linear velocity, world axes.
+    pub linvel: Vec3,
+    /// Joint angles, engine order.
+    pub q: &'a [f32],
+    /// Joint velocities, engine order.
+    pub qd: &'a [f32],
+    /// Left and right foot (ankle-roll link) positions.
+    pub feet: [Vec3; 2],
+}
+
+impl<'a> Body<'a> {
+    /// Environment `i`'s body in `s`.
+    pub fn of(s: &'a States, i: usize) -> Body<'a> {
+        let q = s.base_quat[i];
+        let n = LEG_JOINTS;
+        Body {
+            pos: Vec3::from_array(s.base_pos[i]),
+            rot: Quat::from_xyzw(q[0], q[1], q[2], q[3]),
+            angvel: Vec3::from_array(s.base_angvel[i]),
+            linvel: Vec3::from_array(s.base_linvel[i]),
+            q: &s.q[i * n..(i + 1) * n],
+            qd: &s.qd[i * n..(i + 1) * n],
+            feet: s.feet_pos[i].map(Vec3::from_array),
+        }
+    }
+}
+
+/// What the controller keeps of the robot: its mass distribution, for the centre of mass.
+#[derive(Clone, Debug)]
+struct MassModel {
+    model: Arc<RobotModel>,
+    total: f64,
+}
+
+impl MassModel {
+    /// The centre of mass in the base frame at joint angles `q`.
+    fn com(&self, q: &[f32]) -> Vec3 {
+        let angles: Vec<f64> = q.iter().map(|&v| f64::from(v)).collect();
+        let poses = self.model.forward_kinematics(&angles);
+        let mut sum = bevy::math::DVec3::ZERO;
+        for (b, pose) in self.model.bodies.iter().zip(&poses) {
+            sum += b.mass * (pose.rot * b.com + pose.pos);
+        }
+        (sum / self.total).as_vec3()
+    }
+}
+
+/// The walking controller of one robot.
+#[derive(Clone, Debug)]
+pub struct Walker {
+    gains: WalkGains,
+    gait: GaitRad,
+    nominal: [f32; LEG_JOINTS],
+    kp: [f32; LEG_JOINTS],
+    mass: MassModel,
+    /// Each hip-pitch joint in the base frame, metres.
+    hip: [Vec3; 2],
+    /// Hip-pitch joint to knee, metres.
+    thigh: f32,
+    /// Knee to ankle, metres.
+    shank: f32,
+    /// Physics steps since the gait started (its clock), or `None` while standing.
+    clock: Option<u64>,
+    /// The command as ramped towards the requested one.
+    cmd: WalkCommand,
+    /// The heading the gait steers to, radians (set when the gait starts).
+    yaw_ref: Option<f32>,
+    /// Physics steps into the weight shift before the first lift.
+    shift: u32,
+    /// Physics steps the stand command has been held with the body slow.
+    still: u32,
+    /// The swing hip's (pitch, roll) at lift-off.
+    /// The swing ankle's place relative to the centre of mass at lift-off (heading frame).
+    lift_off: (f32, f32),
+    dt: f32,
+}
+
+/// Hip pitch, hip roll and knee angles that put the ankle at `v` from the hip-pitch joint (base
+/// frame): the hip roll swings the leg's plane out to `v`, a two-link leg (thigh, shank) reaches
+/// the distance in that plane with the knee bent forward.
+fn leg_ik(v: Vec3, thigh: f32, shank: f32) -> (f32, f32, f32) {
+    let roll = v.y.atan2(-v.z);
+    let down = v.y.hypot(v.z);
+    let reach =
+        v.x.hypot(down)
+            .clamp(0.5 * (thigh + shank), 0.99 * (thigh + shank));
+    let cos_inner = (thigh * thigh + shank * shank - reach * reach) / (2.0 * thigh * shank);
+    let knee = std::f32::consts::PI - cos_inner.clamp(-1.0, 1.0).acos();
+    let ahead = v.x.atan2(down);
+    let beta = (shank * knee.sin()).atan2(thigh + shank * knee.cos());
+    (-(ahead + beta), roll, knee)
+}
+
+/// `a` wrapped into [-π, π).
+fn wrap(a: f32) -> f32 {
+    (a + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI
+}
+
+/// The angles of the base: (roll, pitch, yaw), radians, ZYX order.
+fn attitude(rot: Quat) -> (f32, f32, f32) {
+    let (yaw, pitch, roll) = rot.to_euler(EulerRot::ZYX);
+    (roll, pitch, yaw)
+}
+
+impl Walker {
+    /// A standing walker with `gains` for `robot`, physics step `dt`.
+    pub fn new(gains: WalkGains, robot: &Robot, dt: f64) -> Walker {
+        let gait = GaitRad {
+            period_steps: (gains.step_s / dt).round() as f32,
+            amplitude: gains.lift_deg.to_radians() as f32,
+            offset: gains.crouch_deg.to_radians() as f32,
+        };
+        let model = Arc::new(robot.model.clone());
+        let poses = model.forward_kinematics(&robot.nominal);
+        let at = |k: usize| {
+            let j = model.actuated[k];
+            let b = model
+                .bodies
+                .iter()
+                .position(|b| b.joint == Some(j))
+                .expect("every actuated joint moves a body");
+            poses[b].pos.as_vec3()
+        };
+        let hip = [at(leg::HIP_PITCH), at(6 + leg::HIP_PITCH)];
+        let thigh = hip[0].distance(at(leg::KNEE));
+        let shank = at(leg::KNEE).distance(at(leg::ANKLE_PITCH));
+        Walker {
+            gait,
+            nominal: std::array::from_fn(|k| robot.nominal[k] as f32),
+            kp: std::array::from_fn(|k| robot.kp[k] as f32),
+            hip,
+            thigh,
+            shank,
+            mass: MassModel {
+                total: model.total_mass(),
+                model,
+            },
+            clock: None,
+            shift: 0,
+            yaw_ref: None,
+            cmd: WalkCommand::STAND,
+            still: 0,
+            lift_off: (0.0, 0.0),
+            dt: dt as f32,
+            gains,
+        }
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &WalkGains {
+        &self.gains
+    }
+
+    /// Whether the gait is running (false while standing).
+    pub fn stepping(&self) -> bool {
+        self.clock.is_some()
+    }
+
+    /// Back to standing, the gait clock stopped (a new episode).
+    pub fn reset(&mut self) {
+        self.clock = None;
+        self.cmd = WalkCommand::STAND;
+        self.still = 0;
+    }
+
+    /// The command after ramping, clamped to the gains' ranges.
+    pub fn ramped(&self) -> WalkCommand {
+        self.cmd
+    }
+
+    fn ramp(&mut self, want: &WalkCommand) {
+        let r = &self.gains.ranges;
+        let dt = f64::from(self.dt);
+        let step = |cur: f64, want: f64, (lo, hi): (f64, f64), rate: f64| {
+            let want = want.clamp(lo, hi);
+            cur + (want - cur).clamp(-rate * dt, rate * dt)
+        };
+        let a = self.gains.accel;
+        self.cmd = WalkCommand {
+            vx: step(self.cmd.vx, want.vx, r.vx, a),
+            vy: step(self.cmd.vy, want.vy, r.vy, a),
+            yaw_rate: step(
+                self.cmd.yaw_rate,
+                want.yaw_rate,
+                r.yaw_rate,
+                self.gains.yaw_accel,
+            ),
+        };
+    }
+
+    /// The 12 joint targets for this physics step, radians, engine order.
+    pub fn targets(&mut self, body: &Body<'_>, want: &WalkCommand) -> [f32; LEG_JOINTS] {
+        self.ramp(want);
+        let g = &self.gains;
+        let (roll, pitch, yaw) = attitude(body.rot);
+        let (c, s) = (yaw.cos(), yaw.sin());
+        // World vector into the heading frame (x ahead, y left).
+        let local = |v: Vec3| (c * v.x + s * v.y, -s * v.x + c * v.y);
+        let (vx, vy) = local(body.linvel);
+        let (wx, wy) = local(body.angvel);
+        let com = body.pos + body.rot * self.mass.com(body.q);
+        let sole = Vec3::new(c, s, 0.0) * g.sole_ahead_m as f32;
+        let foot = |k: usize| body.feet[k] + sole;
+        let f32_ = |v: f64| v as f32;
+        let (kc, dc) = (f32_(g.ankle.0), f32_(g.ankle.1));
+        let (kt, dt_) = (f32_(g.torso.0), f32_(g.torso.1));
+
+        // Start or stop the gait.
+        let moving = vx.hypot(vy) > f32_(g.still_speed) || wx.hypot(wy) > f32_(g.still_rate);
+        let mid = (foot(0) + foot(1)) / 2.0;
+        let (ex, ey) = local(com - mid);
+        let off_balance = (ex - f32_(g.com_ahead_m)).hypot(ey) > f32_(g.step_off_m);
+        let stand = want.is_stand() && self.cmd.is_stand();
+        if stand && !moving && !off_balance {
+            self.still += 1;
+        } else {
+            self.still = 0;
+        }
+        let period = self.gait.period_steps as u64;
+        let shift_steps = (f32_(g.shift_s) / self.dt).round().max(1.0) as u32;
+        match self.clock {
+            None if !stand || off_balance => {
+                // Before the first lift, the weight goes over the first stance foot (the right).
+                self.shift += 1;
+                if self.shift >= shift_steps {
+                    self.shift = 0;
+                    self.clock = Some(0);
+                }
+            }
+            None => self.shift = 0,
+            Some(t) if t % period == 0 && self.still as f32 * self.dt > f32_(g.settle_s) => {
+                self.clock = None;
+                self.yaw_ref = None;
+            }
+            _ => {}
+        }
+
+        let mut out = self.nominal;
+        let (p, r) = (leg::HIP_PITCH, leg::HIP_ROLL);
+        let (ap, ar) = (leg::ANKLE_PITCH, leg::ANKLE_ROLL);
+        let Some(t) = self.clock else {
+            // Standing: the ankles push the centre of mass over the feet, the hips hold the
+            // base upright.
+            let shift = f32_(g.shift_m) * self.shift as f32 / shift_steps as f32;
+            let weight = self.mass.total as f32 * 9.81 / 2.0;
+            for side in [0, 6] {
+                out[side + ap] = body.q[side + ap];
+                out[side + ar] = body.q[side + ar];
+                let (ax, _) = local(com - body.feet[side / 6]);
+                self.torque(
+                    &mut out,
+                    side + ap,
+                    weight * ax + kc * (ex - f32_(g.com_ahead_m)) + dc * vx,
+                );
+                self.torque(&mut out, side + ar, -(kc * (ey + shift) + dc * vy));
+                let (k, d) = (f32_(g.stand_torso.0), f32_(g.stand_torso.1));
+                self.torque(&mut out, side + p, k * pitch + d * wy);
+                self.torque(&mut out, side + r, k * roll + d * wx);
+            }
+            return out;
+        };
+        self.clock = Some(t + 1);
+        let half = (t / period) as usize;
+        let swing = if half.is_multiple_of(2) { 0 } else { 6 };
+        let stance = 6 - swing;
+        // Share of the swing done, 0..1.
+        let share = (t % period) as f32 / period as f32;
+        let (cvx, cvy, cyaw) = (
+            self.cmd.vx as f32,
+            self.cmd.vy as f32,
+            self.cmd.yaw_rate as f32,
+        );
+        let side_sign = if swing == 0 { 1.0f32 } else { -1.0 };
+        let heading = |x: f32, y: f32| Vec3::new(c * x - s * y, s * x + c * y, 0.0);
+        let ankle = body.feet[swing / 6];
+        if t % period == 0 {
+            let (x, y) = local(ankle - com);
+            self.lift_off = (x, y);
+        }
+        // The stance knee keeps the crouch of the gait prior's offset d_0.
+        let crouch = gait_offsets(t, &self.gait, 1.0);
+        out[stance + p] += crouch[stance + p];
+        out[stance + leg::KNEE] += crouch[stance + leg::KNEE];
+
+        // Swing foot placement, relative to the centre of mass in the heading frame (Raibert):
+        // half a step's travel at the present speed, plus the speed error.
+        let step_t = f32_(g.step_s);
+        let land_x = vx * step_t / 2.0 + f32_(g.place_speed.0) * (vx - cvx) + f32_(g.com_ahead_m)
+            - f32_(g.sole_ahead_m);
+        let land_y = vy * step_t / 2.0
+            + f32_(g.place_speed.1) * (vy - cvy)
+            + side_sign * f32_(g.step_width_m);
+        let k = (share / f32_(g.place_share)).min(1.0);
+        let ease = k * k * (3.0 - 2.0 * k);
+        let x = self.lift_off.0 + (land_x - self.lift_off.0) * ease;
+        let y = self.lift_off.1 + (land_y - self.lift_off.1) * ease;
+        let ground = body.feet[stance / 6].z;
+        let lift = f32_(g.lift_m) * (std::f32::consts::PI * share).sin();
+        let mut target = com + heading(x, y);
+        target.z = ground + lift;
+        let hip = body.pos + body.rot * self.hip[swing / 6];
+        let v = body.rot.inverse() * (target - hip);
+        let (hp, hr, kn) = leg_ik(v, self.thigh, self.shank);
+        for (j, want) in [(p, hp), (r, hr), (leg::KNEE, kn)] {
+            let j = swing + j;
+            out[j] = body.q[j];
+            self.torque(
+                &mut out,
+                j,
+                f32_(g.swing.0) * (want - body.q[j]) - f32_(g.swing.1) * body.qd[j],
+            );
+        }
+
+        // Stance knee: held stiffer than its drive (a PD torque through it).
+        let kk = out[stance + leg::KNEE];
+        out[stance + leg::KNEE] = body.q[stance + leg::KNEE];
+        self.torque(
+            &mut out,
+            stance + leg::KNEE,
+            f32_(g.stance_knee.0) * (kk - body.q[stance + leg::KNEE])
+                - f32_(g.stance_knee.1) * body.qd[stance + leg::KNEE],
+        );
+        // Stance hip: a torque holding the base upright (pitch and roll).
+        out[stance + p] = body.q[stance + p];
+        out[stance + r] = body.q[stance + r];
+        self.torque(&mut out, stance + p, kt * pitch + dt_ * wy);
+        self.torque(&mut out, stance + r, kt * roll + dt_ * wx);
+
+        // Heading: the reference turns at the commanded rate; the stance hip yaws the pelvis
+        // onto it (a torque), the swing foot lands pointing where the reference will be.
+        let yaw_ref = self.yaw_ref.get_or_insert(yaw);
+        *yaw_ref += cyaw * self.dt;
+        let yaw_err = wrap(yaw - *yaw_ref);
+        let lead = wrap(*yaw_ref + cyaw * step_t / 2.0 - yaw).clamp(-0.6, 0.6);
+        out[swing + leg::HIP_YAW] += lead;
+        out[stance + leg::HIP_YAW] = body.q[stance + leg::HIP_YAW];
+        let wz = body.angvel.z;
+        self.torque(
+            &mut out,
+            stance + leg::HIP_YAW,
+            f32_(g.yaw.0) * yaw_err + f32_(g.yaw.1) * (wz - cyaw),
+        );
+
+        // Swing foot level with the ground.
+        out[swing + ap] = -(hp + kn) - pitch;
+        out[swing + ar] = -hr - roll;
+        // Stance ankle: a torque on the speed error.
+        let (sx, _) = local(com - foot(stance / 6));
+        out[stance + ap] = body.q[stance + ap];
+        out[stance + ar] = body.q[stance + ar];
+        self.torque(
+            &mut out,
+            stance + ap,
+            f32_(g.stance_ankle.0) * (sx - f32_(g.com_ahead_m))
+                + f32_(g.stance_ankle.1) * (vx - cvx),
+        );
+        out
+    }
+
+    /// Adds a torque `tau` (N·m, on the child link about the joint axis) to joint `j`'s drive by
+    /// moving its target by tau / Kp.
+    fn torque(&self, out: &mut [f32; LEG_JOINTS], j: usize, tau: f32) {
+        if self.kp[j] > 0.0 {
+            out[j] += tau / self.kp[j];
+        }
+    }
+}
