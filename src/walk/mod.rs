@@ -130,6 +130,8 @@ pub struct Walker {
     yaw_ref: Option<f32>,
     /// Physics steps into the weight shift before the first lift.
     shift: u32,
+    /// Whether the right leg swings first (the gait clock's parity).
+    right_first: bool,
     /// Physics steps the stand command has been held with the body slow.
     still: u32,
     /// The swing hip's (pitch, roll) at lift-off.
@@ -200,6 +202,7 @@ impl Walker {
             },
             clock: None,
             shift: 0,
+            right_first: false,
             yaw_ref: None,
             cmd: WalkCommand::STAND,
             still: 0,
@@ -283,7 +286,13 @@ impl Walker {
         let shift_steps = (f32_(g.shift_s) / self.dt).round().max(1.0) as u32;
         match self.clock {
             None if !stand || off_balance => {
-                // Before the first lift, the weight goes over the first stance foot (the right).
+                // The first swing leg is the one on the side the robot turns or steps to (so its
+                // foot opens away from the other); before it lifts, the weight goes over the
+                // other foot.
+                if self.shift == 0 {
+                    self.right_first =
+                        want.yaw_rate < 0.0 || (want.yaw_rate == 0.0 && want.vy < 0.0);
+                }
                 self.shift += 1;
                 if self.shift >= shift_steps {
                     self.shift = 0;
@@ -304,7 +313,8 @@ impl Walker {
         let Some(t) = self.clock else {
             // Standing: the ankles push the centre of mass over the feet, the hips hold the
             // base upright.
-            let shift = f32_(g.shift_m) * self.shift as f32 / shift_steps as f32;
+            let towards = if self.right_first { -1.0 } else { 1.0 };
+            let shift = towards * f32_(g.shift_m) * self.shift as f32 / shift_steps as f32;
             let weight = self.mass.total as f32 * 9.81 / 2.0;
             for side in [0, 6] {
                 out[side + ap] = body.q[side + ap];
@@ -323,7 +333,7 @@ impl Walker {
             return out;
         };
         self.clock = Some(t + 1);
-        let half = (t / period) as usize;
+        let half = (t / period) as usize + usize::from(self.right_first);
         let swing = if half.is_multiple_of(2) { 0 } else { 6 };
         let stance = 6 - swing;
         // Share of the swing done, 0..1.
@@ -341,7 +351,7 @@ impl Walker {
             self.lift_off = (x, y);
         }
         // The stance knee keeps the crouch of the gait prior's offset d_0.
-        let crouch = gait_offsets(t, &self.gait, 1.0);
+        let crouch = gait_offsets(t + period * u64::from(self.right_first), &self.gait, 1.0);
         out[stance + p] += crouch[stance + p];
         out[stance + leg::KNEE] += crouch[stance + leg::KNEE];
 
