@@ -54,7 +54,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 q[0], q[1], q[2], q[3],
             ));
             println!(
-                "{t:6.2} {:>16} cmd ({:+.2} {:+.2} {:+.2})  base ({:+.2} {:+.2}) yaw {:+6.1}° tilt {:4.1}°  ball ({:+.2} {:+.2})  p_k ({:+.2} {:+.2})",
+                "{t:6.2} {} foot-ball {:4.2} {:>16} cmd ({:+.2} {:+.2} {:+.2})  base ({:+.2} {:+.2}) yaw {:+6.1}° tilt {:4.1}°  ball ({:+.2} {:+.2})  p_k ({:+.2} {:+.2})",
+                if env.baseline_agent(0).expect("baseline").walker().stepping() {
+                    "step"
+                } else {
+                    "stand"
+                },
+                s.feet_pos[0]
+                    .iter()
+                    .map(|f| (f[0] - b[0]).hypot(f[1] - b[1]))
+                    .fold(f32::INFINITY, f32::min),
                 format!("{:?}", env.phase(0)),
                 c.vx,
                 c.vy,

@@ -22,7 +22,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut score, mut falls) = (0.0, 0);
     for k in 0..sequences {
         let mut segs = Vec::new();
-        for _ in 0..8 {
+        for _ in 0..12 {
             let u: f64 = rng.random_range(0.0..1.0);
             let sign = |r: &mut rand_chacha::ChaCha8Rng| {
                 if r.random_range(0.0..1.0) < 0.5 {
@@ -31,38 +31,44 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     1.0
                 }
             };
+            // The motions the baseline's rules ask for, one at a time, some briefly.
             let command = if u < 0.25 {
                 let s = sign(&mut rng);
                 WalkCommand {
                     vx: 0.0,
                     vy: 0.0,
-                    yaw_rate: s * rng.random_range(0.3..1.0),
+                    yaw_rate: s * rng.random_range(0.2..0.7),
                 }
-            } else if u < 0.6 {
+            } else if u < 0.5 {
                 WalkCommand {
-                    vx: rng.random_range(0.1..0.4),
+                    vx: rng.random_range(0.15..0.35),
                     vy: 0.0,
-                    yaw_rate: rng.random_range(-0.25..0.25),
+                    yaw_rate: rng.random_range(-0.15..0.15),
+                }
+            } else if u < 0.65 {
+                WalkCommand {
+                    vx: rng.random_range(-0.15..0.15),
+                    vy: rng.random_range(-0.1..0.1),
+                    yaw_rate: rng.random_range(-0.15..0.15),
                 }
             } else if u < 0.75 {
-                let s = sign(&mut rng);
-                WalkCommand {
-                    vx: rng.random_range(-0.1..0.2),
-                    vy: s * rng.random_range(0.05..0.2),
-                    yaw_rate: 0.0,
-                }
-            } else if u < 0.85 {
                 WalkCommand::STAND
+            } else if u < 0.85 {
+                WalkCommand {
+                    vx: 0.4,
+                    vy: rng.random_range(-0.05..0.05),
+                    yaw_rate: rng.random_range(-0.1..0.1),
+                }
             } else {
                 WalkCommand {
-                    vx: rng.random_range(-0.2..0.4),
-                    vy: rng.random_range(-0.2..0.2),
-                    yaw_rate: rng.random_range(-0.8..0.8),
+                    vx: rng.random_range(-0.2..0.45),
+                    vy: rng.random_range(-0.25..0.25),
+                    yaw_rate: rng.random_range(-0.9..0.9),
                 }
             };
             segs.push(Segment {
                 command,
-                seconds: rng.random_range(1.5..4.0),
+                seconds: rng.random_range(0.4..3.0),
             });
         }
         let total: f64 = segs.iter().map(|s| s.seconds).sum();
@@ -83,7 +89,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .collect(),
                 fell_at: None,
             };
-            let t = Tracking::of(&part, s.command, t0 + 1.0);
+            let t = Tracking::of(&part, s.command, t0 + s.seconds.min(1.0) / 2.0);
             err += s.seconds
                 * ((t.speed.0 - s.command.vx).hypot(t.speed.1 - s.command.vy)
                     + 0.2 * (t.yaw_rate - s.command.yaw_rate).abs());

@@ -45,6 +45,10 @@ pub struct Rules {
     pub walking_yaw_rate: f64,
     /// Within this distance of its target the robot steps sideways and faces the shot, metres.
     pub near_m: f64,
+    /// ... and counts as near until it is this much further away, metres.
+    pub leave_near_m: f64,
+    /// Near the target, a heading error above this is turned away in place first, degrees.
+    pub near_turn_deg: f64,
     /// Speed per metre of offset near the target (forward and sideways), 1/s.
     pub hold_gain: f64,
     /// Largest forward and sideways speeds near the target, m/s.
@@ -60,6 +64,10 @@ pub struct Rules {
     pub kick_foot_m: f64,
     /// Sideways speed per metre of the ball off the kicking line while kicking, 1/s.
     pub kick_lateral_gain: f64,
+    /// Largest sideways speed while kicking, m/s.
+    pub kick_slide: f64,
+    /// Largest yaw rate while kicking, rad/s.
+    pub kick_yaw_rate: f64,
     /// Time constant of the heading the rules steer by, seconds: the base sways in yaw with
     /// every step, and steering on that sway would feed it.
     pub heading_filter_s: f64,
@@ -122,6 +130,7 @@ pub struct Agent {
     rules: Rules,
     /// The filtered heading, radians.
     heading: Option<f64>,
+    memory: Memory,
     dt: f64,
     /// The last command, for inspection.
     pub command: WalkCommand,
@@ -134,15 +143,22 @@ impl Agent {
             walker: Walker::new(baseline.walk.clone(), robot, dt),
             rules: baseline.rules.clone(),
             heading: None,
+            memory: Memory::default(),
             dt,
             command: WalkCommand::STAND,
         }
+    }
+
+    /// The walking skill.
+    pub fn walker(&self) -> &Walker {
+        &self.walker
     }
 
     /// Back to standing for a new episode.
     pub fn reset(&mut self) {
         self.walker.reset();
         self.heading = None;
+        self.memory = Memory::default();
         self.command = WalkCommand::STAND;
     }
 
@@ -152,28 +168,68 @@ impl Agent {
         let h = self.heading.get_or_insert(view.yaw);
         *h = wrap_angle(*h + k * wrap_angle(view.yaw - *h));
         let view = View { yaw: *h, ..*view };
-        self.command = command(&self.rules, &view, aim);
+        self.command = command(&self.rules, &view, aim, &mut self.memory);
         self.walker.targets(body, &self.command)
     }
 }
 
+/// What the rules remember from one physics step to the next.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Memory {
+    /// Turning in place: the direction (+1 left, -1 right), kept until the turn is done, so a
+    /// heading error near 180° does not flip it back and forth.
+    pub turn: Option<f64>,
+    /// Whether the robot is near its target (stepping to it rather than walking).
+    pub near: bool,
+    /// Going round the ball: the side (+1 left of the line from the ball to the target).
+    pub side: Option<f64>,
+}
+
 /// The walking command the rules give in `view`.
-pub fn command(r: &Rules, v: &View, aim: &Aim) -> WalkCommand {
+pub fn command(r: &Rules, v: &View, aim: &Aim, m: &mut Memory) -> WalkCommand {
+    let c = plan(r, v, aim, m);
+    // A turn in place keeps its direction while it lasts (the command saturated).
+    let pure_turn = c.vx == 0.0 && c.vy == 0.0 && c.yaw_rate.abs() >= r.max_yaw_rate;
+    match (pure_turn, m.turn) {
+        (true, Some(dir)) => WalkCommand {
+            yaw_rate: dir * c.yaw_rate.abs(),
+            ..c
+        },
+        (true, None) => {
+            m.turn = Some(c.yaw_rate.signum());
+            c
+        }
+        (false, _) => {
+            m.turn = None;
+            c
+        }
+    }
+}
+
+/// The command of the phase's rule, before [`command`] keeps turns going one way.
+fn plan(r: &Rules, v: &View, aim: &Aim, m: &mut Memory) -> WalkCommand {
     let shot = (aim.goal.y - v.ball.y).atan2(aim.goal.x - v.ball.x);
     match v.phase {
-        Phase::MoveToKickPoint => go_to(r, v, around_ball(r, v, v.kick_point), shot),
+        Phase::MoveToKickPoint => {
+            let target = around_ball(r, v, v.kick_point, &mut m.side);
+            go_to(r, v, target, shot, &mut m.near, false)
+        }
         Phase::PostKick => {
             let p_k = behind_ball_target(v.ball, aim.goal, aim.behind_ball_m, aim.into_goal);
-            go_to(r, v, around_ball(r, v, p_k), shot)
+            let target = around_ball(r, v, p_k, &mut m.side);
+            go_to(r, v, target, shot, &mut m.near, false)
         }
         Phase::FaceGoal => {
             // Behind the ball where it lies now (it may have rolled since p_k was set).
             let p_k = behind_ball_target(v.ball, aim.goal, aim.behind_ball_m, aim.into_goal);
-            let mut c = go_to(r, v, p_k, shot);
-            // Slide until the ball is in front of the kicking foot.
-            let (_, lateral) = local(v, v.ball);
-            c.vy = (r.kick_lateral_gain * (lateral - r.kick_foot_m))
-                .clamp(-r.hold_speed.1, r.hold_speed.1);
+            let target = around_ball(r, v, p_k, &mut m.side);
+            let mut c = go_to(r, v, target, shot, &mut m.near, true);
+            // Once facing the shot, slide until the ball is in front of the kicking foot.
+            if c.yaw_rate.abs() < r.max_yaw_rate && v.base.distance(p_k) <= r.near_m {
+                let (_, lateral) = local(v, v.ball);
+                c.vy = (r.kick_lateral_gain * (lateral - r.kick_foot_m))
+                    .clamp(-r.hold_speed.1, r.hold_speed.1);
+            }
             c
         }
         Phase::KickTrain => {
@@ -181,9 +237,9 @@ pub fn command(r: &Rules, v: &View, aim: &Aim) -> WalkCommand {
             WalkCommand {
                 vx: r.kick_speed,
                 vy: (r.kick_lateral_gain * (lateral - r.kick_foot_m))
-                    .clamp(-r.hold_speed.1, r.hold_speed.1),
+                    .clamp(-r.kick_slide, r.kick_slide),
                 yaw_rate: (r.yaw_gain * wrap_angle(shot - v.yaw))
-                    .clamp(-r.walking_yaw_rate, r.walking_yaw_rate),
+                    .clamp(-r.kick_yaw_rate, r.kick_yaw_rate),
             }
         }
     }
@@ -196,11 +252,21 @@ fn local(v: &View, p: Point) -> (f64, f64) {
     (c * dx + s * dy, -s * dx + c * dy)
 }
 
-/// The command that walks to `target`, arriving facing `face` (radians).
-fn go_to(r: &Rules, v: &View, target: Point, face: f64) -> WalkCommand {
+/// The command that walks to `target`, arriving facing `face` (radians); with `turn_first`, near
+/// the target it turns to `face` in place before stepping (else it steps and turns gently).
+fn go_to(
+    r: &Rules,
+    v: &View,
+    target: Point,
+    face: f64,
+    near: &mut bool,
+    turn_first: bool,
+) -> WalkCommand {
     let (ahead, left) = local(v, target);
     let dist = ahead.hypot(left);
-    if dist > r.near_m {
+    // Near within near_m, far again beyond near_m + leave_near_m.
+    *near = dist <= r.near_m || (*near && dist <= r.near_m + r.leave_near_m);
+    if !*near {
         let bearing = left.atan2(ahead);
         if bearing.abs() > r.turn_in_place_deg.to_radians() {
             return WalkCommand {
@@ -215,36 +281,53 @@ fn go_to(r: &Rules, v: &View, target: Point, face: f64) -> WalkCommand {
             yaw_rate: (r.yaw_gain * bearing).clamp(-r.walking_yaw_rate, r.walking_yaw_rate),
         };
     }
+    // Near the target: one motion at a time (the walking skill handles turning and stepping
+    // together badly): turn to the shot first if asked, then step to the target with small
+    // corrections.
+    let error = wrap_angle(face - v.yaw);
+    if turn_first && error.abs() > r.near_turn_deg.to_radians() {
+        return WalkCommand {
+            vx: 0.0,
+            vy: 0.0,
+            yaw_rate: (r.yaw_gain * error).clamp(-r.max_yaw_rate, r.max_yaw_rate),
+        };
+    }
     let (mx, my) = r.hold_speed;
     WalkCommand {
         vx: (r.hold_gain * ahead).clamp(-mx, mx),
         vy: (r.hold_gain * left).clamp(-my, my),
-        yaw_rate: (r.yaw_gain * wrap_angle(face - v.yaw)).clamp(-r.max_yaw_rate, r.max_yaw_rate),
+        yaw_rate: (r.yaw_gain * error).clamp(-r.walking_yaw_rate, r.walking_yaw_rate),
     }
 }
 
 /// `target`, or a waypoint beside the ball when the straight path from the base to `target`
-/// passes the ball closer than `clear_m`.
-fn around_ball(r: &Rules, v: &View, target: Point) -> Point {
+/// passes the ball closer than `clear_m`. The waypoint lies `waypoint_m` beside the ball, on the
+/// side the robot starts going round by (kept in `side` until the path is clear, so a robot near
+/// the line does not hesitate between the two), a little towards `target`.
+fn around_ball(r: &Rules, v: &View, target: Point, side: &mut Option<f64>) -> Point {
     let (px, py) = (target.x - v.base.x, target.y - v.base.y);
     let len2 = px * px + py * py;
-    if len2 < 1e-12 {
-        return target;
-    }
     let (bx, by) = (v.ball.x - v.base.x, v.ball.y - v.base.y);
-    let t = ((bx * px + by * py) / len2).clamp(0.0, 1.0);
+    let t = if len2 < 1e-12 {
+        0.0
+    } else {
+        ((bx * px + by * py) / len2).clamp(0.0, 1.0)
+    };
     let (cx, cy) = (v.base.x + t * px - v.ball.x, v.base.y + t * py - v.ball.y);
     if t <= 0.0 || t >= 1.0 || cx.hypot(cy) >= r.clear_m {
+        *side = None;
         return target;
     }
-    // Beside the ball, on the robot's side of the line from the ball to the target.
-    let len = len2.sqrt();
-    let (ux, uy) = (px / len, py / len);
-    let cross = ux * cy - uy * cx;
-    let s = if cross >= 0.0 { 1.0 } else { -1.0 };
+    // The axis from the ball to the target, and the robot's side of it.
+    let (ax, ay) = (target.x - v.ball.x, target.y - v.ball.y);
+    let alen = ax.hypot(ay).max(1e-9);
+    let (ux, uy) = (ax / alen, ay / alen);
+    let lateral = -uy * (-bx) + ux * (-by);
+    let s = *side.get_or_insert(if lateral >= 0.0 { 1.0 } else { -1.0 });
+    let ahead = 0.5 * r.clear_m;
     Point::new(
-        v.ball.x - s * uy * r.waypoint_m,
-        v.ball.y + s * ux * r.waypoint_m,
+        v.ball.x - s * uy * r.waypoint_m + ux * ahead,
+        v.ball.y + s * ux * r.waypoint_m + uy * ahead,
     )
 }
 
@@ -281,7 +364,7 @@ mod tests {
             0.0,
             Point::new(0.0, 3.0),
         );
-        let c = command(&r, &v, &aim());
+        let c = command(&r, &v, &aim(), &mut Memory::default());
         assert_eq!((c.vx, c.vy), (0.0, 0.0));
         assert!(c.yaw_rate > 0.0);
         // Straight ahead: walk.
@@ -291,7 +374,7 @@ mod tests {
             0.0,
             Point::new(3.0, 0.0),
         );
-        let c = command(&r, &v, &aim());
+        let c = command(&r, &v, &aim(), &mut Memory::default());
         assert!(c.vx > 0.0 && c.yaw_rate.abs() < 1e-9);
     }
 
@@ -306,13 +389,25 @@ mod tests {
             std::f64::consts::PI,
             Point::new(-2.0, 0.0),
         );
-        let w = around_ball(&r, &v, v.kick_point);
+        let mut side = None;
+        let w = around_ball(&r, &v, v.kick_point, &mut side);
         assert!(
             (w.y).abs() > r.waypoint_m * 0.9,
             "waypoint beside the ball: {w:?}"
         );
-        assert!((w.x + 2.0).abs() < 0.05, "level with the ball: {w:?}");
+        assert!(
+            w.x < -2.0 && w.x > -2.0 - r.clear_m,
+            "just past the ball: {w:?}"
+        );
         assert!(w.y > 0.0, "on the robot's side (it stands at y > 0)");
+        // Once chosen, the side holds when the robot crosses the line.
+        let v = view(
+            Phase::MoveToKickPoint,
+            Point::new(0.0, -0.05),
+            std::f64::consts::PI,
+            Point::new(-2.0, 0.0),
+        );
+        assert!(around_ball(&r, &v, v.kick_point, &mut side).y > 0.0);
         // A clear path keeps its target.
         let v = view(
             Phase::MoveToKickPoint,
@@ -320,7 +415,28 @@ mod tests {
             0.0,
             Point::new(-2.0, 0.0),
         );
-        assert_eq!(around_ball(&r, &v, v.kick_point), v.kick_point);
+        assert_eq!(around_ball(&r, &v, v.kick_point, &mut side), v.kick_point);
+        assert_eq!(side, None, "a clear path forgets the side");
+    }
+
+    #[test]
+    fn a_turn_in_place_keeps_its_direction_through_180_degrees() {
+        let r = Rules::shipped();
+        let mut m = Memory::default();
+        // On p_k, facing away from the goal: FaceGoal turns in place to the shot. A hair past
+        // 180° one way: turn right...
+        let ball = Point::new(0.0, 0.0);
+        let at = |yaw: f64| {
+            let mut v = view(Phase::FaceGoal, Point::new(0.0, 0.0), yaw, ball);
+            v.base = v.kick_point;
+            v
+        };
+        let pi = std::f64::consts::PI;
+        assert!(command(&r, &at(pi - 0.01), &aim(), &mut m).yaw_rate < 0.0);
+        // ... and still right once the sway puts the heading a hair past it the other way.
+        assert!(command(&r, &at(pi + 0.01), &aim(), &mut m).yaw_rate < 0.0);
+        // A fresh memory would turn left there.
+        assert!(command(&r, &at(pi + 0.01), &aim(), &mut Memory::default()).yaw_rate > 0.0);
     }
 
     #[test]
@@ -332,7 +448,7 @@ mod tests {
             0.0,
             Point::new(1.6, r.kick_foot_m),
         );
-        let c = command(&r, &v, &aim());
+        let c = command(&r, &v, &aim(), &mut Memory::default());
         assert_eq!(c.vx, r.kick_speed);
         assert!(c.vy.abs() < 1e-9, "ball on the kicking line: no sliding");
         let v = view(
@@ -342,7 +458,7 @@ mod tests {
             Point::new(1.6, 0.2),
         );
         assert!(
-            command(&r, &v, &aim()).vy > 0.0,
+            command(&r, &v, &aim(), &mut Memory::default()).vy > 0.0,
             "ball to the left: slide left"
         );
     }

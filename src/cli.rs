@@ -244,8 +244,8 @@ folder per stage; a Train stage's folder is a training run (see `engine train --
 run continues with --resume: finished stages are skipped, an unfinished Train stage continues
 from its last checkpoint, a changed curriculum is refused. Ctrl-C stops at the next training
 checkpoint (every `checkpoint_every` updates) or before the next evaluation wave, leaving a run that resumes
-(exit status 130). Stages this build cannot run yet stop the run with a message naming what is
-missing (exit status 1). At the end, or wherever the run stopped, the report of the stages done
+(exit status 130). Evaluate stages with controller Baseline play the rule-driven baseline (80 s
+per trial unless the stage sets time_limit_s). At the end, or wherever the run stopped, the report of the stages done
 is written: report.md, report.json, tables/*.csv and plots/*.png|svg (see `engine report`).
 
 Examples:
@@ -846,9 +846,12 @@ fn walk(
         "t (s)", "x (m)", "y (m)", "yaw (°)", "height", "tilt (°)"
     )?;
     let total = seconds + stand;
-    let mut t = 0.0;
     let end = w.end();
-    while t <= end.t + 1e-9 {
+    // Sample times k·every up to the end (the physics step is an f32, so allow its rounding).
+    for t in (0..)
+        .map(|k| f64::from(k) * every)
+        .take_while(|t| *t <= end.t + 1e-6)
+    {
         let s = w.at(t);
         writeln!(
             out,
@@ -860,7 +863,6 @@ fn walk(
             s.height,
             s.tilt.to_degrees()
         )?;
-        t += every;
     }
     let start = w.path[0];
     let (dx, dy) = (end.x - start.x, end.y - start.y);

@@ -10,8 +10,9 @@
 //! `Evaluate` stages write `rows.csv` (one row per trial), `summary.txt` and `rows.json`;
 //! `Compare` stages the four pair counts and the exact McNemar p-value; `Diagnose` stages the
 //! per-cell table and the chosen cell, which a later `Train` stage's `Chosen(..)` ball trains on.
-//! The rule-driven baseline is not built yet: a stage that needs it says so instead of pretending
-//! to run.
+//! `Evaluate(controller: Baseline)` stages play the rule-driven baseline ([`crate::baseline`]),
+//! 80 s per trial unless the stage sets its limit. A stage kind a build cannot run says so
+//! ([`missing_capability`]) instead of pretending to run.
 
 use std::path::{Path, PathBuf};
 

@@ -224,3 +224,29 @@ fn train_writes_a_run_that_resumes_and_refuses_a_changed_config() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn walk_prints_the_path_and_whether_the_robot_stayed_up() {
+    let out = engine(&[
+        "walk",
+        "--vx",
+        "0.3",
+        "--yaw-rate",
+        "0.1",
+        "--seconds",
+        "4",
+        "--every",
+        "1",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    let samples = text
+        .lines()
+        .filter(|l| l.trim_start().starts_with(|c: char| c.is_ascii_digit()))
+        .count();
+    assert_eq!(samples, 5, "t = 0, 1, 2, 3, 4 s:\n{text}");
+    assert!(text.contains("stayed up for 4.00 s"), "{text}");
+    assert!(text.contains("m ahead"), "{text}");
+    let bad = engine(&["walk", "--seconds", "-1"]);
+    assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
+}

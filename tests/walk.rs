@@ -65,24 +65,29 @@ fn walks_two_metres_forward_within_ten_seconds() {
     );
 }
 
-/// A quarter turn in place: 1 rad/s for 1.8 s, then standing.
+/// A quarter turn in place each way: 1 rad/s for 1.8 s, then standing.
 #[test]
-fn turns_ninety_degrees_in_place() {
+fn turns_ninety_degrees_in_place_both_ways() {
     let (s, r) = world();
-    let w = walk(
-        &s,
-        &r,
-        &WalkGains::r1(),
-        &[command(0.0, 0.0, 1.0, 1.8), command(0.0, 0.0, 0.0, 2.0)],
-    );
-    assert_eq!(w.fell_at, None, "stays up");
-    let (start, end) = (w.path[0], w.end());
-    let turned = (end.yaw - start.yaw).to_degrees();
-    assert!((65.0..=115.0).contains(&turned), "turned {turned:.1}°");
-    assert!(
-        (end.x - start.x).hypot(end.y - start.y) < 0.5,
-        "in place: {end:?}"
-    );
+    for dir in [1.0, -1.0] {
+        let w = walk(
+            &s,
+            &r,
+            &WalkGains::r1(),
+            &[command(0.0, 0.0, dir, 1.8), command(0.0, 0.0, 0.0, 2.0)],
+        );
+        assert_eq!(w.fell_at, None, "stays up turning {dir:+}");
+        let (start, end) = (w.path[0], w.end());
+        let turned = dir * (end.yaw - start.yaw).to_degrees();
+        assert!(
+            (65.0..=115.0).contains(&turned),
+            "turned {turned:.1}° towards {dir:+}"
+        );
+        assert!(
+            (end.x - start.x).hypot(end.y - start.y) < 0.5,
+            "in place: {end:?}"
+        );
+    }
 }
 
 /// The rule-driven baseline scores from P1 within its 80 s limit, and its phase timeline (rounded

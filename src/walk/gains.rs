@@ -63,6 +63,8 @@ pub struct WalkGains {
     pub stance_ankle: (f64, f64),
     /// Stance-hip yaw torque on the heading error: N·m per rad, N·m per rad/s.
     pub yaw: (f64, f64),
+    /// Largest lead of the heading reference over the heading, radians.
+    pub yaw_lag_max: f64,
     /// Weight shift towards the first stance foot before the first lift, metres.
     pub shift_m: f64,
     /// How long the weight shift takes, seconds.

@@ -403,6 +403,9 @@ impl Walker {
         // onto it (a torque), the swing foot lands pointing where the reference will be.
         let yaw_ref = self.yaw_ref.get_or_insert(yaw);
         *yaw_ref += cyaw * self.dt;
+        // No wind-up: the reference stays within reach of the body.
+        let lag = f32_(g.yaw_lag_max);
+        *yaw_ref = yaw + wrap(*yaw_ref - yaw).clamp(-lag, lag);
         let yaw_err = wrap(yaw - *yaw_ref);
         let lead = wrap(*yaw_ref + cyaw * step_t / 2.0 - yaw).clamp(-0.6, 0.6);
         out[swing + leg::HIP_YAW] += lead;

@@ -51,7 +51,7 @@ impl Walk {
 
     /// The pose at time `t` (the last sample at or before it).
     pub fn at(&self, t: f64) -> Sample {
-        let k = self.path.partition_point(|s| s.t <= t + 1e-9);
+        let k = self.path.partition_point(|s| s.t <= t + 1e-6);
         self.path[k.saturating_sub(1)]
     }
 }
