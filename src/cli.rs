@@ -227,15 +227,9 @@ Examples:
         /// Seconds between printed samples of the path.
         #[arg(long, default_value_t = 1.0)]
         every: f64,
-        /// The walking skill's gains.
-        #[arg(long, default_value = "assets/walking/r1_walk.ron")]
-        gains: PathBuf,
-        /// The scenario giving the field, the physics and the robot's start.
-        #[arg(long, default_value = "scenarios/fixed_positions.ron")]
-        scenario: PathBuf,
-        /// The robot's drive file.
-        #[arg(long, default_value = "assets/robots/r1/r1.ron")]
-        robot: PathBuf,
+        /// The walking skill and where it walks.
+        #[command(flatten)]
+        world: WalkWorld,
     },
     /// Check a curriculum, then run its stages in order into a run folder.
     #[command(after_help = "\
@@ -266,6 +260,30 @@ Examples:
     },
 }
 
+/// The walking skill and the world it walks in (`engine walk`, `engine bench walk`).
+#[derive(Debug, clap::Args)]
+pub struct WalkWorld {
+    /// The walking skill's gains.
+    #[arg(long, default_value = "assets/walking/r1_walk.ron")]
+    gains: PathBuf,
+    /// The scenario giving the field, the physics and the robot's start.
+    #[arg(long, default_value = "scenarios/fixed_positions.ron")]
+    scenario: PathBuf,
+    /// The robot's drive file.
+    #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+    robot: PathBuf,
+}
+
+impl WalkWorld {
+    fn load(&self) -> Result<(Scenario, crate::robot::Robot, crate::walk::WalkGains), Failure> {
+        Ok((
+            Scenario::load(&self.scenario)?,
+            crate::robot::Robot::load(&self.robot)?,
+            crate::walk::WalkGains::load(&self.gains)?,
+        ))
+    }
+}
+
 /// What `engine bench` measures.
 #[derive(Debug, Subcommand)]
 pub enum BenchKind {
@@ -284,15 +302,9 @@ pub enum BenchKind {
         /// Seed of the command draws.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// The walking skill's gains.
-        #[arg(long, default_value = "assets/walking/r1_walk.ron")]
-        gains: PathBuf,
-        /// The scenario giving the field and the physics.
-        #[arg(long, default_value = "scenarios/fixed_positions.ron")]
-        scenario: PathBuf,
-        /// The robot's drive file.
-        #[arg(long, default_value = "assets/robots/r1/r1.ron")]
-        robot: PathBuf,
+        /// The walking skill and where it walks.
+        #[command(flatten)]
+        world: WalkWorld,
     },
     /// The learner: a PPO gradient step on a minibatch (forward, backward, Adam) and batched
     /// inference, for the scenario's networks; then one full training update on the shooting task
@@ -413,13 +425,9 @@ pub fn main(cli: Cli) -> ExitCode {
             seconds,
             stand,
             every,
-            gains,
-            scenario,
-            robot,
+            world,
         } => (|| {
-            let scenario = Scenario::load(&scenario)?;
-            let robot = crate::robot::Robot::load(&robot)?;
-            let gains = crate::walk::WalkGains::load(&gains)?;
+            let (scenario, robot, gains) = world.load()?;
             let command = crate::walk::WalkCommand { vx, vy, yaw_rate };
             walk(&scenario, &robot, &gains, command, seconds, stand, every)
         })(),
@@ -431,14 +439,10 @@ pub fn main(cli: Cli) -> ExitCode {
                     seconds,
                     settle,
                     seed,
-                    gains,
-                    scenario,
-                    robot,
+                    world,
                 },
         } => (|| {
-            let scenario = Scenario::load(&scenario)?;
-            let robot = crate::robot::Robot::load(&robot)?;
-            let gains = crate::walk::WalkGains::load(&gains)?;
+            let (scenario, robot, gains) = world.load()?;
             bench_walk(&scenario, &robot, &gains, commands, (seconds, settle), seed)
         })(),
         Command::Bench {
