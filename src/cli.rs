@@ -656,7 +656,7 @@ impl Failure {
             | Failure::Robot(_)
             | Failure::Run(RunError::Config(_)) => 2,
             Failure::Run(RunError::Interrupted { .. }) => 130,
-            Failure::Run(RunError::NotRunnable { .. } | RunError::Stage { .. })
+            Failure::Run(RunError::Stage { .. })
             | Failure::Io(_)
             | Failure::Failed(_) => 1,
         }

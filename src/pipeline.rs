@@ -11,8 +11,7 @@
 //! `Compare` stages the four pair counts and the exact McNemar p-value; `Diagnose` stages the
 //! per-cell table and the chosen cell, which a later `Train` stage's `Chosen(..)` ball trains on.
 //! `Evaluate(controller: Baseline)` stages play the rule-driven baseline ([`crate::baseline`]),
-//! 80 s per trial unless the stage sets its limit. A stage kind a build cannot run says so
-//! ([`missing_capability`]) instead of pretending to run.
+//! 80 s per trial unless the stage sets its limit.
 
 use std::path::{Path, PathBuf};
 
@@ -26,16 +25,6 @@ pub enum RunError {
     /// Occurs when the curriculum or a scenario it names is invalid.
     #[error(transparent)]
     Config(#[from] ConfigError),
-    /// Occurs when a stage needs a part of the engine this build does not have.
-    #[error("stage `{stage}` ({kind}) cannot run yet: {reason}")]
-    NotRunnable {
-        /// The stage's label.
-        stage: String,
-        /// The stage's kind.
-        kind: &'static str,
-        /// What is missing.
-        reason: &'static str,
-    },
     /// Occurs when a stop was asked for (Ctrl-C): the run resumes with `--resume`.
     #[error("interrupted in stage `{stage}`; the run resumes with --resume")]
     Interrupted {
@@ -50,16 +39,6 @@ pub enum RunError {
         /// What went wrong.
         message: String,
     },
-}
-
-/// What the stage kind needs that this build does not have, or `None` when it can run.
-pub fn missing_capability(stage: &Stage) -> Option<&'static str> {
-    match stage {
-        Stage::Train { .. }
-        | Stage::Evaluate { .. }
-        | Stage::Compare { .. }
-        | Stage::Diagnose { .. } => None,
-    }
 }
 
 /// How to run a curriculum.
@@ -166,13 +145,6 @@ fn run_stages(
         if opts.stop.requested() {
             return Err(RunError::Interrupted {
                 stage: stage.name().to_owned(),
-            });
-        }
-        if let Some(reason) = missing_capability(stage) {
-            return Err(RunError::NotRunnable {
-                stage: stage.name().to_owned(),
-                kind: stage.kind(),
-                reason,
             });
         }
         let (name, scenario, env_steps, init_from, ball) = match stage {
