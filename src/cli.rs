@@ -656,9 +656,7 @@ impl Failure {
             | Failure::Robot(_)
             | Failure::Run(RunError::Config(_)) => 2,
             Failure::Run(RunError::Interrupted { .. }) => 130,
-            Failure::Run(RunError::Stage { .. })
-            | Failure::Io(_)
-            | Failure::Failed(_) => 1,
+            Failure::Run(RunError::Stage { .. }) | Failure::Io(_) | Failure::Failed(_) => 1,
         }
     }
 }

@@ -31,9 +31,8 @@ pub struct WalkGains {
     pub yaw_accel: f64,
     /// One step (half a gait cycle, T1), seconds.
     pub step_s: f64,
-    /// Swing lift d_h, degrees (Eq. 2).
-    pub lift_deg: f64,
-    /// Crouch d_0 of both legs while stepping, degrees (Eq. 2).
+    /// Crouch d_0 of the stance leg while stepping (hip -d_0, knee +2 d_0, as the gait prior's
+    /// resting leg, Eq. 2), degrees.
     pub crouch_deg: f64,
     /// Swing-foot landing ahead of the centre of mass per m/s of speed error, metres per m/s:
     /// (forward, lateral).

@@ -2,14 +2,16 @@
 //! that makes the R1 walk on a velocity command (forward and lateral speed, yaw rate), stop and
 //! stand, on the robot's own PD drives.
 //!
-//! It is the paper's periodic gait prior (Eq. 2: legs alternate every T1 = 0.35 s, the swing leg
-//! lifted by hip -g, knee +2g, ankle -g) with balance feedback in the style of SIMBICON
-//! (Yin et al., 2007), all computed at every physics step from the body's tilt and velocities:
-//! - the stance hip holds the base upright (pitch and roll) in the world frame, as a torque;
-//! - the swing foot is placed by the speed error (forward and lateral), so the body is caught
-//!   where it falls to;
-//! - both ankles keep the feet level with the ground and add an ankle torque on tilt;
-//! - the hip yaws turn the pelvis a share of the commanded yaw rate per step.
+//! Legs alternate every `step_s` as in the paper's gait prior (Eq. 2), with balance feedback in
+//! the style of SIMBICON (Yin et al., 2007), all computed at every physics step; where a joint
+//! needs a torque, its drive's target moves by torque / Kp:
+//! - standing: the ankles push the centre of mass back over the soles, the hips hold the base
+//!   upright;
+//! - the swing foot goes by leg inverse kinematics to a landing point relative to the centre of
+//!   mass (Raibert: half a step's travel plus the speed error), lifted on a sine, kept level;
+//! - the stance hip holds the base's pitch and roll, the stance knee is held stiff, the stance
+//!   ankle pushes against the speed error;
+//! - the stance hip yaw steers to a heading reference that turns at the commanded rate.
 //!
 //! Every gain lives in a RON file (`assets/walking/r1_walk.ron`); [`WalkGains`] documents each.
 
@@ -23,7 +25,7 @@ use bevy::math::{EulerRot, Quat, Vec3};
 
 use std::sync::Arc;
 
-use crate::control::{GaitRad, LEG_JOINTS, gait_offsets, leg};
+use crate::control::{LEG_JOINTS, leg};
 use crate::robot::{Robot, RobotModel};
 use crate::sim::States;
 
@@ -112,7 +114,10 @@ impl MassModel {
 #[derive(Clone, Debug)]
 pub struct Walker {
     gains: WalkGains,
-    gait: GaitRad,
+    /// Physics steps per step of the gait.
+    period: u64,
+    /// The stance leg's crouch d_0 (the gait prior's offset), radians.
+    crouch: f32,
     nominal: [f32; LEG_JOINTS],
     kp: [f32; LEG_JOINTS],
     mass: MassModel,
@@ -134,7 +139,6 @@ pub struct Walker {
     right_first: bool,
     /// Physics steps the stand command has been held with the body slow.
     still: u32,
-    /// The swing hip's (pitch, roll) at lift-off.
     /// The swing ankle's place relative to the centre of mass at lift-off (heading frame).
     lift_off: (f32, f32),
     dt: f32,
@@ -170,11 +174,6 @@ fn attitude(rot: Quat) -> (f32, f32, f32) {
 impl Walker {
     /// A standing walker with `gains` for `robot`, physics step `dt`.
     pub fn new(gains: WalkGains, robot: &Robot, dt: f64) -> Walker {
-        let gait = GaitRad {
-            period_steps: (gains.step_s / dt).round() as f32,
-            amplitude: gains.lift_deg.to_radians() as f32,
-            offset: gains.crouch_deg.to_radians() as f32,
-        };
         let model = Arc::new(robot.model.clone());
         let poses = model.forward_kinematics(&robot.nominal);
         let at = |k: usize| {
@@ -190,7 +189,8 @@ impl Walker {
         let thigh = hip[0].distance(at(leg::KNEE));
         let shank = at(leg::KNEE).distance(at(leg::ANKLE_PITCH));
         Walker {
-            gait,
+            period: (gains.step_s / dt).round() as u64,
+            crouch: gains.crouch_deg.to_radians() as f32,
             nominal: std::array::from_fn(|k| robot.nominal[k] as f32),
             kp: std::array::from_fn(|k| robot.kp[k] as f32),
             hip,
@@ -212,11 +212,6 @@ impl Walker {
         }
     }
 
-    /// The gains.
-    pub fn gains(&self) -> &WalkGains {
-        &self.gains
-    }
-
     /// Whether the gait is running (false while standing).
     pub fn stepping(&self) -> bool {
         self.clock.is_some()
@@ -227,11 +222,6 @@ impl Walker {
         self.clock = None;
         self.cmd = WalkCommand::STAND;
         self.still = 0;
-    }
-
-    /// The command after ramping, clamped to the gains' ranges.
-    pub fn ramped(&self) -> WalkCommand {
-        self.cmd
     }
 
     fn ramp(&mut self, want: &WalkCommand) {
@@ -282,7 +272,7 @@ impl Walker {
         } else {
             self.still = 0;
         }
-        let period = self.gait.period_steps as u64;
+        let period = self.period;
         let shift_steps = (f32_(g.shift_s) / self.dt).round().max(1.0) as u32;
         match self.clock {
             None if !stand || off_balance => {
@@ -317,15 +307,14 @@ impl Walker {
             let shift = towards * f32_(g.shift_m) * self.shift as f32 / shift_steps as f32;
             let weight = self.mass.total as f32 * 9.81 / 2.0;
             for side in [0, 6] {
-                out[side + ap] = body.q[side + ap];
-                out[side + ar] = body.q[side + ar];
                 let (ax, _) = local(com - body.feet[side / 6]);
-                self.torque(
+                self.torque_only(
                     &mut out,
+                    body,
                     side + ap,
                     weight * ax + kc * (ex - f32_(g.com_ahead_m)) + dc * vx,
                 );
-                self.torque(&mut out, side + ar, -(kc * (ey + shift) + dc * vy));
+                self.torque_only(&mut out, body, side + ar, -(kc * (ey + shift) + dc * vy));
                 let (k, d) = (f32_(g.stand_torso.0), f32_(g.stand_torso.1));
                 self.torque(&mut out, side + p, k * pitch + d * wy);
                 self.torque(&mut out, side + r, k * roll + d * wx);
@@ -350,10 +339,9 @@ impl Walker {
             let (x, y) = local(ankle - com);
             self.lift_off = (x, y);
         }
-        // The stance knee keeps the crouch of the gait prior's offset d_0.
-        let crouch = gait_offsets(t + period * u64::from(self.right_first), &self.gait, 1.0);
-        out[stance + p] += crouch[stance + p];
-        out[stance + leg::KNEE] += crouch[stance + leg::KNEE];
+        // The stance leg keeps the crouch of the gait prior's resting leg: hip -d_0, knee +2 d_0.
+        out[stance + p] += -self.crouch;
+        out[stance + leg::KNEE] += 2.0 * self.crouch;
 
         // Swing foot placement, relative to the centre of mass in the heading frame (Raibert):
         // half a step's travel at the present speed, plus the speed error.
@@ -375,29 +363,16 @@ impl Walker {
         let v = body.rot.inverse() * (target - hip);
         let (hp, hr, kn) = leg_ik(v, self.thigh, self.shank);
         for (j, want) in [(p, hp), (r, hr), (leg::KNEE, kn)] {
-            let j = swing + j;
-            out[j] = body.q[j];
-            self.torque(
-                &mut out,
-                j,
-                f32_(g.swing.0) * (want - body.q[j]) - f32_(g.swing.1) * body.qd[j],
-            );
+            self.pd(&mut out, body, swing + j, want, g.swing);
         }
 
         // Stance knee: held stiffer than its drive (a PD torque through it).
-        let kk = out[stance + leg::KNEE];
-        out[stance + leg::KNEE] = body.q[stance + leg::KNEE];
-        self.torque(
-            &mut out,
-            stance + leg::KNEE,
-            f32_(g.stance_knee.0) * (kk - body.q[stance + leg::KNEE])
-                - f32_(g.stance_knee.1) * body.qd[stance + leg::KNEE],
-        );
+        let knee = out[stance + leg::KNEE];
+        self.pd(&mut out, body, stance + leg::KNEE, knee, g.stance_knee);
+
         // Stance hip: a torque holding the base upright (pitch and roll).
-        out[stance + p] = body.q[stance + p];
-        out[stance + r] = body.q[stance + r];
-        self.torque(&mut out, stance + p, kt * pitch + dt_ * wy);
-        self.torque(&mut out, stance + r, kt * roll + dt_ * wx);
+        self.torque_only(&mut out, body, stance + p, kt * pitch + dt_ * wy);
+        self.torque_only(&mut out, body, stance + r, kt * roll + dt_ * wx);
 
         // Heading: the reference turns at the commanded rate; the stance hip yaws the pelvis
         // onto it (a torque), the swing foot lands pointing where the reference will be.
@@ -409,10 +384,10 @@ impl Walker {
         let yaw_err = wrap(yaw - *yaw_ref);
         let lead = wrap(*yaw_ref + cyaw * step_t / 2.0 - yaw).clamp(-0.6, 0.6);
         out[swing + leg::HIP_YAW] += lead;
-        out[stance + leg::HIP_YAW] = body.q[stance + leg::HIP_YAW];
         let wz = body.angvel.z;
-        self.torque(
+        self.torque_only(
             &mut out,
+            body,
             stance + leg::HIP_YAW,
             f32_(g.yaw.0) * yaw_err + f32_(g.yaw.1) * (wz - cyaw),
         );
@@ -420,12 +395,12 @@ impl Walker {
         // Swing foot level with the ground.
         out[swing + ap] = -(hp + kn) - pitch;
         out[swing + ar] = -hr - roll;
-        // Stance ankle: a torque on the speed error.
+        // Stance ankle: a pitch torque on the speed error, no roll torque.
         let (sx, _) = local(com - foot(stance / 6));
-        out[stance + ap] = body.q[stance + ap];
-        out[stance + ar] = body.q[stance + ar];
-        self.torque(
+        self.torque_only(&mut out, body, stance + ar, 0.0);
+        self.torque_only(
             &mut out,
+            body,
             stance + ap,
             f32_(g.stance_ankle.0) * (sx - f32_(g.com_ahead_m))
                 + f32_(g.stance_ankle.1) * (vx - cvx),
@@ -439,5 +414,26 @@ impl Walker {
         if self.kp[j] > 0.0 {
             out[j] += tau / self.kp[j];
         }
+    }
+
+    /// Joint `j`'s drive gives the torque `tau` alone: its target is the measured angle moved by
+    /// tau / Kp, so the drive's own spring adds nothing.
+    fn torque_only(&self, out: &mut [f32; LEG_JOINTS], body: &Body<'_>, j: usize, tau: f32) {
+        out[j] = body.q[j];
+        self.torque(out, j, tau);
+    }
+
+    /// Joint `j` held at `want` by the PD gains `(kp, kd)` (N·m per rad, N·m per rad/s) through
+    /// its drive, stiffer than the drive's own.
+    fn pd(
+        &self,
+        out: &mut [f32; LEG_JOINTS],
+        body: &Body<'_>,
+        j: usize,
+        want: f32,
+        gains: (f64, f64),
+    ) {
+        let tau = gains.0 as f32 * (want - body.q[j]) - gains.1 as f32 * body.qd[j];
+        self.torque_only(out, body, j, tau);
     }
 }
