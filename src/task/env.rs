@@ -217,6 +217,25 @@ impl VecEnv {
         self.baseline.as_ref().map(|a| &a[i])
     }
 
+    /// The baseline's joint targets for this physics step, from what each environment's phase
+    /// machine and body show now.
+    fn baseline_targets(&mut self) {
+        for i in 0..self.envs.len() {
+            let input = self.phase_input(i);
+            let machine = &self.envs[i].machine;
+            let view = crate::baseline::View {
+                phase: machine.phase,
+                kick_point: machine.kick_point,
+                base: input.base,
+                yaw: input.yaw,
+                ball: input.ball,
+            };
+            let agents = self.baseline.as_mut().expect("the baseline plays");
+            let body = crate::walk::Body::of(&self.world.states, i);
+            self.targets[i] = agents[i].targets(&body, &view, &self.aim);
+        }
+    }
+
     fn place(&mut self, i: usize, ball: Point) {
         if let Some(agents) = &mut self.baseline {
             agents[i].reset();
@@ -374,33 +393,24 @@ impl VecEnv {
             control::smooth_actions(&mut env.u, action, alpha);
         }
         for _ in 0..period {
+            if self.baseline.is_some() {
+                self.baseline_targets();
+            }
             for (i, env) in self.envs.iter_mut().enumerate() {
-                if let Some(agents) = &mut self.baseline {
-                    let st = &self.world.states;
-                    let (p, q, b) = (st.base_pos[i], st.base_quat[i], st.ball_pos[i]);
-                    let view = crate::baseline::View {
-                        phase: env.machine.phase,
-                        kick_point: env.machine.kick_point,
-                        base: Point::new(f64::from(p[0]), f64::from(p[1])),
-                        yaw: f64::from(heading(Quat::from_xyzw(q[0], q[1], q[2], q[3]))),
-                        ball: Point::new(f64::from(b[0]), f64::from(b[1])),
+                if self.baseline.is_none() {
+                    let (c_t, c_g) = match env.machine.phase {
+                        Phase::MoveToKickPoint => {
+                            (a.approach_scale.get(), a.gait.approach_scale.get())
+                        }
+                        Phase::FaceGoal => (a.approach_scale.get(), a.gait.align_scale.get()),
+                        Phase::KickTrain => (a.kick_scale.get(), a.gait.kick_scale.get()),
+                        Phase::PostKick => (a.approach_scale.get(), a.gait.align_scale.get()),
                     };
+                    let residual = control::residual_targets(&env.u, &self.k_rad, c_t as f32);
+                    let gait = control::gait_offsets(env.gait_t, &self.gait, c_g as f32);
                     self.targets[i] =
-                        agents[i].targets(&crate::walk::Body::of(st, i), &view, &self.aim);
-                    env.gait_t += 1;
-                    env.steps += 1;
-                    continue;
+                        control::joint_targets(&self.nominal, &gait, &residual, &self.limits);
                 }
-                let (c_t, c_g) = match env.machine.phase {
-                    Phase::MoveToKickPoint => (a.approach_scale.get(), a.gait.approach_scale.get()),
-                    Phase::FaceGoal => (a.approach_scale.get(), a.gait.align_scale.get()),
-                    Phase::KickTrain => (a.kick_scale.get(), a.gait.kick_scale.get()),
-                    Phase::PostKick => (a.approach_scale.get(), a.gait.align_scale.get()),
-                };
-                let residual = control::residual_targets(&env.u, &self.k_rad, c_t as f32);
-                let gait = control::gait_offsets(env.gait_t, &self.gait, c_g as f32);
-                self.targets[i] =
-                    control::joint_targets(&self.nominal, &gait, &residual, &self.limits);
                 env.gait_t += 1;
                 env.steps += 1;
             }
