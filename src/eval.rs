@@ -249,14 +249,18 @@ pub fn summary(scenario: &Scenario, rows: &[TrialRow]) -> String {
     use crate::stats::{MeanSd, Rate};
     let count = |o: End| rows.iter().filter(|r| r.outcome == o).count();
     let all = Rate::of(rows.iter().map(TrialRow::scored));
-    let times: Vec<f64> = rows
-        .iter()
-        .filter(|r| r.scored())
-        .map(|r| r.time_s)
-        .collect();
-    let mean_time = MeanSd::of(&times).map_or("-".to_owned(), |t| format!("{:.1} s", t.mean));
+    // Mean time over the successful rows, as text ("-" without one).
+    let mean_time = |rows: &[&TrialRow]| {
+        let times: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.scored())
+            .map(|r| r.time_s)
+            .collect();
+        MeanSd::of(&times).map_or("-".to_owned(), |t| format!("{:.1} s", t.mean))
+    };
+    let mean_time_all = mean_time(&rows.iter().collect::<Vec<_>>());
     let mut out = format!(
-        "goals {}/{} ({:.1} %, 95 % Wilson {:.1}-{:.1} %), falls {}, timeouts {}, failures {}, mean time to goal {mean_time}\n",
+        "goals {}/{} ({:.1} %, 95 % Wilson {:.1}-{:.1} %), falls {}, timeouts {}, failures {}, mean time to goal {mean_time_all}\n",
         all.goals,
         all.trials,
         100.0 * all.rate,
@@ -276,12 +280,7 @@ pub fn summary(scenario: &Scenario, rows: &[TrialRow]) -> String {
         for (k, p) in positions.iter().enumerate() {
             let mine: Vec<&TrialRow> = rows.iter().filter(|r| r.index % m == k).collect();
             let falls = mine.iter().filter(|r| r.outcome == End::Fall).count();
-            let times: Vec<f64> = mine
-                .iter()
-                .filter(|r| r.scored())
-                .map(|r| r.time_s)
-                .collect();
-            let time = MeanSd::of(&times).map_or("-".to_owned(), |t| format!("{:.1} s", t.mean));
+            let time = mean_time(&mine);
             out.push_str(&format!(
                 "{:<8} {:>7.2} {:>7.2} {:>7} {:>6} {:>22}\n",
                 p.label,
