@@ -164,12 +164,32 @@ impl Agent {
 
     /// The joint targets for this physics step.
     pub fn targets(&mut self, body: &Body<'_>, view: &View, aim: &Aim) -> [f32; LEG_JOINTS] {
+        self.targets_with(body, view, aim, [1.0; 3], &[0.0; LEG_JOINTS])
+    }
+
+    /// As [`Agent::targets`], with the rules' command scaled component by component by `scale`
+    /// (forward, lateral, yaw rate) and `residual` (radians) added inside the walking skill
+    /// ([`Walker::targets_with`]): the closed-loop prior of a learned policy. Unit scales and
+    /// zero residuals play exactly the baseline.
+    pub fn targets_with(
+        &mut self,
+        body: &Body<'_>,
+        view: &View,
+        aim: &Aim,
+        scale: [f64; 3],
+        residual: &[f32; LEG_JOINTS],
+    ) -> [f32; LEG_JOINTS] {
         let k = (self.dt / self.rules.heading_filter_s.max(self.dt)).min(1.0);
         let h = self.heading.get_or_insert(view.yaw);
         *h = wrap_angle(*h + k * wrap_angle(view.yaw - *h));
         let view = View { yaw: *h, ..*view };
-        self.command = command(&self.rules, &view, aim, &mut self.memory);
-        self.walker.targets(body, &self.command)
+        let c = command(&self.rules, &view, aim, &mut self.memory);
+        self.command = WalkCommand {
+            vx: c.vx * scale[0],
+            vy: c.vy * scale[1],
+            yaw_rate: c.yaw_rate * scale[2],
+        };
+        self.walker.targets_with(body, &self.command, residual)
     }
 }
 

@@ -74,9 +74,17 @@ Examples:
     },
     /// Print the observation and action layout: the contract a trained policy is bound to.
     #[command(after_help = "\
+Without a scenario, the paper's layout (59 observations, 12 residuals on the gait prior); with
+one, that scenario's: its `task.observation_extras` after the 59 values, and its prior's command
+outputs after the 12 residuals.
+
 Examples:
-  engine layout")]
-    Layout,
+  engine layout
+  engine layout scenarios/walk_prior/full_region.ron")]
+    Layout {
+        /// A scenario whose layout to print.
+        scenario: Option<PathBuf>,
+    },
     /// Describe a robot: links, joints, bodies, mass, standing height and the joint order.
     #[command(after_help = "\
 FILE is a URDF or a robot drive file (RON: the URDF, nominal angles and PD gains). For a URDF, a
@@ -431,7 +439,13 @@ pub fn main(cli: Cli) -> ExitCode {
             let command = crate::walk::WalkCommand { vx, vy, yaw_rate };
             walk(&scenario, &robot, &gains, command, seconds, stand, every)
         })(),
-        Command::Layout => layout(),
+        Command::Layout { scenario } => (|| {
+            let layout = match scenario {
+                Some(path) => Some(Scenario::load(&path)?.spec().task.policy_layout()),
+                None => None,
+            };
+            layout_table(layout.as_ref())
+        })(),
         Command::Bench {
             what:
                 BenchKind::Walk {
@@ -1052,10 +1066,20 @@ fn bench_physics(
     Ok(ExitCode::SUCCESS)
 }
 
-fn layout() -> Result<ExitCode, Failure> {
+fn layout_table(
+    layout: Option<&crate::task::layout::PolicyLayout>,
+) -> Result<ExitCode, Failure> {
     use crate::task::layout::{ACTIONS, OBSERVATION_LEN, observation_ranges};
     let mut out = io::stdout().lock();
-    writeln!(out, "observation: {OBSERVATION_LEN} values (paper Table I)")?;
+    match layout {
+        Some(l) => writeln!(
+            out,
+            "observation: {} values (paper Table I, then {} extra)",
+            l.observation_len(),
+            l.observation_len() - OBSERVATION_LEN
+        )?,
+        None => writeln!(out, "observation: {OBSERVATION_LEN} values (paper Table I)")?,
+    }
     writeln!(
         out,
         "  {:<8} {:<33} {:<20} {:<24} group",
@@ -1073,12 +1097,37 @@ fn layout() -> Result<ExitCode, Failure> {
             p.name, p.units, p.frame, p.group
         )?;
     }
+    let Some(l) = layout else {
+        writeln!(
+            out,
+            "\nactions: {} values in [-1, 1], residuals of the leg joint targets",
+            ACTIONS.len()
+        )?;
+        for (i, a) in ACTIONS.iter().enumerate() {
+            writeln!(out, "  {i:<8} {a}")?;
+        }
+        return Ok(ExitCode::SUCCESS);
+    };
+    for (name, r, units) in l.extra_ranges() {
+        let idx = format!("{}..{}", r.start, r.end);
+        writeln!(
+            out,
+            "  {idx:<8} {name:<33} {units:<20} {:<24} extra",
+            "-"
+        )?;
+    }
+    let prior = match &l.actions.prior {
+        crate::control::Prior::Gait => "on the gait prior (Eq. 2)",
+        crate::control::Prior::Walk(_) => {
+            "on the walking-skill prior; the last 3 scale the chase rules' walking command"
+        }
+    };
     writeln!(
         out,
-        "\nactions: {} values in [-1, 1], residuals of the leg joint targets",
-        ACTIONS.len()
+        "\nactions: {} values in [-1, 1], residuals of the leg joint targets {prior}",
+        l.action_len()
     )?;
-    for (i, a) in ACTIONS.iter().enumerate() {
+    for (i, a) in l.action_names().iter().enumerate() {
         writeln!(out, "  {i:<8} {a}")?;
     }
     Ok(ExitCode::SUCCESS)

@@ -46,6 +46,91 @@ pub struct ActionSpec {
     pub kick_scale: NonNegative,
     /// The gait prior.
     pub gait: GaitSpec,
+    /// What the residuals are added to: the paper's open-loop gait (`Gait`, the default) or the
+    /// closed-loop walking skill driven by the chase rules (`Walk(..)`).
+    #[serde(default, skip_serializing_if = "Prior::is_gait")]
+    pub prior: Prior,
+}
+
+impl ActionSpec {
+    /// Values the policy outputs per decision: the 12 residuals, then the prior's command
+    /// outputs (none for the gait prior).
+    pub fn action_len(&self) -> usize {
+        LEG_JOINTS + self.prior.command_len()
+    }
+}
+
+/// The motion the policy's residuals correct (a scenario's `task.actions.prior`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub enum Prior {
+    /// The paper's periodic cosine gait (Eq. 2, `gait` above): open loop, the policy must learn
+    /// balance itself.
+    #[default]
+    Gait,
+    /// A closed-loop prior (beyond the paper): the rule-driven baseline's walking skill
+    /// (`src/walk/`), commanded by its chase rules (`src/baseline.rs`) on the task's phase machine,
+    /// runs at every physics step. The 12 residuals are added inside the walker (to the desired
+    /// angle of a joint it holds by its own PD, to the drive target of the others), and three more
+    /// outputs scale the rules' walking command. With zero outputs it plays exactly the baseline.
+    Walk(WalkPrior),
+}
+
+impl Prior {
+    /// Whether this is the paper's gait prior.
+    pub fn is_gait(&self) -> bool {
+        *self == Prior::Gait
+    }
+
+    /// The command outputs this prior adds after the 12 residuals.
+    pub fn command_len(&self) -> usize {
+        match self {
+            Prior::Gait => 0,
+            Prior::Walk(_) => 3,
+        }
+    }
+}
+
+/// The walking-skill prior's settings: how far the policy's three command outputs scale the
+/// rules' command. Each component of the command is multiplied by 1 + gain · u (u the smoothed
+/// output in [-1, 1]), so the policy can hurry or slow each motion the rules ask for, but never
+/// add one they do not ask for: a stand stays a stand and a turn in place stays one (the walking
+/// skill turns and walks together badly, and exploration noise added to the command would make it
+/// do both all the time).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WalkPrior {
+    /// Gain on the forward speed.
+    pub vx_gain: NonNegative,
+    /// Gain on the lateral speed.
+    pub vy_gain: NonNegative,
+    /// Gain on the yaw rate.
+    pub yaw_rate_gain: NonNegative,
+}
+
+/// A value appended after the paper's 59 observation values (a scenario's
+/// `task.observation_extras`, in the order listed). The paper's observation is not Markov: the
+/// prior's clock and the smoothed action drive the joints but are not observed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ObsExtra {
+    /// sin and cos of the prior's gait cycle (a full left-right cycle is 2π; both 0 while the
+    /// walking skill stands): 2 values.
+    GaitClock,
+    /// The smoothed action u of Eq. 1 after the last decision: one value per action.
+    SmoothedAction,
+    /// The walking prior's command after the policy's scaling (forward and lateral speed m/s,
+    /// yaw rate rad/s; zeros for the gait prior): 3 values.
+    PriorCommand,
+}
+
+impl ObsExtra {
+    /// Number of values, for an action path of `action_len` values.
+    pub fn len(self, action_len: usize) -> usize {
+        match self {
+            ObsExtra::GaitClock => 2,
+            ObsExtra::SmoothedAction => action_len,
+            ObsExtra::PriorCommand => 3,
+        }
+    }
 }
 
 /// One value per joint of a leg.
@@ -101,7 +186,8 @@ pub struct GaitSpec {
 
 /// Exponential smoothing of the actions, paper Eq. (1): u_t = α u_{t-1} + (1 - α) a_t, with each
 /// action clipped to [-1, 1] first.
-pub fn smooth_actions(u: &mut [f32; LEG_JOINTS], a: &[f32; LEG_JOINTS], alpha: f32) {
+pub fn smooth_actions(u: &mut [f32], a: &[f32], alpha: f32) {
+    debug_assert_eq!(u.len(), a.len());
     for (u, a) in u.iter_mut().zip(a) {
         *u = alpha * *u + (1.0 - alpha) * a.clamp(-1.0, 1.0);
     }
@@ -109,7 +195,7 @@ pub fn smooth_actions(u: &mut [f32; LEG_JOINTS], a: &[f32; LEG_JOINTS], alpha: f
 
 /// Residual joint targets, paper section III-C: q_i^RL = k_i c_t u_{t,i} (radians), with the six
 /// per-leg scales `k_rad` used for both legs.
-pub fn residual_targets(u: &[f32; LEG_JOINTS], k_rad: &[f32; 6], c_t: f32) -> [f32; LEG_JOINTS] {
+pub fn residual_targets(u: &[f32], k_rad: &[f32; 6], c_t: f32) -> [f32; LEG_JOINTS] {
     std::array::from_fn(|i| k_rad[i % 6] * c_t * u[i])
 }
 

@@ -13,7 +13,7 @@ use crate::geometry::Point;
 use crate::rl::ppo::Policy;
 use crate::robot::Robot;
 use crate::task::env::VecEnv;
-use crate::task::layout::OBSERVATION_LEN;
+use crate::task::layout::PolicyLayout;
 use crate::task::rewards::End;
 
 /// Rows of inference per batch: the policy always sees batches of this size (padded), so a row's
@@ -23,8 +23,9 @@ const BATCH: usize = 64;
 /// Who plays the trials.
 #[derive(Clone)]
 pub enum Controller {
-    /// A learned policy (its deterministic mean actions).
-    Policy(Box<Policy>),
+    /// A learned policy (its deterministic mean actions), played with the layout it was trained
+    /// with where its checkpoint records one.
+    Policy(Box<Policy>, Option<Box<PolicyLayout>>),
     /// The periodic gait prior alone (zero residuals).
     GaitOnly,
     /// The rule-driven baseline: walking skill plus chasing and contact rules.
@@ -36,7 +37,8 @@ impl Controller {
     pub fn from_checkpoint(path: &std::path::Path) -> Result<Controller, String> {
         let stored = crate::rl::checkpoint::read(path)?;
         let policy = stored.policy(&burn::tensor::Device::flex())?;
-        Ok(Controller::Policy(Box::new(policy)))
+        let layout = stored.header.layout.clone().map(Box::new);
+        Ok(Controller::Policy(Box::new(policy), layout))
     }
 }
 
@@ -146,9 +148,18 @@ fn run_wave(
 ) -> Result<Vec<TrialRow>, String> {
     // Balls drawn at resets are replaced by the trials' positions at once.
     let mut scratch = crate::rng::stream(0, "unused");
-    let mut flat = vec![0.0f32; BATCH * OBSERVATION_LEN];
     let n = chunk.len();
+    let played;
+    let scenario = match controller {
+        Controller::Policy(_, Some(layout)) => {
+            played = scenario.with_policy_layout(layout);
+            &played
+        }
+        _ => scenario,
+    };
     let mut env = VecEnv::new(scenario, robot, n, &mut scratch).map_err(|e| e.to_string())?;
+    let (d, a_len) = (env.obs_len(), env.act_len());
+    let mut flat = vec![0.0f32; BATCH * d];
     env.set_time_limit(limit);
     if let Controller::Baseline(b) = controller {
         env.use_baseline(b, robot);
@@ -157,17 +168,25 @@ fn run_wave(
         env.reset_with(i, p);
     }
     let mut ended: Vec<Option<TrialRow>> = vec![None; n];
-    let mut actions = vec![[0.0f32; 12]; n];
+    let mut actions = vec![vec![0.0f32; a_len]; n];
     while ended.iter().any(Option::is_none) {
-        if let Controller::Policy(policy) = controller {
+        if let Controller::Policy(policy, _) = controller {
+            if policy.obs_dim() != d || policy.act_dim() != a_len {
+                return Err(format!(
+                    "the policy maps {} observations to {} actions, but this scenario's task \
+                     has {d} observations and {a_len} actions",
+                    policy.obs_dim(),
+                    policy.act_dim()
+                ));
+            }
             for (obs, acts) in env.obs.chunks(BATCH).zip(actions.chunks_mut(BATCH)) {
                 flat.iter_mut().for_each(|v| *v = 0.0);
                 for (k, o) in obs.iter().enumerate() {
-                    flat[k * OBSERVATION_LEN..(k + 1) * OBSERVATION_LEN].copy_from_slice(o);
+                    flat[k * d..(k + 1) * d].copy_from_slice(o);
                 }
                 let a = policy.act(&flat, BATCH);
                 for (k, act) in acts.iter_mut().enumerate() {
-                    act.copy_from_slice(&a[k * 12..(k + 1) * 12]);
+                    act.copy_from_slice(&a[k * a_len..(k + 1) * a_len]);
                 }
             }
         }
@@ -343,10 +362,7 @@ mod tests {
             &mut Silent,
         )
         .unwrap();
-        let stored = crate::rl::checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
-        let policy = Controller::Policy(Box::new(
-            stored.policy(&burn::tensor::Device::flex()).unwrap(),
-        ));
+        let policy = Controller::from_checkpoint(&dir.join("checkpoint.bin")).unwrap();
         for controller in [&policy, &Controller::GaitOnly] {
             let one = evaluate(&eval, &robot, controller, Some(3.0), (1, 1), &Stop::new()).unwrap();
             let three =

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{Scenario, sha256_hex};
 use crate::rl::checkpoint;
-use crate::rl::ppo::{TrainSpec, Trainer, UpdateRow};
+use crate::rl::ppo::{EpisodeMeans, TrainSpec, Trainer, UpdateRow};
 use crate::rl::task::{ShootingTask, VecTask};
 use crate::robot::Robot;
 
@@ -121,6 +121,7 @@ fn header(terms: &[String]) -> String {
     .iter()
     .map(|s| (*s).to_owned())
     .collect();
+    cols.extend(EpisodeMeans::COLUMNS.iter().map(|s| (*s).to_owned()));
     cols.extend(terms.iter().map(|t| format!("term_{t}")));
     cols.extend(
         [
@@ -154,6 +155,9 @@ pub fn csv_row(row: &UpdateRow) -> String {
         row.mean_return,
         row.success_rate
     );
+    for v in row.episode.values() {
+        out.push_str(&format!(",{v}"));
+    }
     for t in &row.mean_terms {
         out.push_str(&format!(",{t}"));
     }
@@ -364,11 +368,17 @@ impl Default for Console {
 }
 
 fn summary(row: &UpdateRow) -> String {
+    let e = &row.episode;
     format!(
-        "{} steps · return {:.3} · success {:.1}% · {:.0} steps/s",
+        "{} steps · return {:.3} · success {:.1}% · length {:.0} · falls {:.0}% · touches {:.2} \
+         · EV {:.2} · {:.0} steps/s",
         row.env_steps,
         row.mean_return,
         100.0 * row.success_rate,
+        e.length,
+        100.0 * e.fall_rate,
+        e.touches,
+        row.explained_variance,
         row.steps_per_second
     )
 }

@@ -198,3 +198,36 @@ fn a_ball_outside_the_play_area_is_a_protocol_failure() {
     assert_eq!(info.outcome, End::Failure);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_walking_prior_with_zero_outputs_plays_exactly_the_baseline() {
+    let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
+    let paper = Scenario::load("scenarios/full_region.ron".as_ref()).expect("loads");
+    let walk = Scenario::load("scenarios/walk_prior/full_region.ron".as_ref()).expect("loads");
+    let mut r = rng::stream(7, rng::BALL_STREAM);
+    let mut prior = VecEnv::new(&walk, &robot, 2, &mut r).expect("env");
+    let mut baseline = VecEnv::new(&paper, &robot, 2, &mut r).expect("env");
+    baseline.use_baseline(&soccer_engine::baseline::Baseline::shipped(), &robot);
+    assert_eq!((prior.act_len(), baseline.act_len()), (15, 12));
+    assert_eq!(prior.obs_len(), 59 + 2 + 15 + 3);
+    for env in [&mut prior, &mut baseline] {
+        env.reset_with(0, Point::new(2.2, 0.0));
+        env.reset_with(1, Point::new(-2.0, 1.5));
+    }
+    let mut moved = 0.0f32;
+    for step in 0..750 {
+        prior.step(&[[0.0f32; 15]; 2], &mut r).expect("steps");
+        baseline.step(&[[0.0f32; 12]; 2], &mut r).expect("steps");
+        let (a, b) = (&prior.world().states, &baseline.world().states);
+        assert_eq!(a.base_pos, b.base_pos, "base positions at decision {step}");
+        assert_eq!(a.q, b.q, "joint angles at decision {step}");
+        assert_eq!(a.ball_pos, b.ball_pos, "ball at decision {step}");
+        for i in 0..2 {
+            assert_eq!(prior.obs[i][..59], baseline.obs[i][..59]);
+            assert_eq!(prior.infos[i], baseline.infos[i], "episode ends");
+            assert_eq!(prior.phase(i), baseline.phase(i));
+        }
+        moved = moved.max((a.base_pos[0][0] + 1.3).abs());
+    }
+    assert!(moved > 0.5, "the walking skill walked: {moved} m");
+}

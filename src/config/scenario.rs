@@ -141,6 +141,20 @@ pub struct TaskSpec {
     /// episode; default none: the ball may roll anywhere.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ball_out_of: Option<PlayArea>,
+    /// Values appended after the paper's 59 observation values, in order (default none: the
+    /// paper's observation).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub observation_extras: Vec<crate::control::ObsExtra>,
+}
+
+impl TaskSpec {
+    /// What a policy trained on this task is bound to: its observation and action layout.
+    pub fn policy_layout(&self) -> crate::task::layout::PolicyLayout {
+        crate::task::layout::PolicyLayout {
+            actions: self.actions.clone(),
+            observation_extras: self.observation_extras.clone(),
+        }
+    }
 }
 
 /// A rectangle of the field, metres.
@@ -612,6 +626,15 @@ impl Scenario {
             sampler,
             files: self.files.clone(),
         })
+    }
+
+    /// The same scenario played with a policy's layout: its action path and observation extras
+    /// replace this scenario's (an evaluation plays a stored policy the way it was trained).
+    pub fn with_policy_layout(&self, layout: &crate::task::layout::PolicyLayout) -> Scenario {
+        let mut s = self.clone();
+        s.spec.task.actions = layout.actions.clone();
+        s.spec.task.observation_extras = layout.observation_extras.clone();
+        s
     }
 
     /// The resolved partitions, in the order written.

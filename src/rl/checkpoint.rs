@@ -18,6 +18,7 @@ use super::normalizer::Normalizer;
 use super::ppo::{Counters, Policy, Shape, TrainSpec, Trainer};
 use super::task::VecTask;
 use crate::rng::{self, RngState};
+use crate::task::layout::PolicyLayout;
 
 /// First bytes of every checkpoint file.
 pub const MAGIC: &[u8] = b"soccer_engine checkpoint v1\n";
@@ -39,6 +40,39 @@ pub struct Header {
     pub rng: RngState,
     /// The environments' streams at the checkpoint boundary, before its resets.
     pub env_rngs: Vec<RngState>,
+    /// The observation and action layout the policy is bound to (absent in checkpoints of
+    /// tasks other than the shooting task, and in those written before layouts were recorded:
+    /// the paper's 59 observations and 12 residuals on the gait prior).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layout: Option<PolicyLayout>,
+}
+
+/// Refuses a task whose layout differs from the stored policy's, naming both.
+fn check_layout(stored: Option<&PolicyLayout>, task: Option<&PolicyLayout>) -> Result<(), String> {
+    match (stored, task) {
+        (Some(a), Some(b)) if a != b => Err(format!(
+            "the stored policy's layout ({}) differs from this run's ({}): a policy is bound to \
+             the observation and action layout it was trained with",
+            describe(a),
+            describe(b)
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// A layout in one line: sizes, prior and extras.
+pub fn describe(l: &PolicyLayout) -> String {
+    let prior = match &l.actions.prior {
+        crate::control::Prior::Gait => "gait prior".to_owned(),
+        crate::control::Prior::Walk(w) => format!("walk prior {w:?}"),
+    };
+    format!(
+        "{} observations, {} actions, {prior}, extras {:?}, actions {}",
+        l.observation_len(),
+        l.action_len(),
+        l.observation_extras,
+        crate::config::to_ron("", &l.actions).replace('\n', " ")
+    )
 }
 
 /// A checkpoint read back.
@@ -71,6 +105,7 @@ pub fn save<T: VecTask>(
         normalizer: trainer.norm.clone(),
         rng: RngState::of(&trainer.rng),
         env_rngs: trainer.boundary_rngs.iter().map(RngState::of).collect(),
+        layout: trainer.task.layout(),
     };
     let json = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
     let model = trainer
@@ -205,6 +240,7 @@ pub fn resume<T: VecTask>(
             task.act_dim()
         )));
     }
+    check_layout(h.layout.as_ref(), task.layout().as_ref()).map_err(at)?;
     let ad = device.clone().autodiff();
     let model = stored.model(&ad).map_err(at)?;
     let optim = super::ppo::optimizer(&h.spec.ppo)
@@ -255,9 +291,50 @@ pub fn init_from<T: VecTask>(
             spec.net.hidden
         )));
     }
+    check_layout(stored.header.layout.as_ref(), task.layout().as_ref()).map_err(at)?;
     let model = stored.model(&device.clone().autodiff()).map_err(at)?;
     let mut t = Trainer::new(spec, task, device)?;
     t.model = model;
     t.norm = stored.header.normalizer.clone();
     Ok(t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::{Prior, WalkPrior};
+    use crate::config::num::NonNegative;
+
+    fn layout(prior: Prior) -> PolicyLayout {
+        let scenario = crate::config::Scenario::load("scenarios/full_region.ron".as_ref())
+            .expect("the shipped scenario loads");
+        let mut l = scenario.spec().task.policy_layout();
+        l.actions.prior = prior;
+        l
+    }
+
+    #[test]
+    fn a_policy_is_refused_on_another_layout_of_the_same_size() {
+        let scale = |v: f64| NonNegative::new(v).expect("non-negative");
+        let walk = |vx: f64| {
+            Prior::Walk(WalkPrior {
+                vx_gain: scale(vx),
+                vy_gain: scale(0.1),
+                yaw_rate_gain: scale(0.5),
+            })
+        };
+        let (a, b) = (layout(walk(0.2)), layout(walk(0.3)));
+        assert_eq!(
+            (a.observation_len(), a.action_len()),
+            (b.observation_len(), b.action_len())
+        );
+        assert!(check_layout(Some(&a), Some(&a)).is_ok());
+        let e = check_layout(Some(&a), Some(&b)).expect_err("another layout");
+        assert!(e.contains("layout") && e.contains("vx_gain"), "{e}");
+        let paper = layout(Prior::Gait);
+        let e = check_layout(Some(&paper), Some(&a)).expect_err("gait vs walk prior");
+        assert!(e.contains("gait prior") && e.contains("walk prior"), "{e}");
+        // Checkpoints of other tasks record none: only their shapes are checked.
+        assert!(check_layout(None, Some(&a)).is_ok());
+    }
 }

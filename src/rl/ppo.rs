@@ -69,6 +69,8 @@ pub struct UpdateRow {
     pub mean_return: f64,
     /// Share of them that succeeded (NaN when none ended).
     pub success_rate: f64,
+    /// What those episodes did, on average (NaN when none ended).
+    pub episode: EpisodeMeans,
     /// Mean per-term reward sums of those episodes, in the task's term order.
     pub mean_terms: Vec<f64>,
     /// Mean clipped-surrogate loss over the minibatches.
@@ -90,6 +92,72 @@ pub struct UpdateRow {
     /// Where this update's wall-clock time went (with `steps_per_second`, the only values that
     /// differ between identical runs).
     pub timing: Timing,
+}
+
+/// Per-episode means over the episodes that ended in one rollout: the figures to watch where the
+/// mean return hides progress (a fall at 1.0 s and one at 0.9 s have nearly the same return).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeMeans {
+    /// Decisions per episode.
+    pub length: f64,
+    /// Share of episodes that ended in a fall.
+    pub fall_rate: f64,
+    /// First effective touches per episode.
+    pub touches: f64,
+    /// KickTrain entries per episode.
+    pub kick_entries: f64,
+    /// Share of the episodes' decisions spent in each phase (MoveToKickPoint, FaceGoal,
+    /// KickTrain, PostKick).
+    pub phase_share: [f64; 4],
+}
+
+impl EpisodeMeans {
+    /// The column names, in [`EpisodeMeans::values`] order.
+    pub const COLUMNS: [&'static str; 8] = [
+        "mean_length",
+        "fall_rate",
+        "touches_per_episode",
+        "kick_entries_per_episode",
+        "share_move_to_kick_point",
+        "share_face_goal",
+        "share_kick_train",
+        "share_post_kick",
+    ];
+
+    /// The means over `ends`, NaN when there are none.
+    pub fn of(ends: &[&super::task::EpisodeStats]) -> EpisodeMeans {
+        let n = ends.len() as f64;
+        let mean = |f: &dyn Fn(&super::task::EpisodeStats) -> f64| {
+            ends.iter().map(|e| f(e)).sum::<f64>() / n
+        };
+        let decisions: u64 = ends.iter().map(|e| e.decisions).sum();
+        let phase_share = std::array::from_fn(|k| {
+            let in_phase: u64 = ends.iter().map(|e| e.phase_decisions[k]).sum();
+            in_phase as f64 / decisions as f64
+        });
+        EpisodeMeans {
+            length: mean(&|e| e.decisions as f64),
+            fall_rate: mean(&|e| f64::from(u8::from(e.fell))),
+            touches: mean(&|e| f64::from(e.touches)),
+            kick_entries: mean(&|e| f64::from(e.kick_entries)),
+            phase_share,
+        }
+    }
+
+    /// The values, in [`EpisodeMeans::COLUMNS`] order.
+    pub fn values(&self) -> [f64; 8] {
+        let p = self.phase_share;
+        [
+            self.length,
+            self.fall_rate,
+            self.touches,
+            self.kick_entries,
+            p[0],
+            p[1],
+            p[2],
+            p[3],
+        ]
+    }
 }
 
 /// Wall-clock seconds of one update, by part.
@@ -268,6 +336,7 @@ impl<T: VecTask> Trainer<T> {
         let mut applied = vec![0.0f32; n * a_dim];
         let (mut ep_count, mut ep_return, mut ep_wins) = (0u64, 0.0f64, 0u64);
         let mut ep_terms = vec![0.0f64; self.task.term_names().len()];
+        let mut ep_stats = Vec::new();
         let (mut final_rows, mut final_at): (Vec<f32>, Vec<usize>) = (Vec::new(), Vec::new());
         self.seg_len.iter_mut().for_each(|s| *s = 0);
         let mut timing = Timing::default();
@@ -307,6 +376,7 @@ impl<T: VecTask> Trainer<T> {
                         ep_count += 1;
                         ep_return += self.ep_return[i];
                         ep_wins += u64::from(end.success);
+                        ep_stats.push(end.stats.clone());
                         for (s, v) in ep_terms.iter_mut().zip(&end.term_sums) {
                             *s += v;
                         }
@@ -440,6 +510,7 @@ impl<T: VecTask> Trainer<T> {
             rollout_episodes: ep_count,
             mean_return: per_ep(ep_return),
             success_rate: per_ep(ep_wins as f64),
+            episode: EpisodeMeans::of(&ep_stats.iter().collect::<Vec<_>>()),
             mean_terms: ep_terms.into_iter().map(per_ep).collect(),
             policy_loss: sums[0] / count,
             value_loss: sums[1] / count,
@@ -622,6 +693,16 @@ impl Policy {
             activation,
             device,
         }
+    }
+
+    /// Observation values per row.
+    pub fn obs_dim(&self) -> usize {
+        self.norm.dim()
+    }
+
+    /// Action values per row.
+    pub fn act_dim(&self) -> usize {
+        self.model.log_std.val().dims()[0]
     }
 
     /// Normalises one observation row in place.

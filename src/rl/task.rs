@@ -8,7 +8,7 @@ use crate::config::Scenario;
 use crate::rng::ChaCha8Rng;
 use crate::robot::Robot;
 use crate::task::env::{EpisodeInfo, VecEnv};
-use crate::task::layout::OBSERVATION_LEN;
+use crate::task::layout::PolicyLayout;
 use crate::task::rewards::End;
 
 /// How an environment's episode ended in the last step.
@@ -20,6 +20,23 @@ pub struct EpisodeEnd {
     pub success: bool,
     /// Per-term reward sums, in the order of [`VecTask::term_names`] (may be empty).
     pub term_sums: Vec<f64>,
+    /// What the episode did, for the training log (zeros where a task does not tell).
+    pub stats: EpisodeStats,
+}
+
+/// What a finished episode did, for the training log.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EpisodeStats {
+    /// Decisions taken.
+    pub decisions: u64,
+    /// Whether it ended in a fall.
+    pub fell: bool,
+    /// First effective touches.
+    pub touches: u32,
+    /// Times KickTrain was entered.
+    pub kick_entries: u32,
+    /// Decisions in each phase (MoveToKickPoint, FaceGoal, KickTrain, PostKick).
+    pub phase_decisions: [u64; 4],
 }
 
 /// N environments for the learner.
@@ -46,6 +63,11 @@ pub trait VecTask: Send {
     /// The observation at the end of environment `i`'s episode, before its reset (valid when
     /// `ends()[i]` is set).
     fn final_observation(&self, i: usize) -> &[f32];
+    /// The observation and action layout a policy of this task is bound to (none for tasks
+    /// other than the shooting task).
+    fn layout(&self) -> Option<PolicyLayout> {
+        None
+    }
 }
 
 /// What a shard's worker thread is asked to do.
@@ -96,13 +118,11 @@ impl Worker {
                         return;
                     }
                 };
-                let mut actions = vec![[0.0f32; 12]; envs];
+                let (obs_len, act_len) = (env.obs_len(), env.act_len());
                 for command in cmd_rx {
                     let (result, mut rngs) = match command {
                         Command::Step(flat, mut rngs) => {
-                            for (a, src) in actions.iter_mut().zip(flat.chunks_exact(12)) {
-                                a.copy_from_slice(src);
-                            }
+                            let actions: Vec<&[f32]> = flat.chunks_exact(act_len).collect();
                             (env.step_each(&actions, &mut rngs), rngs)
                         }
                         Command::Reset(mut rngs) => {
@@ -113,7 +133,7 @@ impl Worker {
                     };
                     let mut reply = Reply {
                         obs: env.obs.iter().flatten().copied().collect(),
-                        final_obs: vec![0.0; envs * OBSERVATION_LEN],
+                        final_obs: vec![0.0; envs * obs_len],
                         rewards: env.rewards.clone(),
                         ends: vec![None; envs],
                         rngs: std::mem::take(&mut rngs),
@@ -121,7 +141,7 @@ impl Worker {
                     };
                     for k in 0..envs {
                         if let Some(info) = env.infos[k].take() {
-                            let row = k * OBSERVATION_LEN..(k + 1) * OBSERVATION_LEN;
+                            let row = k * obs_len..(k + 1) * obs_len;
                             reply.final_obs[row].copy_from_slice(&env.final_obs[k]);
                             reply.ends[k] = Some(end_of(info));
                         }
@@ -162,10 +182,18 @@ impl Drop for Worker {
 }
 
 fn end_of(info: EpisodeInfo) -> EpisodeEnd {
+    let stats = EpisodeStats {
+        decisions: info.decisions,
+        fell: info.outcome == End::Fall,
+        touches: info.touches,
+        kick_entries: info.kick_entries() as u32,
+        phase_decisions: info.phase_decisions,
+    };
     EpisodeEnd {
         terminal: info.outcome != End::Timeout,
         success: info.outcome == End::Goal,
         term_sums: info.term_sums,
+        stats,
     }
 }
 
@@ -175,6 +203,7 @@ fn end_of(info: EpisodeInfo) -> EpisodeEnd {
 /// of threads.
 pub struct ShootingTask {
     workers: Vec<Worker>,
+    layout: PolicyLayout,
     term_names: Vec<String>,
     obs: Vec<f32>,
     final_obs: Vec<f32>,
@@ -205,11 +234,14 @@ impl ShootingTask {
             .iter()
             .map(|e| e.name.clone())
             .collect();
+        let layout = scenario.spec().task.policy_layout();
+        let obs_len = layout.observation_len();
         Ok(ShootingTask {
             workers,
+            layout,
             term_names,
-            obs: vec![0.0; envs * OBSERVATION_LEN],
-            final_obs: vec![0.0; envs * OBSERVATION_LEN],
+            obs: vec![0.0; envs * obs_len],
+            final_obs: vec![0.0; envs * obs_len],
             rewards: vec![0.0; envs],
             ends: vec![None; envs],
         })
@@ -235,7 +267,8 @@ impl ShootingTask {
                 .replies
                 .recv()
                 .map_err(|_| "a shard thread stopped".to_owned())?;
-            let rows = first * OBSERVATION_LEN..(first + w.envs) * OBSERVATION_LEN;
+            let d = self.layout.observation_len();
+            let rows = first * d..(first + w.envs) * d;
             self.obs[rows.clone()].copy_from_slice(&reply.obs);
             self.final_obs[rows].copy_from_slice(&reply.final_obs);
             self.rewards[first..first + w.envs].copy_from_slice(&reply.rewards);
@@ -256,11 +289,11 @@ impl VecTask for ShootingTask {
     }
 
     fn obs_dim(&self) -> usize {
-        OBSERVATION_LEN
+        self.layout.observation_len()
     }
 
     fn act_dim(&self) -> usize {
-        12
+        self.layout.action_len()
     }
 
     fn term_names(&self) -> Vec<String> {
@@ -278,8 +311,9 @@ impl VecTask for ShootingTask {
     }
 
     fn step(&mut self, actions: &[f32], rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
+        let a = self.layout.action_len();
         self.round(rngs, |first, n, r| {
-            Command::Step(actions[first * 12..(first + n) * 12].to_vec(), r)
+            Command::Step(actions[first * a..(first + n) * a].to_vec(), r)
         })
     }
 
@@ -292,6 +326,11 @@ impl VecTask for ShootingTask {
     }
 
     fn final_observation(&self, i: usize) -> &[f32] {
-        &self.final_obs[i * OBSERVATION_LEN..(i + 1) * OBSERVATION_LEN]
+        let d = self.layout.observation_len();
+        &self.final_obs[i * d..(i + 1) * d]
+    }
+
+    fn layout(&self) -> Option<PolicyLayout> {
+        Some(self.layout.clone())
     }
 }

@@ -128,6 +128,10 @@ impl VecTask for PointReach {
                     terminal: reached,
                     success: reached,
                     term_sums: self.sums[i].to_vec(),
+                    stats: super::task::EpisodeStats {
+                        decisions: u64::from(self.steps[i]),
+                        ..Default::default()
+                    },
                 })
             } else {
                 None

@@ -6,12 +6,12 @@
 use bevy::math::{Quat, Vec3};
 use rand::Rng;
 
-use super::layout::OBSERVATION_LEN;
+use super::layout::{OBSERVATION_LEN, PolicyLayout};
 use super::observe::{ObsInput, heading, observe};
 use super::phases::{Aim, Phase, PhaseChange, PhaseInput, PhaseMachine};
 use super::rewards::{End, StepView, reward};
 use crate::config::Scenario;
-use crate::control::{self, GaitRad, LEG_JOINTS};
+use crate::control::{self, GaitRad, LEG_JOINTS, ObsExtra};
 use crate::geometry::Point;
 use crate::robot::Robot;
 use crate::sampling::{BallSampler, SampleError};
@@ -32,12 +32,26 @@ pub struct EpisodeInfo {
     pub term_sums: Vec<f64>,
     /// Phase changes, in order.
     pub phases: Vec<PhaseChange>,
+    /// Decisions taken.
+    pub decisions: u64,
+    /// Decisions taken in each phase, by [`Phase::index`].
+    pub phase_decisions: [u64; 4],
+}
+
+impl EpisodeInfo {
+    /// Times KickTrain was entered.
+    pub fn kick_entries(&self) -> usize {
+        self.phases
+            .iter()
+            .filter(|c| c.to == Phase::KickTrain)
+            .count()
+    }
 }
 
 /// A controller: observations in, 12 actions in [-1, 1] out, per environment.
 pub trait Controller {
     /// Fills `actions[i]` for every environment `i` from `obs[i]`.
-    fn act(&mut self, obs: &[[f32; OBSERVATION_LEN]], actions: &mut [[f32; LEG_JOINTS]]);
+    fn act(&mut self, obs: &[Vec<f32>], actions: &mut [[f32; LEG_JOINTS]]);
 }
 
 /// The gait prior alone: zero residuals.
@@ -45,7 +59,7 @@ pub trait Controller {
 pub struct GaitOnly;
 
 impl Controller for GaitOnly {
-    fn act(&mut self, _: &[[f32; OBSERVATION_LEN]], actions: &mut [[f32; LEG_JOINTS]]) {
+    fn act(&mut self, _: &[Vec<f32>], actions: &mut [[f32; LEG_JOINTS]]) {
         actions.iter_mut().for_each(|a| *a = [0.0; LEG_JOINTS]);
     }
 }
@@ -67,7 +81,7 @@ impl FixedSequence {
 }
 
 impl Controller for FixedSequence {
-    fn act(&mut self, _: &[[f32; OBSERVATION_LEN]], actions: &mut [[f32; LEG_JOINTS]]) {
+    fn act(&mut self, _: &[Vec<f32>], actions: &mut [[f32; LEG_JOINTS]]) {
         let a = if self.sequence.is_empty() {
             [0.0; LEG_JOINTS]
         } else {
@@ -75,6 +89,16 @@ impl Controller for FixedSequence {
         };
         actions.iter_mut().for_each(|x| *x = a);
         self.step += 1;
+    }
+}
+
+/// The residual scale c_t and the gait scale c_g in `phase` (paper section III-C).
+fn phase_scales(a: &control::ActionSpec, phase: Phase) -> (f64, f64) {
+    match phase {
+        Phase::MoveToKickPoint => (a.approach_scale.get(), a.gait.approach_scale.get()),
+        Phase::FaceGoal => (a.approach_scale.get(), a.gait.align_scale.get()),
+        Phase::KickTrain => (a.kick_scale.get(), a.gait.kick_scale.get()),
+        Phase::PostKick => (a.approach_scale.get(), a.gait.align_scale.get()),
     }
 }
 
@@ -92,9 +116,12 @@ pub type PhysicsProbe = Box<dyn FnMut(PhysicsEdge) + Send>;
 
 struct EnvState {
     machine: PhaseMachine,
-    u: [f32; LEG_JOINTS],
+    /// The smoothed action u of Eq. 1 (the 12 residuals, then the prior's command outputs).
+    u: Vec<f32>,
     gait_t: u64,
     steps: u64,
+    decisions: u64,
+    phase_decisions: [u64; 4],
     sums: Vec<f64>,
     phases: Vec<PhaseChange>,
 }
@@ -110,8 +137,10 @@ pub struct VecEnv {
     nominal: [f32; LEG_JOINTS],
     limits: [(f32, f32); LEG_JOINTS],
     envs: Vec<EnvState>,
-    /// Observations after the last step or reset.
-    pub obs: Vec<[f32; OBSERVATION_LEN]>,
+    /// The observation and action layout.
+    layout: PolicyLayout,
+    /// Observations after the last step or reset: the paper's 59 values, then the extras.
+    pub obs: Vec<Vec<f32>>,
     /// Rewards of the last step.
     pub rewards: Vec<f32>,
     /// Whether each environment's episode ended in the last step (it has been reset since).
@@ -120,7 +149,7 @@ pub struct VecEnv {
     pub infos: Vec<Option<EpisodeInfo>>,
     /// For an environment whose episode ended in the last step: its observation at the end, before
     /// the reset (a learner bootstraps a timeout's value from it).
-    pub final_obs: Vec<[f32; OBSERVATION_LEN]>,
+    pub final_obs: Vec<Vec<f32>>,
     targets: Vec<[f32; LEG_JOINTS]>,
     /// Physics step, seconds.
     dt: f64,
@@ -134,8 +163,13 @@ pub struct VecEnv {
     probe: Option<PhysicsProbe>,
     /// Episode time limit, seconds (the scenario's unless set).
     episode_s: f64,
-    /// The rule-driven baseline, one agent per environment, when it plays instead of actions.
+    /// The walking skill and chase rules, one agent per environment: the closed-loop prior
+    /// (`Prior::Walk`), or the rule-driven baseline playing alone.
     baseline: Option<Vec<crate::baseline::Agent>>,
+    /// The closed-loop prior's command gains (vx, vy, yaw rate), when the policy drives it.
+    walk_prior: Option<[f64; 3]>,
+    /// Whether the baseline plays alone: the actions are ignored.
+    baseline_only: bool,
 }
 
 impl VecEnv {
@@ -161,6 +195,7 @@ impl VecEnv {
             let (lo, hi) = robot.model.joints[robot.model.actuated[k]].limits;
             (lo as f32, hi as f32)
         });
+        let layout = spec.task.policy_layout();
         let mut env = VecEnv {
             world: SimWorld::new(robot, goal, params, n),
             scenario: std::sync::Arc::new(scenario.clone()),
@@ -171,11 +206,11 @@ impl VecEnv {
             nominal,
             limits,
             envs: Vec::with_capacity(n),
-            obs: vec![[0.0; OBSERVATION_LEN]; n],
+            obs: vec![vec![0.0; layout.observation_len()]; n],
             rewards: vec![0.0; n],
             dones: vec![false; n],
             infos: vec![None; n],
-            final_obs: vec![[0.0; OBSERVATION_LEN]; n],
+            final_obs: vec![vec![0.0; layout.observation_len()]; n],
             targets: vec![nominal; n],
             before: vec![(0.0, 0.0, 0.0, 0.0); n],
             dt: f64::from(params.dt),
@@ -184,7 +219,19 @@ impl VecEnv {
             probe: None,
             episode_s: spec.limits.episode_s.get(),
             baseline: None,
+            walk_prior: None,
+            baseline_only: false,
+            layout,
         };
+        if let crate::control::Prior::Walk(w) = &spec.task.actions.prior {
+            let agent = crate::baseline::Agent::new(
+                &crate::baseline::Baseline::shipped(),
+                robot,
+                env.dt,
+            );
+            env.baseline = Some(vec![agent; n]);
+            env.walk_prior = Some([w.vx_gain.get(), w.vy_gain.get(), w.yaw_rate_gain.get()]);
+        }
         for i in 0..n {
             let ball = env.sampler.sample(rng)?;
             env.envs.push(env.fresh_state(ball));
@@ -196,9 +243,11 @@ impl VecEnv {
     fn fresh_state(&self, ball: Point) -> EnvState {
         EnvState {
             machine: PhaseMachine::new(ball, &self.aim),
-            u: [0.0; LEG_JOINTS],
+            u: vec![0.0; self.layout.action_len()],
             gait_t: 0,
             steps: 0,
+            decisions: 0,
+            phase_decisions: [0; 4],
             sums: vec![0.0; self.scenario.spec().rewards.len()],
             phases: Vec::new(),
         }
@@ -210,6 +259,22 @@ impl VecEnv {
     pub fn use_baseline(&mut self, baseline: &crate::baseline::Baseline, robot: &Robot) {
         let agent = crate::baseline::Agent::new(baseline, robot, self.dt);
         self.baseline = Some(vec![agent; self.envs.len()]);
+        self.baseline_only = true;
+    }
+
+    /// Observation values per environment.
+    pub fn obs_len(&self) -> usize {
+        self.layout.observation_len()
+    }
+
+    /// Action values per environment.
+    pub fn act_len(&self) -> usize {
+        self.layout.action_len()
+    }
+
+    /// The observation and action layout.
+    pub fn layout(&self) -> &PolicyLayout {
+        &self.layout
     }
 
     /// The baseline's agent in environment `i`, when the baseline plays.
@@ -217,12 +282,15 @@ impl VecEnv {
         self.baseline.as_ref().map(|a| &a[i])
     }
 
-    /// The baseline's joint targets for this physics step, from what each environment's phase
-    /// machine and body show now.
+    /// The walking skill's joint targets for this physics step, from what each environment's
+    /// phase machine and body show now, with the policy's residuals and command outputs unless
+    /// the baseline plays alone.
     fn baseline_targets(&mut self) {
+        let a = &self.scenario.spec().task.actions;
         for i in 0..self.envs.len() {
             let input = self.phase_input(i);
-            let machine = &self.envs[i].machine;
+            let env = &self.envs[i];
+            let machine = &env.machine;
             let view = crate::baseline::View {
                 phase: machine.phase,
                 kick_point: machine.kick_point,
@@ -230,9 +298,20 @@ impl VecEnv {
                 yaw: input.yaw,
                 ball: input.ball,
             };
-            let agents = self.baseline.as_mut().expect("the baseline plays");
+            let (scale, residual) = match self.walk_prior {
+                Some(gains) if !self.baseline_only => {
+                    let (c_t, _) = phase_scales(a, machine.phase);
+                    let u = &env.u;
+                    let scale =
+                        std::array::from_fn(|k| 1.0 + gains[k] * f64::from(u[LEG_JOINTS + k]));
+                    let r = control::residual_targets(&u[..LEG_JOINTS], &self.k_rad, c_t as f32);
+                    (scale, r)
+                }
+                _ => ([1.0; 3], [0.0; LEG_JOINTS]),
+            };
+            let agents = self.baseline.as_mut().expect("the walking skill plays");
             let body = crate::walk::Body::of(&self.world.states, i);
-            self.targets[i] = agents[i].targets(&body, &view, &self.aim);
+            self.targets[i] = agents[i].targets_with(&body, &view, &self.aim, scale, &residual);
         }
     }
 
@@ -243,7 +322,24 @@ impl VecEnv {
         self.world
             .reset(i, (ball.x as f32, ball.y as f32), Vec3::ZERO);
         self.envs[i] = self.fresh_state(ball);
-        self.obs[i] = self.observation(i);
+        self.observe_row(i, false);
+    }
+
+    /// Writes environment `i`'s observation into its row of `obs` (or of `final_obs`).
+    fn observe_row(&mut self, i: usize, fin: bool) {
+        let rows = if fin {
+            &mut self.final_obs
+        } else {
+            &mut self.obs
+        };
+        let mut row = std::mem::take(&mut rows[i]);
+        self.observation(i, &mut row);
+        let rows = if fin {
+            &mut self.final_obs
+        } else {
+            &mut self.obs
+        };
+        rows[i] = row;
     }
 
     /// Starts a new episode in environment `i` with the ball at `ball`.
@@ -302,7 +398,7 @@ impl VecEnv {
         }
     }
 
-    fn observation(&self, i: usize) -> [f32; OBSERVATION_LEN] {
+    fn observation(&self, i: usize, out: &mut [f32]) {
         let s = &self.world.states;
         let n = LEG_JOINTS;
         let q = s.base_quat[i];
@@ -328,9 +424,31 @@ impl VecEnv {
                 Vec3::from_array(s.feet_pos[i][1]),
             ],
         };
-        let mut out = [0.0; OBSERVATION_LEN];
-        observe(&obs_in, &mut out);
-        out
+        let (paper, mut extras) = out.split_at_mut(OBSERVATION_LEN);
+        observe(&obs_in, paper.try_into().expect("59 values"));
+        let env = &self.envs[i];
+        let agent = self.baseline.as_ref().map(|a| &a[i]);
+        for extra in &self.layout.observation_extras {
+            let values: &mut [f32];
+            (values, extras) = std::mem::take(&mut extras).split_at_mut(extra.len(env.u.len()));
+            match extra {
+                ObsExtra::GaitClock => {
+                    let angle = match agent {
+                        Some(a) => a.walker().cycle_angle(),
+                        None => Some(
+                            std::f32::consts::PI * (env.gait_t as f32 / self.gait.period_steps),
+                        ),
+                    };
+                    let (s, c) = angle.map_or((0.0, 0.0), f32::sin_cos);
+                    values.copy_from_slice(&[s, c]);
+                }
+                ObsExtra::SmoothedAction => values.copy_from_slice(&env.u),
+                ObsExtra::PriorCommand => {
+                    let c = agent.map_or(crate::walk::WalkCommand::STAND, |a| a.command);
+                    values.copy_from_slice(&[c.vx as f32, c.vy as f32, c.yaw_rate as f32]);
+                }
+            }
+        }
     }
 
     /// Distances the progress terms compare before and after a step.
@@ -364,19 +482,20 @@ impl VecEnv {
 
     /// Applies one action per environment for one decision (`decision_period` physics steps);
     /// environments whose episode ends draw their next ball from `rng`.
-    pub fn step<R: Rng>(
+    pub fn step<A: AsRef<[f32]>, R: Rng>(
         &mut self,
-        actions: &[[f32; LEG_JOINTS]],
+        actions: &[A],
         rng: &mut R,
     ) -> Result<(), SampleError> {
         self.step_each(actions, std::slice::from_mut(rng))
     }
 
     /// As [`VecEnv::step`], environment `i` drawing from `rngs[i % rngs.len()]`: with one stream
-    /// per environment the draws do not depend on which environments end first.
-    pub fn step_each<R: Rng>(
+    /// per environment the draws do not depend on which environments end first. Each action has
+    /// [`VecEnv::act_len`] values.
+    pub fn step_each<A: AsRef<[f32]>, R: Rng>(
         &mut self,
-        actions: &[[f32; LEG_JOINTS]],
+        actions: &[A],
         rngs: &mut [R],
     ) -> Result<(), SampleError> {
         let scenario = std::sync::Arc::clone(&self.scenario);
@@ -390,7 +509,11 @@ impl VecEnv {
             *b = self.distances(i);
         }
         for (env, action) in self.envs.iter_mut().zip(actions) {
+            let action = action.as_ref();
+            assert_eq!(action.len(), env.u.len(), "one value per action");
             control::smooth_actions(&mut env.u, action, alpha);
+            env.decisions += 1;
+            env.phase_decisions[env.machine.phase.index()] += 1;
         }
         for _ in 0..period {
             if self.baseline.is_some() {
@@ -398,14 +521,7 @@ impl VecEnv {
             }
             for (i, env) in self.envs.iter_mut().enumerate() {
                 if self.baseline.is_none() {
-                    let (c_t, c_g) = match env.machine.phase {
-                        Phase::MoveToKickPoint => {
-                            (a.approach_scale.get(), a.gait.approach_scale.get())
-                        }
-                        Phase::FaceGoal => (a.approach_scale.get(), a.gait.align_scale.get()),
-                        Phase::KickTrain => (a.kick_scale.get(), a.gait.kick_scale.get()),
-                        Phase::PostKick => (a.approach_scale.get(), a.gait.align_scale.get()),
-                    };
+                    let (c_t, c_g) = phase_scales(a, env.machine.phase);
                     let residual = control::residual_targets(&env.u, &self.k_rad, c_t as f32);
                     let gait = control::gait_offsets(env.gait_t, &self.gait, c_g as f32);
                     self.targets[i] =
@@ -491,9 +607,11 @@ impl VecEnv {
                 touches: self.envs[i].machine.touches,
                 term_sums: self.envs[i].sums.clone(),
                 phases: self.envs[i].phases.clone(),
+                decisions: self.envs[i].decisions,
+                phase_decisions: self.envs[i].phase_decisions,
             });
             if end.is_some() {
-                self.final_obs[i] = self.observation(i);
+                self.observe_row(i, true);
                 let k = i % rngs.len();
                 let ball = match self.sampler.sample(&mut rngs[k]) {
                     Ok(ball) => ball,
@@ -505,7 +623,7 @@ impl VecEnv {
                 };
                 self.place(i, ball);
             } else {
-                self.obs[i] = self.observation(i);
+                self.observe_row(i, false);
             }
         }
         self.before = before;

@@ -132,6 +132,67 @@ pub const OBSERVATION_LEN: usize = {
     n
 };
 
+/// What a trained policy is bound to: the action path it drives (its prior and scales) and the
+/// values appended to the paper's observation. A checkpoint records it; training from or resuming
+/// a checkpoint with another layout is refused, and an evaluation plays the policy with it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PolicyLayout {
+    /// The action path.
+    pub actions: crate::control::ActionSpec,
+    /// The observation extras, in order.
+    pub observation_extras: Vec<crate::control::ObsExtra>,
+}
+
+impl PolicyLayout {
+    /// Action values per decision.
+    pub fn action_len(&self) -> usize {
+        self.actions.action_len()
+    }
+
+    /// Observation values: the paper's 59 and the extras.
+    pub fn observation_len(&self) -> usize {
+        let a = self.action_len();
+        OBSERVATION_LEN
+            + self
+                .observation_extras
+                .iter()
+                .map(|e| e.len(a))
+                .sum::<usize>()
+    }
+
+    /// The action names: the 12 residuals, then the prior's command outputs.
+    pub fn action_names(&self) -> Vec<&'static str> {
+        let mut names = ACTIONS.to_vec();
+        if self.actions.prior.command_len() == 3 {
+            names.extend(["command_vx_scale", "command_vy_scale", "command_yaw_rate_scale"]);
+        }
+        names
+    }
+
+    /// The extras as named parts after the paper's observation, with their index ranges.
+    pub fn extra_ranges(&self) -> Vec<(&'static str, std::ops::Range<usize>, &'static str)> {
+        let a = self.action_len();
+        let mut start = OBSERVATION_LEN;
+        self.observation_extras
+            .iter()
+            .map(|e| {
+                let (name, units) = match e {
+                    crate::control::ObsExtra::GaitClock => ("gait_clock_sin_cos", "-"),
+                    crate::control::ObsExtra::SmoothedAction => {
+                        ("smoothed_action", "action units")
+                    }
+                    crate::control::ObsExtra::PriorCommand => {
+                        ("prior_command", "m/s, m/s, rad/s (heading frame)")
+                    }
+                };
+                let r = start..start + e.len(a);
+                start = r.end;
+                (name, r, units)
+            })
+            .collect()
+    }
+}
+
 /// The observation parts with their index ranges `[start, end)`. The four phase flags are
 /// Table I's "task state indicators (4)".
 pub fn observation_ranges() -> Vec<(Part, std::ops::Range<usize>)> {

@@ -244,8 +244,50 @@ impl Walker {
         };
     }
 
+    /// The gait cycle's angle, radians in [0, 2π): 0 where the left leg's swing starts, π
+    /// where the right leg's does; `None` while standing.
+    pub fn cycle_angle(&self) -> Option<f32> {
+        let t = self.clock?;
+        let half = (t / self.period) as usize + usize::from(self.right_first);
+        let within = (t % self.period) as f32 / self.period as f32;
+        Some(std::f32::consts::PI * ((half % 2) as f32 + within))
+    }
+
     /// The 12 joint targets for this physics step, radians, engine order.
     pub fn targets(&mut self, body: &Body<'_>, want: &WalkCommand) -> [f32; LEG_JOINTS] {
+        self.targets_with(body, want, &[0.0; LEG_JOINTS])
+    }
+
+    /// As [`Walker::targets`], with `residual` (radians, engine order) added inside the
+    /// controller: to the desired angle of each joint it holds by its own PD this step (the swing
+    /// hip and knee, the stance knee), where a residual added to the drive's target would be
+    /// mostly undone by the stiffer PD; to the drive target of every other joint. Zero residuals
+    /// give exactly [`Walker::targets`].
+    pub fn targets_with(
+        &mut self,
+        body: &Body<'_>,
+        want: &WalkCommand,
+        residual: &[f32; LEG_JOINTS],
+    ) -> [f32; LEG_JOINTS] {
+        let mut held = [false; LEG_JOINTS];
+        let mut out = self.plan(body, want, residual, &mut held);
+        for ((o, r), held) in out.iter_mut().zip(residual).zip(held) {
+            if !held {
+                *o += r;
+            }
+        }
+        out
+    }
+
+    /// The targets before the residuals of the joints not in `held`; marks in `held` the joints
+    /// held by a PD of the controller's own (their residual already added to the desired angle).
+    fn plan(
+        &mut self,
+        body: &Body<'_>,
+        want: &WalkCommand,
+        residual: &[f32; LEG_JOINTS],
+        held: &mut [bool; LEG_JOINTS],
+    ) -> [f32; LEG_JOINTS] {
         self.ramp(want);
         let g = &self.gains;
         let (roll, pitch, yaw) = attitude(body.rot);
@@ -363,12 +405,16 @@ impl Walker {
         let v = body.rot.inverse() * (target - hip);
         let (hp, hr, kn) = leg_ik(v, self.thigh, self.shank);
         for (j, want) in [(p, hp), (r, hr), (leg::KNEE, kn)] {
-            self.pd(&mut out, body, swing + j, want, g.swing);
+            let j = swing + j;
+            self.pd(&mut out, body, j, want + residual[j], g.swing);
+            held[j] = true;
         }
 
         // Stance knee: held stiffer than its drive (a PD torque through it).
-        let knee = out[stance + leg::KNEE];
-        self.pd(&mut out, body, stance + leg::KNEE, knee, g.stance_knee);
+        let j = stance + leg::KNEE;
+        let knee = out[j] + residual[j];
+        self.pd(&mut out, body, j, knee, g.stance_knee);
+        held[j] = true;
 
         // Stance hip: a torque holding the base upright (pitch and roll).
         self.torque_only(&mut out, body, stance + p, kt * pitch + dt_ * wy);
