@@ -182,6 +182,11 @@ pub struct GaitSpec {
     pub align_scale: NonNegative,
     /// Gait scale c_g while kicking (paper: 1).
     pub kick_scale: NonNegative,
+    /// Beyond the paper: c_g moves to each phase's value at most 1 per this many seconds,
+    /// rather than jumping (entering FaceGoal mid-swing would otherwise move the targets by up
+    /// to 30° / 60° / 30° in one step). None by default: the paper's switch.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ramp_s: Option<Positive>,
 }
 
 /// Exponential smoothing of the actions, paper Eq. (1): u_t = α u_{t-1} + (1 - α) a_t, with each
@@ -234,6 +239,15 @@ pub fn gait_offsets(t: u64, gait: &GaitRad, c_g: f32) -> [f32; LEG_JOINTS] {
         out[side + leg::ANKLE_PITCH] = -g;
     }
     out
+}
+
+/// The gait scale c_g after one physics step of `dt` seconds from `current` towards `target`:
+/// at once without a ramp, else by at most dt / ramp_s.
+pub fn ramp_gait_scale(current: f32, target: f32, dt: f32, ramp_s: Option<f32>) -> f32 {
+    match ramp_s {
+        None => target,
+        Some(r) => current + (target - current).clamp(-dt / r, dt / r),
+    }
 }
 
 /// The gait prior in radians, from its spec.
@@ -355,6 +369,18 @@ mod tests {
         let before = gait_offsets(34, &PAPER_GAIT, 1.0);
         let at = gait_offsets(35, &PAPER_GAIT, 1.0);
         assert!((deg(before[leg::KNEE]) - deg(at[leg::KNEE])).abs() < 1.0);
+    }
+
+    #[test]
+    fn a_gait_ramp_moves_c_g_at_its_rate_and_no_ramp_jumps() {
+        assert_eq!(ramp_gait_scale(1.0, 0.0, 0.01, None), 0.0);
+        assert!(close(ramp_gait_scale(1.0, 0.0, 0.01, Some(0.2)), 0.95));
+        assert!(close(ramp_gait_scale(0.98, 1.0, 0.01, Some(0.2)), 1.0));
+        let mut c = 0.0;
+        for _ in 0..20 {
+            c = ramp_gait_scale(c, 1.0, 0.01, Some(0.2));
+        }
+        assert!(close(c, 1.0), "0.2 s from 0 to 1: {c}");
     }
 
     #[test]

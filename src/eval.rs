@@ -9,6 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::config::Scenario;
+use crate::config::scenario::StartOffsets;
 use crate::geometry::Point;
 use crate::rl::ppo::Policy;
 use crate::robot::Robot;
@@ -47,9 +48,10 @@ impl Controller {
 pub struct TrialRow {
     /// Trial index, from 0.
     pub index: usize,
-    /// Ball start, x (m).
+    /// The trial's position, x (m): the ball starts there, or within the protocol's
+    /// `perturb.ball_xy_m` of it.
     pub x: f64,
-    /// Ball start, y (m).
+    /// The trial's position, y (m).
     pub y: f64,
     /// The position's cell in each partition, in the scenario's order.
     pub cells: Vec<String>,
@@ -98,7 +100,9 @@ pub fn evaluate(
     let wave_count = n.div_ceil(envs.clamp(1, n)).div_ceil(threads) * threads;
     let envs = n.div_ceil(wave_count.min(n));
     let limit = time_limit_s.unwrap_or(scenario.spec().limits.episode_s.get());
-    let waves: Vec<&[Point]> = positions.chunks(envs).collect();
+    let offsets = scenario.start_offsets(positions.len());
+    let starts: Vec<(Point, StartOffsets)> = positions.into_iter().zip(offsets).collect();
+    let waves: Vec<&[(Point, StartOffsets)]> = starts.chunks(envs).collect();
     let threads = threads.clamp(1, waves.len().max(1));
     let wave = |controller: &Controller, k: usize| {
         if stop.requested() {
@@ -130,7 +134,7 @@ pub fn evaluate(
         })
     };
     done.sort_by_key(|(k, _)| *k);
-    let mut rows = Vec::with_capacity(positions.len());
+    let mut rows = Vec::with_capacity(starts.len());
     for (_, wave_rows) in done {
         rows.extend(wave_rows?);
     }
@@ -144,7 +148,7 @@ fn run_wave(
     controller: &Controller,
     limit: f64,
     first: usize,
-    chunk: &[Point],
+    chunk: &[(Point, StartOffsets)],
 ) -> Result<Vec<TrialRow>, String> {
     // Balls drawn at resets are replaced by the trials' positions at once.
     let mut scratch = crate::rng::stream(0, "unused");
@@ -164,8 +168,8 @@ fn run_wave(
     if let Controller::Baseline(b) = controller {
         env.use_baseline(b, robot);
     }
-    for (i, &p) in chunk.iter().enumerate() {
-        env.reset_with(i, p);
+    for (i, &(p, o)) in chunk.iter().enumerate() {
+        env.reset_moved(i, Point::new(p.x + o.ball.x, p.y + o.ball.y), o.robot);
     }
     let mut ended: Vec<Option<TrialRow>> = vec![None; n];
     let mut actions = vec![vec![0.0f32; a_len]; n];
@@ -199,7 +203,7 @@ fn run_wave(
             if slot.is_some() {
                 continue; // a finished trial's slot plays on until the wave ends
             }
-            let p = chunk[i];
+            let (p, _) = chunk[i];
             *slot = Some(TrialRow {
                 index: first + i,
                 x: p.x,

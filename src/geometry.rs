@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 /// A planar point or vector in the field frame, in metres.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Point {
     /// Metres along +x (towards the goal).
     pub x: f64,

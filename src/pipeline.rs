@@ -147,14 +147,15 @@ fn run_stages(
                 stage: stage.name().to_owned(),
             });
         }
-        let (name, scenario, env_steps, init_from, ball) = match stage {
+        let (name, scenario, env_steps, init_from, init_checkpoint, ball) = match stage {
             Stage::Train {
                 name,
                 scenario,
                 env_steps,
                 init_from,
+                init_checkpoint,
                 ball,
-            } => (name, scenario, env_steps, init_from, ball),
+            } => (name, scenario, env_steps, init_from, init_checkpoint, ball),
             Stage::Evaluate { name, .. }
             | Stage::Compare { name, .. }
             | Stage::Diagnose { name, .. } => {
@@ -209,9 +210,12 @@ fn run_stages(
             }
             Start::Resume
         } else {
-            match init_from {
-                Some(from) => Start::InitFrom(dir.join(from).join("checkpoint.bin")),
-                None => Start::Fresh,
+            match (init_from, init_checkpoint) {
+                (Some(from), _) => Start::InitFrom(dir.join(from).join("checkpoint.bin")),
+                (None, Some(file)) => {
+                    Start::InitFrom(crate::config::relative_to(curriculum.path(), file))
+                }
+                (None, None) => Start::Fresh,
             }
         };
         if matches!(start, Start::Resume) && !opts.resume {

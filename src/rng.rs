@@ -9,6 +9,8 @@ pub use rand_chacha::ChaCha8Rng;
 
 /// Stream of the ball positions a scenario's distribution draws.
 pub const BALL_STREAM: &str = "ball";
+/// Name of the stream of evaluation trials' start perturbations.
+pub const PERTURB_STREAM: &str = "start_perturbation";
 /// Stream that draws a frozen dataset's points once, at load time.
 pub const FROZEN_STREAM: &str = "frozen_dataset";
 /// Stream of the trial draws that check, at load time, that a rejection sampler can succeed.

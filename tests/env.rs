@@ -231,3 +231,118 @@ fn the_walking_prior_with_zero_outputs_plays_exactly_the_baseline() {
     }
     assert!(moved > 0.5, "the walking skill walked: {moved} m");
 }
+
+/// The full-region scenario with its task section changed by `tweak` and its protocol replaced
+/// by `protocol` (RON), in a temporary file.
+fn tweaked(name: &str, protocol: &str, tweak: impl Fn(&mut soccer_engine::config::scenario::TaskSpec)) -> Scenario {
+    let dir = std::env::temp_dir().join(format!("soccer_engine_{name}_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let base = std::fs::canonicalize("scenarios/full_region.ron").expect("shipped scenario");
+    let mut task = Scenario::load(&base).expect("loads").spec().task.clone();
+    tweak(&mut task);
+    let text = format!(
+        "Scenario(name: {name:?}, base: {:?}, task: {}, protocol: {protocol})",
+        base.display().to_string(),
+        ron::to_string(&task).expect("serialises")
+    );
+    let file = dir.join(format!("{name}.ron"));
+    std::fs::write(&file, text).expect("write");
+    let scenario = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
+    std::fs::remove_dir_all(&dir).ok();
+    scenario
+}
+
+#[test]
+fn training_may_end_falls_earlier_and_skip_starts_near_the_kick_point() {
+    use soccer_engine::config::num::{Positive, Share};
+    use soccer_engine::config::scenario::FallSpec;
+    let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
+    let fall_time = |scenario: &Scenario| {
+        let mut r = rng::stream(7, rng::BALL_STREAM);
+        let mut env = VecEnv::new(scenario, &robot, 1, &mut r).expect("env");
+        env.reset_with(0, Point::new(2.2, 0.0));
+        (0..1500)
+            .find_map(|_| {
+                env.step(&[[0.0f32; 12]], &mut r).expect("steps");
+                env.infos[0].take()
+            })
+            .map(|i| (i.outcome, i.time_s))
+            .expect("the gait alone falls")
+    };
+    let strict = |t: &mut soccer_engine::config::scenario::TaskSpec| {
+        t.training_fall = Some(FallSpec {
+            height_share: Share::new(0.55).unwrap(),
+            tilt_deg: Positive::new(20.0).unwrap(),
+        });
+    };
+    let paper = fall_time(&tweaked("paper_fall", "Training(seed: 1)", |_| {}));
+    let training = fall_time(&tweaked("training_fall", "Training(seed: 1)", strict));
+    let evaluation = fall_time(&tweaked(
+        "evaluation_fall",
+        "Evaluation(seed: 1, trials: Count(1))",
+        strict,
+    ));
+    assert_eq!((paper.0, training.0), (End::Fall, End::Fall));
+    assert!(training.1 < paper.1, "20° ends sooner: {training:?} vs {paper:?}");
+    assert_eq!(evaluation, paper, "an evaluation keeps the fall rule");
+
+    // Near-ball training draws: every p_k at least 0.6 m from the start.
+    let near = |t: &mut soccer_engine::config::scenario::TaskSpec| {
+        t.training_min_kick_point_m = Some(Positive::new(0.6).unwrap());
+    };
+    let base = Scenario::load("scenarios/near_ball.ron".as_ref()).expect("loads");
+    let filtered = tweaked("near_filtered", "Training(seed: 2)", near)
+        .with_ball(base.spec().ball.clone())
+        .expect("ring");
+    let start = Point::new(-1.3, 0.0);
+    let closest = |scenario: &Scenario| {
+        let mut r = rng::stream(7, rng::BALL_STREAM);
+        let env = VecEnv::new(scenario, &robot, 64, &mut r).expect("env");
+        (0..64)
+            .map(|i| env.kick_point(i).distance(start))
+            .fold(f64::INFINITY, f64::min)
+    };
+    assert!(closest(&base) < 0.6, "the ring alone puts some p_k near the start");
+    assert!(closest(&filtered) >= 0.6);
+}
+
+#[test]
+fn a_moved_start_shifts_and_turns_the_robot() {
+    use soccer_engine::sim::RobotOffset;
+    let (_, mut env, _) = full_region(2);
+    let offset = RobotOffset {
+        dx: 0.05,
+        dy: -0.04,
+        yaw: 0.05,
+    };
+    env.reset_moved(1, Point::new(2.2, 0.0), offset);
+    let s = &env.world().states;
+    let (a, b) = (s.base_pos[0], s.base_pos[1]);
+    assert!(((b[0] - a[0]) - 0.05).abs() < 1e-5 && ((b[1] - a[1]) + 0.04).abs() < 1e-5);
+    let yaw = |q: [f32; 4]| {
+        soccer_engine::task::observe::heading(bevy::math::Quat::from_xyzw(q[0], q[1], q[2], q[3]))
+    };
+    assert!((yaw(s.base_quat[1]) - yaw(s.base_quat[0]) - 0.05).abs() < 1e-5);
+}
+
+#[test]
+fn perturbed_rounds_start_each_trial_a_little_differently() {
+    let plain = Scenario::load("scenarios/fixed_positions.ron".as_ref()).expect("loads");
+    let moved = Scenario::load("scenarios/fixed_positions_perturbed.ron".as_ref()).expect("loads");
+    assert!(plain.start_offsets(40).iter().all(|o| *o == Default::default()));
+    let offsets = moved.start_offsets(40);
+    assert_eq!(offsets, moved.start_offsets(40), "seeded");
+    assert_eq!(
+        plain.evaluation_positions().unwrap().unwrap(),
+        moved.evaluation_positions().unwrap().unwrap(),
+        "the same positions"
+    );
+    for o in &offsets {
+        assert!(o.ball.x.abs() <= 0.05 && o.ball.y.abs() <= 0.05);
+        assert!(o.robot.dx.abs() <= 0.05 && o.robot.dy.abs() <= 0.05);
+        assert!(o.robot.yaw.abs() <= 3f64.to_radians());
+    }
+    // P1's five rounds start five different ways.
+    let p1: Vec<_> = (0..5).map(|k| offsets[8 * k]).collect();
+    assert!(p1.windows(2).all(|w| w[0] != w[1]));
+}

@@ -44,6 +44,11 @@ pub enum Stage {
         /// omitted.
         #[serde(default)]
         init_from: Option<String>,
+        /// A checkpoint file (path relative to the curriculum file) whose policy this stage
+        /// starts from, instead of an earlier stage's: a curriculum that continues a shipped
+        /// policy. Not with `init_from`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        init_checkpoint: Option<String>,
         /// A ball distribution replacing the scenario's, which may use `Chosen(..)` to train on
         /// the cell a `Diagnose` stage chose; the scenario's own when omitted.
         #[serde(default)]
@@ -262,12 +267,29 @@ impl Checker<'_> {
             Stage::Train {
                 scenario,
                 init_from,
+                init_checkpoint,
                 ball,
                 ..
             } => {
                 let s = self.scenario(&owner, scenario, false)?;
                 if let Some(from) = init_from {
                     refer(from, "Train")?;
+                }
+                if let Some(file) = init_checkpoint {
+                    let invalid = |why: String| {
+                        Err(Problem::in_owner(&owner, file, ErrorKind::Invalid(why)).locate(src))
+                    };
+                    if init_from.is_some() {
+                        return invalid(
+                            "a Train stage starts from `init_from` or from `init_checkpoint`, \
+                             not both"
+                                .to_owned(),
+                        );
+                    }
+                    let p = super::relative_to(self.path, file);
+                    if !p.is_file() {
+                        return invalid(format!("checkpoint `{}` is not a file", p.display()));
+                    }
                 }
                 if let Some(ball) = ball {
                     let concrete = self.without_chosen(earlier, &owner, ball, &s)?;

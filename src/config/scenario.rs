@@ -141,6 +141,16 @@ pub struct TaskSpec {
     /// episode; default none: the ball may roll anywhere.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ball_out_of: Option<PlayArea>,
+    /// Beyond the paper: the fall rule of training episodes (an evaluation always uses `fall`),
+    /// e.g. a 35° tilt, so that training does not spend the last third of a falling episode in
+    /// an unrecoverable fall. `fall` by default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub training_fall: Option<FallSpec>,
+    /// Beyond the paper: training draws a ball again (at most 1000 times) while its behind-ball
+    /// point p_k lies closer than this to the robot's start, metres (a start inside the
+    /// MoveToKickPoint radius begins in FaceGoal, with the gait off). None by default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub training_min_kick_point_m: Option<Positive>,
     /// Values appended after the paper's 59 observation values, in order (default none: the
     /// paper's observation).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -293,7 +303,35 @@ pub enum Protocol {
         seed: u64,
         /// How many trials.
         trials: Trials,
+        /// Small seeded offsets of every trial's start (none by default). The physics is
+        /// deterministic, so without them the rounds of `Rounds(r)` repeat one trial r times.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        perturb: Option<Perturbation>,
     },
+}
+
+/// Each evaluation trial's start offsets, drawn uniformly per trial from the protocol seed's
+/// `start_perturbation` stream, the same for every controller: the robot's start moves by up to
+/// `robot_xy_m` along x and along y and turns by up to `robot_yaw_deg`, the ball by up to
+/// `ball_xy_m` along x and y.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Perturbation {
+    /// Largest shift of the robot's start along each axis, metres (at most 0.5).
+    pub robot_xy_m: NonNegative,
+    /// Largest turn of the robot's start, degrees (at most 30).
+    pub robot_yaw_deg: NonNegative,
+    /// Largest shift of the ball along each axis, metres (at most 0.5).
+    pub ball_xy_m: NonNegative,
+}
+
+/// One trial's start offsets.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StartOffsets {
+    /// The ball's shift (x, y), metres.
+    pub ball: Point,
+    /// The robot's move.
+    pub robot: crate::sim::RobotOffset,
 }
 
 /// The number of evaluation trials.
@@ -578,6 +616,18 @@ impl Scenario {
             .locate(at(o.protocol)));
         }
         if let Protocol::Evaluation {
+            perturb: Some(p),
+            ..
+        } = &spec.protocol
+            && (p.robot_xy_m.get() > 0.5 || p.ball_xy_m.get() > 0.5 || p.robot_yaw_deg.get() > 30.0)
+        {
+            return Err(Problem::new(ErrorKind::Invalid(
+                "a start perturbation is small: at most 0.5 m for `robot_xy_m` and `ball_xy_m`, 30° for `robot_yaw_deg`".into(),
+            ))
+            .or_near("perturb")
+            .locate(at(o.protocol)));
+        }
+        if let Protocol::Evaluation {
             trials: Trials::Rounds(_),
             ..
         } = &spec.protocol
@@ -694,6 +744,37 @@ impl Scenario {
                     .saturating_mul(spec.ball.finite_set_len().unwrap_or(0)),
             ),
         }
+    }
+
+    /// The start offsets of `n` evaluation trials, in order (zeros without `perturb`).
+    pub fn start_offsets(&self, n: usize) -> Vec<StartOffsets> {
+        use rand::RngExt;
+        let Protocol::Evaluation {
+            seed,
+            perturb: Some(p),
+            ..
+        } = &self.spec.protocol
+        else {
+            return vec![StartOffsets::default(); n];
+        };
+        let mut rng = crate::rng::stream(*seed, crate::rng::PERTURB_STREAM);
+        let (r, a, b) = (
+            p.robot_xy_m.get(),
+            p.robot_yaw_deg.get().to_radians(),
+            p.ball_xy_m.get(),
+        );
+        let mut u = |half: f64| half * (2.0 * rng.random::<f64>() - 1.0);
+        (0..n)
+            .map(|_| {
+                let robot = crate::sim::RobotOffset {
+                    dx: u(r),
+                    dy: u(r),
+                    yaw: u(a),
+                };
+                let ball = Point::new(u(b), u(b));
+                StartOffsets { ball, robot }
+            })
+            .collect()
     }
 
     /// The ball positions of an evaluation scenario's trials, in order, drawn from the protocol

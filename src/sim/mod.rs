@@ -23,6 +23,35 @@ use bevy_rapier3d::rapier::geometry::ColliderHandle;
 
 pub use params::{BallPhysics, JointModel, SimParams, Walls};
 
+/// A move of the robot's start on the ground: a shift and a turn about the vertical through the
+/// base (an evaluation trial's perturbed start).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RobotOffset {
+    /// Shift along x, metres.
+    pub dx: f64,
+    /// Shift along y, metres.
+    pub dy: f64,
+    /// Turn, radians (counter-clockwise).
+    pub yaw: f64,
+}
+
+impl RobotOffset {
+    /// No move.
+    pub const ZERO: RobotOffset = RobotOffset {
+        dx: 0.0,
+        dy: 0.0,
+        yaw: 0.0,
+    };
+
+    /// `start` moved.
+    fn apply(self, start: Iso) -> Iso {
+        Iso {
+            rot: (DQuat::from_rotation_z(self.yaw) * start.rot).normalize(),
+            pos: start.pos + DVec3::new(self.dx, self.dy, 0.0),
+        }
+    }
+}
+
 use crate::robot::{Geometry, Iso, Robot};
 
 /// Goal geometry in the field frame.
@@ -611,12 +640,17 @@ impl SimWorld {
     /// Places environment `env` at its start: robot at the nominal pose with zero velocity, the
     /// ball at `ball` (x, y on the ground) with velocity `ball_vel`, targets at the nominal pose.
     pub fn reset(&mut self, env: usize, ball: (f32, f32), ball_vel: Vec3) {
+        self.reset_moved(env, ball, ball_vel, RobotOffset::ZERO);
+    }
+
+    /// As [`SimWorld::reset`], with the robot's start moved by `offset` on the ground.
+    pub fn reset_moved(&mut self, env: usize, ball: (f32, f32), ball_vel: Vec3, offset: RobotOffset) {
         let n = self.joints;
         for k in 0..n {
             self.targets[env * n + k] = self.robot.nominal[k] as f32;
         }
         let robot = &self.robot;
-        let start = self.placement.start;
+        let start = offset.apply(self.placement.start);
         let h = &self.envs[env];
         let mut query = self
             .app

@@ -15,7 +15,7 @@ use crate::control::{self, GaitRad, LEG_JOINTS, ObsExtra};
 use crate::geometry::Point;
 use crate::robot::Robot;
 use crate::sampling::{BallSampler, SampleError};
-use crate::sim::{GoalGeometry, SimParams, SimWorld};
+use crate::sim::{GoalGeometry, RobotOffset, SimParams, SimWorld};
 
 /// How an episode went.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -119,6 +119,8 @@ struct EnvState {
     /// The smoothed action u of Eq. 1 (the 12 residuals, then the prior's command outputs).
     u: Vec<f32>,
     gait_t: u64,
+    /// The gait scale c_g now (ramped towards the phase's value when the gait asks for it).
+    c_g: f32,
     steps: u64,
     decisions: u64,
     phase_decisions: [u64; 4],
@@ -233,11 +235,34 @@ impl VecEnv {
             env.walk_prior = Some([w.vx_gain.get(), w.vy_gain.get(), w.yaw_rate_gain.get()]);
         }
         for i in 0..n {
-            let ball = env.sampler.sample(rng)?;
+            let ball = env.draw(rng)?;
             env.envs.push(env.fresh_state(ball));
-            env.place(i, ball);
+            env.place(i, ball, RobotOffset::ZERO);
         }
         Ok(env)
+    }
+
+    /// A ball from the scenario's distribution; with a training protocol and
+    /// `training_min_kick_point_m`, drawn again while its p_k lies that close to the robot's start.
+    fn draw<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Point, SampleError> {
+        let spec = self.scenario.spec();
+        let min = match (&spec.protocol, spec.task.training_min_kick_point_m) {
+            (crate::config::scenario::Protocol::Training { .. }, Some(m)) => m.get(),
+            _ => return self.sampler.sample(rng),
+        };
+        let start = Point::new(spec.robot.x_m.get(), spec.robot.y_m.get());
+        let a = self.aim;
+        for _ in 0..1000 {
+            let ball = self.sampler.sample(rng)?;
+            let p_k = super::behind_ball_target(ball, a.goal, a.behind_ball_m, a.into_goal);
+            if p_k.distance(start) >= min {
+                return Ok(ball);
+            }
+        }
+        Err(SampleError(format!(
+            "1000 draws in a row put the behind-ball point within \
+             training_min_kick_point_m = {min} m of the robot's start"
+        )))
     }
 
     fn fresh_state(&self, ball: Point) -> EnvState {
@@ -245,6 +270,7 @@ impl VecEnv {
             machine: PhaseMachine::new(ball, &self.aim),
             u: vec![0.0; self.layout.action_len()],
             gait_t: 0,
+            c_g: phase_scales(&self.scenario.spec().task.actions, Phase::MoveToKickPoint).1 as f32,
             steps: 0,
             decisions: 0,
             phase_decisions: [0; 4],
@@ -315,12 +341,12 @@ impl VecEnv {
         }
     }
 
-    fn place(&mut self, i: usize, ball: Point) {
+    fn place(&mut self, i: usize, ball: Point, robot: RobotOffset) {
         if let Some(agents) = &mut self.baseline {
             agents[i].reset();
         }
         self.world
-            .reset(i, (ball.x as f32, ball.y as f32), Vec3::ZERO);
+            .reset_moved(i, (ball.x as f32, ball.y as f32), Vec3::ZERO, robot);
         self.envs[i] = self.fresh_state(ball);
         self.observe_row(i, false);
     }
@@ -344,7 +370,12 @@ impl VecEnv {
 
     /// Starts a new episode in environment `i` with the ball at `ball`.
     pub fn reset_with(&mut self, i: usize, ball: Point) {
-        self.place(i, ball);
+        self.place(i, ball, RobotOffset::ZERO);
+    }
+
+    /// As [`VecEnv::reset_with`], with the robot's start moved by `robot`.
+    pub fn reset_moved(&mut self, i: usize, ball: Point, robot: RobotOffset) {
+        self.place(i, ball, robot);
     }
 
     /// Number of environments.
@@ -474,8 +505,8 @@ impl VecEnv {
     pub fn reset_all<R: Rng>(&mut self, rngs: &mut [R]) -> Result<(), SampleError> {
         for i in 0..self.len() {
             let k = i % rngs.len();
-            let ball = self.sampler.sample(&mut rngs[k])?;
-            self.place(i, ball);
+            let ball = self.draw(&mut rngs[k])?;
+            self.place(i, ball, RobotOffset::ZERO);
         }
         Ok(())
     }
@@ -504,6 +535,12 @@ impl VecEnv {
         let alpha = a.smoothing_alpha.get() as f32;
         let dt = self.dt;
         let period = a.decision_period.get();
+        let ramp_s = a.gait.ramp_s.map(|r| r.get() as f32);
+        let training = matches!(spec.protocol, crate::config::scenario::Protocol::Training { .. });
+        let fall = match &spec.task.training_fall {
+            Some(f) if training => f,
+            _ => &spec.task.fall,
+        };
         let mut before = std::mem::take(&mut self.before);
         for (i, b) in before.iter_mut().enumerate() {
             *b = self.distances(i);
@@ -522,8 +559,9 @@ impl VecEnv {
             for (i, env) in self.envs.iter_mut().enumerate() {
                 if self.baseline.is_none() {
                     let (c_t, c_g) = phase_scales(a, env.machine.phase);
+                    env.c_g = control::ramp_gait_scale(env.c_g, c_g as f32, dt as f32, ramp_s);
                     let residual = control::residual_targets(&env.u, &self.k_rad, c_t as f32);
-                    let gait = control::gait_offsets(env.gait_t, &self.gait, c_g as f32);
+                    let gait = control::gait_offsets(env.gait_t, &self.gait, env.c_g);
                     self.targets[i] =
                         control::joint_targets(&self.nominal, &gait, &residual, &self.limits);
                 }
@@ -560,8 +598,8 @@ impl VecEnv {
             let first_touch = self.envs[i].machine.touches > touched_before;
             let s = &self.world.states;
             let standing = self.standing_height;
-            let fell = s.base_height[i] < spec.task.fall.height_share.get() as f32 * standing
-                || s.tilt[i] > spec.task.fall.tilt_deg.get().to_radians() as f32;
+            let fell = s.base_height[i] < fall.height_share.get() as f32 * standing
+                || s.tilt[i] > fall.tilt_deg.get().to_radians() as f32;
             let out = spec.task.ball_out_of.as_ref().is_some_and(|a| {
                 let b = s.ball_pos[i];
                 !(a.x_m.interval().contains_closed(f64::from(b[0]))
@@ -613,7 +651,7 @@ impl VecEnv {
             if end.is_some() {
                 self.observe_row(i, true);
                 let k = i % rngs.len();
-                let ball = match self.sampler.sample(&mut rngs[k]) {
+                let ball = match self.draw(&mut rngs[k]) {
                     Ok(ball) => ball,
                     Err(e) => {
                         // Only this error path allocates: the buffer is rebuilt.
@@ -621,7 +659,7 @@ impl VecEnv {
                         return Err(e);
                     }
                 };
-                self.place(i, ball);
+                self.place(i, ball, RobotOffset::ZERO);
             } else {
                 self.observe_row(i, false);
             }

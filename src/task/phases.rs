@@ -53,6 +53,12 @@ pub struct PhaseSpec {
     pub steering_gain_per_s: NonNegative,
     /// Largest |w_r|, rad/s.
     pub max_yaw_rate_rad_s: NonNegative,
+    /// Beyond the paper: FaceGoal goes back to MoveToKickPoint, with p_k recomputed from the ball
+    /// where it lies, once that point is farther than this from p_k, metres (a ball that rolled
+    /// away after an attempt whose PostKick ended before it moved). None by default: FaceGoal has
+    /// no such exit, as in the paper. The re-plan counts as an attempt.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub replan_m: Option<Positive>,
 }
 
 /// What the phase rules look at, once per decision.
@@ -168,7 +174,16 @@ impl PhaseMachine {
                 let aligned = heading < spec.heading_tolerance_deg.get().to_radians()
                     && in_window
                     && s.tilt < spec.max_tilt_deg.get().to_radians();
-                aligned.then_some(Phase::KickTrain)
+                let stale = spec.replan_m.is_some_and(|r| {
+                    behind_ball_target(s.ball, aim.goal, aim.behind_ball_m, aim.into_goal)
+                        .distance(self.kick_point)
+                        > r.get()
+                });
+                if stale {
+                    Some(Phase::MoveToKickPoint)
+                } else {
+                    aligned.then_some(Phase::KickTrain)
+                }
             }
             Phase::KickTrain => {
                 if s.touching && !self.touched {
@@ -217,6 +232,7 @@ mod tests {
             post_kick_wait_s: p(3.0),
             steering_gain_per_s: n(2.0),
             max_yaw_rate_rad_s: n(1.0),
+            replan_m: None,
         }
     }
 
@@ -254,6 +270,32 @@ mod tests {
         assert_eq!(m.update(&far, &aim(), &spec(), 0.02, 0.02), None);
         let change = m.update(&lined_up(), &aim(), &spec(), 0.04, 0.02);
         assert_eq!(change.map(|c| c.to), Some(Phase::FaceGoal));
+    }
+
+    #[test]
+    fn a_ball_that_rolled_away_re_plans_the_attempt_only_when_asked() {
+        // The ball rolled 1 m on while the robot lines up behind where it was.
+        let mut rolled = lined_up();
+        rolled.ball = Point::new(3.2, 0.0);
+        let mut m = machine_in(Phase::FaceGoal);
+        assert_eq!(
+            m.update(&rolled, &aim(), &spec(), 0.0, 0.02),
+            None,
+            "the paper's FaceGoal waits"
+        );
+        let replan = PhaseSpec {
+            replan_m: Some(Positive::new(0.5).unwrap()),
+            ..spec()
+        };
+        let change = m.update(&rolled, &aim(), &replan, 0.0, 0.02);
+        assert_eq!(change.map(|c| c.to), Some(Phase::MoveToKickPoint));
+        assert!((m.kick_point.x - 2.55).abs() < 1e-9, "p_k behind the ball's place");
+        assert_eq!(m.attempts, 2);
+        // A ball still where p_k was set keeps the phase.
+        let mut m = machine_in(Phase::FaceGoal);
+        let mut s = lined_up();
+        s.yaw = 0.3;
+        assert_eq!(m.update(&s, &aim(), &replan, 0.0, 0.02), None);
     }
 
     #[test]
