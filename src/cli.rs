@@ -194,6 +194,22 @@ Examples:
         #[arg(long, default_value = "assets/robots/r1/r1.ron")]
         robot: PathBuf,
     },
+    /// Write a checkpoint's policy alone: the networks, the normaliser and the layout, without
+    /// the optimiser state and random streams (a file to ship or to start from, a third of
+    /// the size).
+    #[command(after_help = "\
+The file plays with `engine eval --policy` and starts runs with `engine train --init-from` or a
+curriculum's `init_checkpoint`, exactly as the checkpoint would; it cannot be resumed.
+
+Examples:
+  engine strip runs/walk_prior/weak_region/checkpoint.bin --out policies/walk_prior.bin")]
+    Strip {
+        /// The checkpoint.
+        checkpoint: PathBuf,
+        /// Where to write the policy.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Rebuild a run folder's report (report.md, report.json, tables/, plots/) from its stored
     /// rows and logs.
     #[command(after_help = "\
@@ -530,6 +546,17 @@ pub fn main(cli: Cli) -> ExitCode {
                 activation,
                 learner_only,
             )
+        })(),
+        Command::Strip { checkpoint, out } => (|| {
+            let stored = crate::rl::checkpoint::read(&checkpoint).map_err(Failure::Failed)?;
+            stored.write_policy(&out).map_err(Failure::Failed)?;
+            eprintln!(
+                "wrote the policy of {} ({} updates) to {}",
+                checkpoint.display(),
+                stored.header.counters.updates,
+                out.display()
+            );
+            Ok(ExitCode::SUCCESS)
         })(),
         Command::Eval {
             scenario,
@@ -1066,9 +1093,7 @@ fn bench_physics(
     Ok(ExitCode::SUCCESS)
 }
 
-fn layout_table(
-    layout: Option<&crate::task::layout::PolicyLayout>,
-) -> Result<ExitCode, Failure> {
+fn layout_table(layout: Option<&crate::task::layout::PolicyLayout>) -> Result<ExitCode, Failure> {
     use crate::task::layout::{ACTIONS, OBSERVATION_LEN, observation_ranges};
     let mut out = io::stdout().lock();
     match layout {
@@ -1110,11 +1135,7 @@ fn layout_table(
     };
     for (name, r, units) in l.extra_ranges() {
         let idx = format!("{}..{}", r.start, r.end);
-        writeln!(
-            out,
-            "  {idx:<8} {name:<33} {units:<20} {:<24} extra",
-            "-"
-        )?;
+        writeln!(out, "  {idx:<8} {name:<33} {units:<20} {:<24} extra", "-")?;
     }
     let prior = match &l.actions.prior {
         crate::control::Prior::Gait => "on the gait prior (Eq. 2)",

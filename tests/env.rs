@@ -234,7 +234,11 @@ fn the_walking_prior_with_zero_outputs_plays_exactly_the_baseline() {
 
 /// The full-region scenario with its task section changed by `tweak` and its protocol replaced
 /// by `protocol` (RON), in a temporary file.
-fn tweaked(name: &str, protocol: &str, tweak: impl Fn(&mut soccer_engine::config::scenario::TaskSpec)) -> Scenario {
+fn tweaked(
+    name: &str,
+    protocol: &str,
+    tweak: impl Fn(&mut soccer_engine::config::scenario::TaskSpec),
+) -> Scenario {
     let dir = std::env::temp_dir().join(format!("soccer_engine_{name}_{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let base = std::fs::canonicalize("scenarios/full_region.ron").expect("shipped scenario");
@@ -283,7 +287,10 @@ fn training_may_end_falls_earlier_and_skip_starts_near_the_kick_point() {
         strict,
     ));
     assert_eq!((paper.0, training.0), (End::Fall, End::Fall));
-    assert!(training.1 < paper.1, "20° ends sooner: {training:?} vs {paper:?}");
+    assert!(
+        training.1 < paper.1,
+        "20° ends sooner: {training:?} vs {paper:?}"
+    );
     assert_eq!(evaluation, paper, "an evaluation keeps the fall rule");
 
     // Near-ball training draws: every p_k at least 0.6 m from the start.
@@ -302,7 +309,10 @@ fn training_may_end_falls_earlier_and_skip_starts_near_the_kick_point() {
             .map(|i| env.kick_point(i).distance(start))
             .fold(f64::INFINITY, f64::min)
     };
-    assert!(closest(&base) < 0.6, "the ring alone puts some p_k near the start");
+    assert!(
+        closest(&base) < 0.6,
+        "the ring alone puts some p_k near the start"
+    );
     assert!(closest(&filtered) >= 0.6);
 }
 
@@ -329,7 +339,12 @@ fn a_moved_start_shifts_and_turns_the_robot() {
 fn perturbed_rounds_start_each_trial_a_little_differently() {
     let plain = Scenario::load("scenarios/fixed_positions.ron".as_ref()).expect("loads");
     let moved = Scenario::load("scenarios/fixed_positions_perturbed.ron".as_ref()).expect("loads");
-    assert!(plain.start_offsets(40).iter().all(|o| *o == Default::default()));
+    assert!(
+        plain
+            .start_offsets(40)
+            .iter()
+            .all(|o| *o == Default::default())
+    );
     let offsets = moved.start_offsets(40);
     assert_eq!(offsets, moved.start_offsets(40), "seeded");
     assert_eq!(

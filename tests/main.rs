@@ -37,5 +37,8 @@ mod env;
 /// Reports: the paper's tables from fixture rows, plots, rebuilding, resuming a run.
 mod report;
 
+/// The shipped policy's pinned rows.
+mod policy;
+
 /// The baseline's walking skill (stand, walk, turn) and its rules scoring from P1.
 mod walk;

@@ -616,8 +616,7 @@ impl Scenario {
             .locate(at(o.protocol)));
         }
         if let Protocol::Evaluation {
-            perturb: Some(p),
-            ..
+            perturb: Some(p), ..
         } = &spec.protocol
             && (p.robot_xy_m.get() > 0.5 || p.ball_xy_m.get() > 0.5 || p.robot_yaw_deg.get() > 30.0)
         {

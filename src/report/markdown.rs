@@ -83,6 +83,13 @@ fn training(out: &mut String, r: &Report) {
         );
     }
     out.push_str("\n![training curves](plots/training.png)\n\n");
+    if r.training.iter().any(|t| t.episodes.is_some()) {
+        out.push_str(
+            "Rollout figures come from the episodes that ended in each update's rollout, played \
+             with exploration noise; the evaluations below play the mean actions.\n\n\
+             ![episode length and falls](plots/training_episodes.png)\n\n",
+        );
+    }
 }
 
 fn time_text(t: Option<MeanSd>) -> String {

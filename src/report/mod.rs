@@ -33,6 +33,9 @@ pub struct TrainLog {
     pub mean_return: Vec<f64>,
     /// Share of each rollout's episodes that scored.
     pub success_rate: Vec<f64>,
+    /// Mean episode length of each rollout, decisions, and its fall rate (logs written before
+    /// these columns existed have none).
+    pub episodes: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// A finished evaluation with what the report needs of its scenario.
@@ -337,7 +340,10 @@ fn read_log(stage: &str, dir: &Path) -> Result<TrainLog, String> {
         env_steps: Vec::new(),
         mean_return: Vec::new(),
         success_rate: Vec::new(),
+        episodes: None,
     };
+    let episode_cols = col("mean_length").ok().zip(col("fall_rate").ok());
+    let mut episodes = (Vec::new(), Vec::new());
     for (k, line) in lines.enumerate() {
         let fields: Vec<&str> = line.split(',').collect();
         let bad = || format!("{}: line {}: malformed row", path.display(), k + 2);
@@ -346,6 +352,11 @@ fn read_log(stage: &str, dir: &Path) -> Result<TrainLog, String> {
         log.mean_return.push(get(ret)?.parse().map_err(|_| bad())?);
         log.success_rate
             .push(get(success)?.parse().map_err(|_| bad())?);
+        if let Some((length, falls)) = episode_cols {
+            episodes.0.push(get(length)?.parse().map_err(|_| bad())?);
+            episodes.1.push(get(falls)?.parse().map_err(|_| bad())?);
+        }
     }
+    log.episodes = episode_cols.map(|_| episodes);
     Ok(log)
 }

@@ -50,7 +50,12 @@ pub fn plots(report: &Report) -> Result<Vec<Plot>, String> {
     let mut out = Vec::new();
     if !report.training.is_empty() {
         out.push(render("training".into(), TRAINING_SIZE, &|a| {
-            training(a, report)
+            training(a, report, &RETURN_AND_SUCCESS)
+        })?);
+    }
+    if report.training.iter().any(|t| t.episodes.is_some()) {
+        out.push(render("training_episodes".into(), TRAINING_SIZE, &|a| {
+            training(a, report, &LENGTH_AND_FALLS)
         })?);
     }
     for c in &report.comparisons {
@@ -141,9 +146,53 @@ fn cells(area: Area<'_, '_>, c: &CompareStats, a: &Evaluation, b: &Evaluation) -
     on_area!(area, draw_cells(c, a, b))
 }
 
-fn training(area: Area<'_, '_>, r: &Report) -> Drawn {
-    on_area!(area, draw_training(r))
+fn training(area: Area<'_, '_>, r: &Report, panels: &Panels) -> Drawn {
+    on_area!(area, draw_training(r, panels))
 }
+
+/// One panel of a training plot: its caption, the values of a stage's log, a scale and a
+/// fixed range (fitted to the values when `None`).
+struct Panel {
+    desc: &'static str,
+    values: fn(&super::TrainLog) -> Option<&[f64]>,
+    scale: f64,
+    range: Option<(f64, f64)>,
+}
+
+/// The top and bottom panels of a training plot.
+type Panels = [Panel; 2];
+
+/// `plots/training`: the mean return and the rollout success of every update.
+const RETURN_AND_SUCCESS: Panels = [
+    Panel {
+        desc: "mean episode return",
+        values: |t| Some(&t.mean_return),
+        scale: 1.0,
+        range: None,
+    },
+    Panel {
+        desc: "rollout success (%)",
+        values: |t| Some(&t.success_rate),
+        scale: 100.0,
+        range: Some((-2.0, 102.0)),
+    },
+];
+
+/// `plots/training_episodes`: the mean episode length and the fall rate of every update.
+const LENGTH_AND_FALLS: Panels = [
+    Panel {
+        desc: "mean episode length (decisions)",
+        values: |t| t.episodes.as_ref().map(|e| &e.0[..]),
+        scale: 1.0,
+        range: None,
+    },
+    Panel {
+        desc: "rollout falls (%)",
+        values: |t| t.episodes.as_ref().map(|e| &e.1[..]),
+        scale: 100.0,
+        range: Some((-2.0, 102.0)),
+    },
+];
 
 fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
@@ -377,7 +426,11 @@ where
     Ok(())
 }
 
-fn draw_training<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, r: &Report) -> Drawn
+fn draw_training<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    r: &Report,
+    panels: &Panels,
+) -> Drawn
 where
     DB::ErrorType: 'static,
 {
@@ -388,29 +441,34 @@ where
     let mut series: Vec<(String, Curve, Curve)> = Vec::new();
     for t in &r.training {
         let xs: Vec<f64> = t.env_steps.iter().map(|s| (offset + s) as f64).collect();
-        series.push((
-            t.stage.clone(),
+        let curve = |p: &Panel| -> Curve {
+            let values = (p.values)(t).unwrap_or(&[]);
             xs.iter()
                 .copied()
-                .zip(t.mean_return.iter().copied())
-                .collect(),
-            xs.iter()
-                .copied()
-                .zip(t.success_rate.iter().map(|s| 100.0 * s))
-                .collect(),
-        ));
+                .zip(values.iter().map(|v| p.scale * v))
+                .collect()
+        };
+        series.push((t.stage.clone(), curve(&panels[0]), curve(&panels[1])));
         offset += t.env_steps.last().copied().unwrap_or(0);
     }
     let x_max = (offset as f64 * 1.03).max(1.0);
-    let returns = series.iter().flat_map(|s| s.1.iter().map(|p| p.1));
-    let (lo, hi) = returns.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-        (lo.min(v), hi.max(v))
-    });
-    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
-    let pad = ((hi - lo) * 0.1).max(0.05);
+    let range = |which: usize, p: &Panel| {
+        if let Some((lo, hi)) = p.range {
+            return lo..hi;
+        }
+        let values = series
+            .iter()
+            .flat_map(|s| if which == 1 { &s.1 } else { &s.2 }.iter().map(|p| p.1));
+        let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+        let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+        let pad = ((hi - lo) * 0.1).max(0.05);
+        (lo - pad)..(hi + pad)
+    };
     for (area, which, range, desc) in [
-        (&top, 1usize, (lo - pad)..(hi + pad), "mean episode return"),
-        (&bottom, 2usize, -2.0..102.0, "rollout success (%)"),
+        (&top, 1usize, range(1, &panels[0]), panels[0].desc),
+        (&bottom, 2usize, range(2, &panels[1]), panels[1].desc),
     ] {
         let mut chart = ChartBuilder::on(area)
             .caption(desc, (FAMILY, 18))

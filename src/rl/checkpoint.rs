@@ -183,6 +183,29 @@ pub fn read(path: &Path) -> Result<Stored, String> {
 }
 
 impl Stored {
+    /// Whether the file holds a policy alone (written by [`Stored::write_policy`]).
+    pub fn policy_only(&self) -> bool {
+        self.optim.is_empty()
+    }
+
+    /// Writes the policy alone to `path` (temporary file + rename): the header without the
+    /// random streams, the networks, and an empty optimiser block.
+    pub fn write_policy(&self, path: &Path) -> Result<(), String> {
+        let header = Header {
+            rng: RngState::of(&rng::stream(0, rng::POLICY_STREAM)),
+            env_rngs: Vec::new(),
+            ..self.header.clone()
+        };
+        let json = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
+        let mut out = Vec::with_capacity(MAGIC.len() + json.len() + self.model.len() + 24);
+        out.extend_from_slice(MAGIC);
+        for block in [&json[..], &self.model[..], &[][..]] {
+            out.extend_from_slice(&(block.len() as u64).to_le_bytes());
+            out.extend_from_slice(block);
+        }
+        write_atomic(path, &out)
+    }
+
     /// The networks, on `device`.
     pub fn model(&self, device: &Device) -> Result<ActorCritic, String> {
         let s = &self.header.shape;
@@ -218,6 +241,13 @@ pub fn resume<T: VecTask>(
     let stored = read(path)?;
     let h = &stored.header;
     let at = |what: String| format!("{}: {what}", path.display());
+    if stored.policy_only() {
+        return Err(at(
+            "holds a policy alone (no optimiser state): start a new run from it with \
+             --init-from"
+                .to_owned(),
+        ));
+    }
     if h.config_hash != config_hash {
         return Err(at(format!(
             "written by a run whose configuration hashes to {}, but this run's hashes to {}: \
@@ -302,8 +332,8 @@ pub fn init_from<T: VecTask>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::{Prior, WalkPrior};
     use crate::config::num::NonNegative;
+    use crate::control::{Prior, WalkPrior};
 
     fn layout(prior: Prior) -> PolicyLayout {
         let scenario = crate::config::Scenario::load("scenarios/full_region.ron".as_ref())

@@ -887,6 +887,21 @@ mod tests {
         let obs: Vec<f32> = (0..48).map(|k| (k as f32 * 0.71).cos() * 2.0).collect();
         assert_eq!(t.policy().act(&obs, 16), back.act(&obs, 16));
         assert_eq!(stored.header.counters.updates, 2);
+        // The policy alone plays the same, is smaller, and cannot be resumed.
+        let alone = dir.join("policy.bin");
+        stored.write_policy(&alone).unwrap();
+        let policy = crate::rl::checkpoint::read(&alone).unwrap();
+        assert!(policy.policy_only() && !stored.policy_only());
+        assert_eq!(
+            t.policy().act(&obs, 16),
+            policy.policy(&Device::flex()).unwrap().act(&obs, 16)
+        );
+        assert!(std::fs::metadata(&alone).unwrap().len() < std::fs::metadata(&path).unwrap().len());
+        let refused = crate::rl::checkpoint::resume(&alone, toy(16), &Device::flex(), "hash");
+        assert!(refused.err().is_some_and(|e| e.contains("policy alone")));
+        let from =
+            crate::rl::checkpoint::init_from(&alone, toy_spec(4096), toy(16), &Device::flex());
+        assert!(from.is_ok(), "a run starts from it");
         // A damaged file is refused with its name.
         let bytes = std::fs::read(&path).unwrap();
         std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();

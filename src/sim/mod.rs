@@ -644,7 +644,13 @@ impl SimWorld {
     }
 
     /// As [`SimWorld::reset`], with the robot's start moved by `offset` on the ground.
-    pub fn reset_moved(&mut self, env: usize, ball: (f32, f32), ball_vel: Vec3, offset: RobotOffset) {
+    pub fn reset_moved(
+        &mut self,
+        env: usize,
+        ball: (f32, f32),
+        ball_vel: Vec3,
+        offset: RobotOffset,
+    ) {
         let n = self.joints;
         for k in 0..n {
             self.targets[env * n + k] = self.robot.nominal[k] as f32;

@@ -226,11 +226,8 @@ impl VecEnv {
             layout,
         };
         if let crate::control::Prior::Walk(w) = &spec.task.actions.prior {
-            let agent = crate::baseline::Agent::new(
-                &crate::baseline::Baseline::shipped(),
-                robot,
-                env.dt,
-            );
+            let agent =
+                crate::baseline::Agent::new(&crate::baseline::Baseline::shipped(), robot, env.dt);
             env.baseline = Some(vec![agent; n]);
             env.walk_prior = Some([w.vx_gain.get(), w.vy_gain.get(), w.yaw_rate_gain.get()]);
         }
@@ -536,7 +533,10 @@ impl VecEnv {
         let dt = self.dt;
         let period = a.decision_period.get();
         let ramp_s = a.gait.ramp_s.map(|r| r.get() as f32);
-        let training = matches!(spec.protocol, crate::config::scenario::Protocol::Training { .. });
+        let training = matches!(
+            spec.protocol,
+            crate::config::scenario::Protocol::Training { .. }
+        );
         let fall = match &spec.task.training_fall {
             Some(f) if training => f,
             _ => &spec.task.fall,

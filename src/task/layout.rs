@@ -164,7 +164,11 @@ impl PolicyLayout {
     pub fn action_names(&self) -> Vec<&'static str> {
         let mut names = ACTIONS.to_vec();
         if self.actions.prior.command_len() == 3 {
-            names.extend(["command_vx_scale", "command_vy_scale", "command_yaw_rate_scale"]);
+            names.extend([
+                "command_vx_scale",
+                "command_vy_scale",
+                "command_yaw_rate_scale",
+            ]);
         }
         names
     }
@@ -178,9 +182,7 @@ impl PolicyLayout {
             .map(|e| {
                 let (name, units) = match e {
                     crate::control::ObsExtra::GaitClock => ("gait_clock_sin_cos", "-"),
-                    crate::control::ObsExtra::SmoothedAction => {
-                        ("smoothed_action", "action units")
-                    }
+                    crate::control::ObsExtra::SmoothedAction => ("smoothed_action", "action units"),
                     crate::control::ObsExtra::PriorCommand => {
                         ("prior_command", "m/s, m/s, rad/s (heading frame)")
                     }

@@ -289,7 +289,10 @@ mod tests {
         };
         let change = m.update(&rolled, &aim(), &replan, 0.0, 0.02);
         assert_eq!(change.map(|c| c.to), Some(Phase::MoveToKickPoint));
-        assert!((m.kick_point.x - 2.55).abs() < 1e-9, "p_k behind the ball's place");
+        assert!(
+            (m.kick_point.x - 2.55).abs() < 1e-9,
+            "p_k behind the ball's place"
+        );
         assert_eq!(m.attempts, 2);
         // A ball still where p_k was set keeps the phase.
         let mut m = machine_in(Phase::FaceGoal);

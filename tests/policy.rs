@@ -1,0 +1,41 @@
+use soccer_engine::config::Scenario;
+use soccer_engine::eval::{Controller, evaluate, rows_csv};
+use soccer_engine::interrupt::Stop;
+use soccer_engine::robot::Robot;
+
+/// The shipped policy (README, "The learned shooter").
+const SHIPPED: &str = "policies/walk_prior.bin";
+
+#[test]
+fn the_shipped_policy_plays_the_first_positions_of_the_200_set_as_the_readme_says() {
+    let dir = std::env::temp_dir().join(format!("soccer_engine_shipped_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let base = std::fs::canonicalize("scenarios/eval_200.ron").expect("shipped scenario");
+    let file = dir.join("first.ron");
+    let text = format!(
+        "Scenario(name: \"eval_200_first\", base: {:?}, \
+         protocol: Evaluation(seed: 202608, trials: Count(4)))",
+        base.display().to_string()
+    );
+    std::fs::write(&file, text).expect("write");
+    let scenario = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
+    std::fs::remove_dir_all(&dir).ok();
+    let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
+    let policy = Controller::from_checkpoint(SHIPPED.as_ref()).expect("the shipped policy reads");
+    let Controller::Policy(_, Some(layout)) = &policy else {
+        panic!("the shipped policy records its layout")
+    };
+    assert!(
+        !layout.actions.prior.is_gait(),
+        "it plays on the walking prior"
+    );
+    let rows =
+        evaluate(&scenario, &robot, &policy, Some(30.0), (4, 2), &Stop::new()).expect("evaluates");
+    // The same positions as eval_200.ron's first four, so the README's rows start with these.
+    let full = Scenario::load("scenarios/eval_200.ron".as_ref()).expect("loads");
+    let first = full.evaluation_positions().unwrap().unwrap();
+    for (row, p) in rows.iter().zip(&first) {
+        assert_eq!((row.x, row.y), (p.x, p.y));
+    }
+    insta::assert_snapshot!("shipped_policy_first_rows", rows_csv(&scenario, &rows));
+}
