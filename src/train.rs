@@ -204,22 +204,121 @@ pub fn run(
     let (spec, envs, threads) = settings(scenario, &o);
     spec.ppo.check(envs)?;
     let hash = config_hash(scenario, &spec, envs);
+    let periodic = match scenario.training_evaluation() {
+        Some(loaded) => {
+            let (eval, limit) = loaded.map_err(|e| e.to_string())?;
+            Some(Periodic {
+                every: scenario
+                    .spec()
+                    .training
+                    .evaluate
+                    .as_ref()
+                    .expect("loaded above")
+                    .every_updates
+                    .get(),
+                scenario: eval,
+                robot: robot.clone(),
+                limit,
+            })
+        }
+        None => None,
+    };
     let task = ShootingTask::new(scenario, robot, envs, threads)?;
-    train_task(scenario, spec, task, threads, &hash, start, out, progress)
+    let run = RunParts {
+        threads,
+        hash: &hash,
+        start,
+        out,
+        periodic: periodic.as_ref(),
+    };
+    train_task(scenario, spec, task, &run, progress)
+}
+
+/// A training run's periodic deterministic evaluation (`training.evaluate`).
+pub struct Periodic {
+    /// Updates between evaluations.
+    pub every: u64,
+    /// The evaluation scenario.
+    pub scenario: Scenario,
+    /// The robot.
+    pub robot: Robot,
+    /// Time limit per trial, seconds (the scenario's own when `None`).
+    pub limit: Option<f64>,
+}
+
+/// The periodic evaluation log's columns.
+pub const EVAL_LOG_HEADER: &str =
+    "update,env_steps,trials,goals,falls,timeouts,success_rate,fall_rate,mean_goal_time_s";
+
+/// How a run is set up, beside its settings and task.
+pub struct RunParts<'a> {
+    /// Threads (does not change results).
+    pub threads: usize,
+    /// The configuration hash.
+    pub hash: &'a str,
+    /// How it starts.
+    pub start: &'a Start,
+    /// The run folder.
+    pub out: &'a Path,
+    /// The periodic evaluation, if any.
+    pub periodic: Option<&'a Periodic>,
+}
+
+/// Plays `periodic`'s trials with the trainer's current policy (mean actions); one log line.
+fn periodic_row<T: VecTask>(
+    trainer: &Trainer<T>,
+    periodic: &Periodic,
+    threads: usize,
+) -> Result<String, String> {
+    use crate::task::rewards::End;
+    let layout = trainer.task.layout().map(Box::new);
+    let controller = crate::eval::Controller::Policy(Box::new(trainer.policy()), layout);
+    let rows = crate::eval::evaluate(
+        &periodic.scenario,
+        &periodic.robot,
+        &controller,
+        periodic.limit,
+        (64, threads),
+        &crate::interrupt::Stop::new(),
+    )?;
+    let count = |e: End| rows.iter().filter(|r| r.outcome == e).count();
+    let (goals, falls, timeouts) = (count(End::Goal), count(End::Fall), count(End::Timeout));
+    let n = rows.len().max(1) as f64;
+    let times: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.scored())
+        .map(|r| r.time_s)
+        .collect();
+    let mean_time = if times.is_empty() {
+        f64::NAN
+    } else {
+        times.iter().sum::<f64>() / times.len() as f64
+    };
+    Ok(format!(
+        "{},{},{},{goals},{falls},{timeouts},{},{},{mean_time}",
+        trainer.updates,
+        trainer.steps,
+        rows.len(),
+        goals as f64 / n,
+        falls as f64 / n
+    ))
 }
 
 /// As [`run`], over any task (the built-in one in tests).
-#[allow(clippy::too_many_arguments, reason = "the parts of a run")]
 pub fn train_task<T: VecTask>(
     scenario: &Scenario,
     spec: TrainSpec,
     task: T,
-    threads: usize,
-    hash: &str,
-    start: &Start,
-    out: &Path,
+    parts: &RunParts<'_>,
     progress: &mut dyn Progress,
 ) -> Result<Outcome, String> {
+    let RunParts {
+        threads,
+        hash,
+        start,
+        out,
+        periodic,
+    } = *parts;
     let device = Device::flex();
     let ckpt = out.join("checkpoint.bin");
     let log = out.join("log.csv");
@@ -274,6 +373,35 @@ pub fn train_task<T: VecTask>(
         .append(true)
         .open(&log)
         .map_err(|e| format!("{}: {e}", log.display()))?;
+    // The periodic evaluation's log, likewise truncated to the checkpoint's updates.
+    let eval_log = out.join("eval_log.csv");
+    let mut eval_file = match periodic {
+        Some(_) => {
+            let mut lines = vec![EVAL_LOG_HEADER.to_owned()];
+            if let Start::Resume = start {
+                let text = std::fs::read_to_string(&eval_log).unwrap_or_default();
+                lines.extend(
+                    text.lines()
+                        .skip(1)
+                        .filter(|l| {
+                            l.split(',')
+                                .next()
+                                .and_then(|u| u.parse::<u64>().ok())
+                                .is_some_and(|u| u <= trainer.updates)
+                        })
+                        .map(str::to_owned),
+                );
+            }
+            checkpoint::write_atomic(&eval_log, (lines.join("\n") + "\n").as_bytes())?;
+            Some(
+                std::fs::OpenOptions::new()
+                    .append(true)
+                    .open(&eval_log)
+                    .map_err(|e| format!("{}: {e}", eval_log.display()))?,
+            )
+        }
+        None => None,
+    };
 
     let total = trainer.total_updates();
     progress.start(trainer.updates, total, trainer.steps);
@@ -291,6 +419,18 @@ pub fn train_task<T: VecTask>(
             checkpoint::save(&trainer, &ckpt, hash)?;
         }
         progress.update(&row, total);
+        if let (Some(p), Some(f)) = (periodic, eval_file.as_mut())
+            && trainer.updates.is_multiple_of(p.every)
+        {
+            let line = periodic_row(&trainer, p, threads)?;
+            writeln!(f, "{line}").map_err(|e| format!("{}: {e}", eval_log.display()))?;
+            f.flush()
+                .map_err(|e| format!("{}: {e}", eval_log.display()))?;
+            progress.note(&format!(
+                "evaluation after update {}: {line}",
+                trainer.updates
+            ));
+        }
         rows.push(row);
         // A stop waits for the next checkpoint: environments restart at checkpoints, so a
         // resume from one continues exactly as the uninterrupted run would.
@@ -316,6 +456,8 @@ pub trait Progress {
     fn update(&mut self, row: &UpdateRow, total: u64);
     /// At the end.
     fn finish(&mut self);
+    /// A line to show between updates (a periodic evaluation's result).
+    fn note(&mut self, _text: &str) {}
     /// Whether to stop: asked after each update; training then goes on to the next checkpoint
     /// and stops there, so that the run resumes exactly.
     fn should_stop(&self) -> bool {
@@ -422,6 +564,13 @@ impl Progress for Console {
         }
     }
 
+    fn note(&mut self, text: &str) {
+        match &self.bar {
+            Some(bar) => bar.println(text),
+            None => eprintln!("{text}"),
+        }
+    }
+
     /// Ctrl-C (see [`crate::interrupt`]).
     fn should_stop(&self) -> bool {
         crate::interrupt::ctrl_c_requested()
@@ -494,7 +643,14 @@ mod tests {
         let (whole, parts) = (root.join("whole"), root.join("parts"));
         let s = spec(7 * 512);
         let run = |dir: &Path, start: &Start, p: &mut dyn Progress| {
-            train_task(&scenario, s.clone(), toy(), 1, "h", start, dir, p)
+            let parts = RunParts {
+                threads: 1,
+                hash: "h",
+                start,
+                out: dir,
+                periodic: None,
+            };
+            train_task(&scenario, s.clone(), toy(), &parts, p)
         };
         let done = run(&whole, &Start::Fresh, &mut Silent).unwrap();
         assert_eq!(done.updates, 7);

@@ -250,3 +250,62 @@ fn walk_prints_the_path_and_whether_the_robot_stayed_up() {
     let bad = engine(&["walk", "--seconds", "-1"]);
     assert_eq!(bad.status.code(), Some(2), "{}", stderr(&bad));
 }
+
+#[test]
+fn training_can_evaluate_its_policy_every_few_updates() {
+    let dir = std::env::temp_dir().join(format!("soccer_cli_train_eval_{}", std::process::id()));
+    let out_dir = crate::util::display(&dir);
+    let out = engine(&[
+        "train",
+        "tests/fixtures/train/tiny_evaluated.ron",
+        "--out",
+        &out_dir,
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let log = std::fs::read_to_string(dir.join("eval_log.csv")).expect("eval log");
+    let lines: Vec<&str> = log.lines().collect();
+    assert_eq!(lines[0], soccer_engine::train::EVAL_LOG_HEADER);
+    assert_eq!(lines.len(), 3, "one evaluation per update:\n{log}");
+    for (k, line) in lines[1..].iter().enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f[0], (k + 1).to_string());
+        assert_eq!(f[2], "6", "3 points x 2 rounds");
+        let (goals, falls, timeouts): (usize, usize, usize) = (
+            f[3].parse().unwrap(),
+            f[4].parse().unwrap(),
+            f[5].parse().unwrap(),
+        );
+        assert_eq!(goals + falls + timeouts, 6);
+    }
+    assert!(
+        stderr(&out).contains("evaluation after update 2"),
+        "{}",
+        stderr(&out)
+    );
+    // A training scenario given as the evaluation is refused, naming the file.
+    let train_as_eval = dir.join("bad.ron");
+    let base = std::fs::canonicalize("scenarios/near_ball.ron").unwrap();
+    std::fs::write(
+        &train_as_eval,
+        format!(
+            "Scenario(name: \"bad\", base: {:?}, training: (evaluate: (every_updates: 1, \
+             scenario: {:?})))",
+            base.display().to_string(),
+            base.display().to_string()
+        ),
+    )
+    .unwrap();
+    let refused = engine(&[
+        "train",
+        &crate::util::display(&train_as_eval),
+        "--out",
+        &out_dir,
+    ]);
+    assert_ne!(refused.status.code(), Some(0));
+    assert!(
+        stderr(&refused).contains("needs an evaluation scenario"),
+        "{}",
+        stderr(&refused)
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

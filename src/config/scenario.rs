@@ -81,6 +81,24 @@ pub struct TrainingSpec {
     pub threads: usize,
     /// Updates between checkpoints (default 10).
     pub checkpoint_every: u64,
+    /// A deterministic evaluation of the policy every few updates, logged to `eval_log.csv` and
+    /// plotted in reports (the rollout's own figures come from noisy actions); none by default.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub evaluate: Option<TrainEvaluation>,
+}
+
+/// A training run's periodic evaluation (a scenario's `training.evaluate`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainEvaluation {
+    /// Updates between evaluations (after the update whose number is a multiple of this).
+    pub every_updates: std::num::NonZeroU64,
+    /// The evaluation scenario (an `Evaluation` protocol), path relative to the file that
+    /// gives this `training` section.
+    pub scenario: String,
+    /// Time limit per trial, seconds (the evaluation scenario's own when omitted).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_limit_s: Option<Positive>,
 }
 
 impl Default for TrainingSpec {
@@ -92,6 +110,7 @@ impl Default for TrainingSpec {
             envs: 64,
             threads: 2,
             checkpoint_every: 10,
+            evaluate: None,
         }
     }
 }
@@ -363,6 +382,8 @@ pub struct Scenario {
     partitions: Vec<Arc<Partition>>,
     sampler: BallSampler,
     files: Vec<PathBuf>,
+    /// The file of the chain that gave the `training` section (paths in it are relative to it).
+    training_file: PathBuf,
 }
 
 /// Which file of the `base` chain each section came from.
@@ -569,6 +590,19 @@ impl Scenario {
                 .or_near("training:")
                 .locate(at(o.training))
         })?;
+        if let Some(e) = &t.evaluate {
+            let file = super::relative_to(&at(o.training).path, &e.scenario);
+            if !file.is_file() {
+                return Err(Problem::at(
+                    &e.scenario,
+                    ErrorKind::Invalid(format!(
+                        "the evaluation scenario `{}` is not a file",
+                        file.display()
+                    )),
+                )
+                .locate(at(o.training)));
+            }
+        }
 
         // -- partitions
         let field = Rect::new(
@@ -643,12 +677,34 @@ impl Scenario {
             partitions,
             sampler,
             files,
+            training_file: at(o.training).path.clone(),
         })
     }
 
     /// The scenario with every section filled in.
     pub fn spec(&self) -> &ScenarioSpec {
         &self.spec
+    }
+
+    /// The periodic evaluation's scenario of `training.evaluate`, loaded (it must be an
+    /// evaluation scenario), with its time limit; `None` without one.
+    pub fn training_evaluation(&self) -> Option<Result<(Scenario, Option<f64>), ConfigError>> {
+        let e = self.spec.training.evaluate.as_ref()?;
+        Some((|| {
+            let file = super::relative_to(&self.training_file, &e.scenario);
+            let scenario = Scenario::load(&file)?;
+            if scenario.evaluation_trials().is_none() {
+                return Err(ConfigError {
+                    path: self.training_file.clone(),
+                    position: None,
+                    kind: ErrorKind::Invalid(format!(
+                        "training.evaluate needs an evaluation scenario, and `{}` trains",
+                        file.display()
+                    )),
+                });
+            }
+            Ok((scenario, e.time_limit_s.map(|t| t.get())))
+        })())
     }
 
     /// The scenario's label.
@@ -674,6 +730,7 @@ impl Scenario {
             partitions: self.partitions.clone(),
             sampler,
             files: self.files.clone(),
+            training_file: self.training_file.clone(),
         })
     }
 

@@ -90,6 +90,12 @@ fn training(out: &mut String, r: &Report) {
              ![episode length and falls](plots/training_episodes.png)\n\n",
         );
     }
+    if r.training.iter().any(|t| t.evaluations.is_some()) {
+        out.push_str(
+            "Periodic deterministic evaluations during training (`eval_log.csv`):\n\n\
+             ![periodic evaluations](plots/training_evaluations.png)\n\n",
+        );
+    }
 }
 
 fn time_text(t: Option<MeanSd>) -> String {

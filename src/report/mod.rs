@@ -36,6 +36,9 @@ pub struct TrainLog {
     /// Mean episode length of each rollout, decisions, and its fall rate (logs written before
     /// these columns existed have none).
     pub episodes: Option<(Vec<f64>, Vec<f64>)>,
+    /// The periodic deterministic evaluations (`eval_log.csv`): environment steps, success rate
+    /// and fall rate of each; none when the stage had none.
+    pub evaluations: Option<(Vec<u64>, Vec<f64>, Vec<f64>)>,
 }
 
 /// A finished evaluation with what the report needs of its scenario.
@@ -341,6 +344,7 @@ fn read_log(stage: &str, dir: &Path) -> Result<TrainLog, String> {
         mean_return: Vec::new(),
         success_rate: Vec::new(),
         episodes: None,
+        evaluations: None,
     };
     let episode_cols = col("mean_length").ok().zip(col("fall_rate").ok());
     let mut episodes = (Vec::new(), Vec::new());
@@ -358,5 +362,24 @@ fn read_log(stage: &str, dir: &Path) -> Result<TrainLog, String> {
         }
     }
     log.episodes = episode_cols.map(|_| episodes);
+    let eval_path = dir.join("eval_log.csv");
+    if eval_path.is_file() {
+        let text = std::fs::read_to_string(&eval_path)
+            .map_err(|e| format!("{}: {e}", eval_path.display()))?;
+        let mut evals = (Vec::new(), Vec::new(), Vec::new());
+        for (k, line) in text.lines().skip(1).enumerate() {
+            let f: Vec<&str> = line.split(',').collect();
+            let bad = || format!("{}: line {}: malformed row", eval_path.display(), k + 2);
+            let num = |i: usize| -> Result<f64, String> {
+                f.get(i).and_then(|v| v.parse().ok()).ok_or_else(bad)
+            };
+            evals
+                .0
+                .push(f.get(1).and_then(|v| v.parse().ok()).ok_or_else(bad)?);
+            evals.1.push(num(6)?);
+            evals.2.push(num(7)?);
+        }
+        log.evaluations = Some(evals);
+    }
     Ok(log)
 }

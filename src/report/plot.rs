@@ -58,6 +58,13 @@ pub fn plots(report: &Report) -> Result<Vec<Plot>, String> {
             training(a, report, &LENGTH_AND_FALLS)
         })?);
     }
+    if report.training.iter().any(|t| t.evaluations.is_some()) {
+        out.push(render(
+            "training_evaluations".into(),
+            TRAINING_SIZE,
+            &|a| training(a, report, &EVALUATIONS),
+        )?);
+    }
     for c in &report.comparisons {
         let (Some(ea), Some(eb)) = (report.evaluation(&c.a), report.evaluation(&c.b)) else {
             continue;
@@ -154,7 +161,7 @@ fn training(area: Area<'_, '_>, r: &Report, panels: &Panels) -> Drawn {
 /// fixed range (fitted to the values when `None`).
 struct Panel {
     desc: &'static str,
-    values: fn(&super::TrainLog) -> Option<&[f64]>,
+    values: fn(&super::TrainLog) -> Option<(&[u64], &[f64])>,
     scale: f64,
     range: Option<(f64, f64)>,
 }
@@ -166,13 +173,13 @@ type Panels = [Panel; 2];
 const RETURN_AND_SUCCESS: Panels = [
     Panel {
         desc: "mean episode return",
-        values: |t| Some(&t.mean_return),
+        values: |t| Some((&t.env_steps, &t.mean_return)),
         scale: 1.0,
         range: None,
     },
     Panel {
         desc: "rollout success (%)",
-        values: |t| Some(&t.success_rate),
+        values: |t| Some((&t.env_steps, &t.success_rate)),
         scale: 100.0,
         range: Some((-2.0, 102.0)),
     },
@@ -182,13 +189,29 @@ const RETURN_AND_SUCCESS: Panels = [
 const LENGTH_AND_FALLS: Panels = [
     Panel {
         desc: "mean episode length (decisions)",
-        values: |t| t.episodes.as_ref().map(|e| &e.0[..]),
+        values: |t| t.episodes.as_ref().map(|e| (&t.env_steps[..], &e.0[..])),
         scale: 1.0,
         range: None,
     },
     Panel {
         desc: "rollout falls (%)",
-        values: |t| t.episodes.as_ref().map(|e| &e.1[..]),
+        values: |t| t.episodes.as_ref().map(|e| (&t.env_steps[..], &e.1[..])),
+        scale: 100.0,
+        range: Some((-2.0, 102.0)),
+    },
+];
+
+/// `plots/training_evaluations`: the periodic deterministic evaluations' success and falls.
+const EVALUATIONS: Panels = [
+    Panel {
+        desc: "periodic evaluation: success (%)",
+        values: |t| t.evaluations.as_ref().map(|e| (&e.0[..], &e.1[..])),
+        scale: 100.0,
+        range: Some((-2.0, 102.0)),
+    },
+    Panel {
+        desc: "periodic evaluation: falls (%)",
+        values: |t| t.evaluations.as_ref().map(|e| (&e.0[..], &e.2[..])),
         scale: 100.0,
         range: Some((-2.0, 102.0)),
     },
@@ -440,11 +463,11 @@ where
     let mut offset = 0u64;
     let mut series: Vec<(String, Curve, Curve)> = Vec::new();
     for t in &r.training {
-        let xs: Vec<f64> = t.env_steps.iter().map(|s| (offset + s) as f64).collect();
         let curve = |p: &Panel| -> Curve {
-            let values = (p.values)(t).unwrap_or(&[]);
-            xs.iter()
-                .copied()
+            let (steps, values) = (p.values)(t).unwrap_or((&[], &[]));
+            steps
+                .iter()
+                .map(|s| (offset + s) as f64)
                 .zip(values.iter().map(|v| p.scale * v))
                 .collect()
         };
