@@ -173,22 +173,12 @@ fn task_code_allocates_nothing_between_episode_ends() {
 
 #[test]
 fn a_ball_outside_the_play_area_is_a_protocol_failure() {
-    let dir = std::env::temp_dir().join(format!("soccer_engine_play_area_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let base = std::fs::canonicalize("scenarios/full_region.ron").expect("shipped scenario");
-    let mut task = Scenario::load(&base).expect("loads").spec().task.clone();
-    task.ball_out_of = Some(soccer_engine::config::scenario::PlayArea {
-        x_m: soccer_engine::config::num::Bounds::new(-1.0, 1.0).unwrap(),
-        y_m: soccer_engine::config::num::Bounds::new(-1.0, 1.0).unwrap(),
+    let scenario = tweaked("tight", "Training(seed: 1)", |task| {
+        task.ball_out_of = Some(soccer_engine::config::scenario::PlayArea {
+            x_m: soccer_engine::config::num::Bounds::new(-1.0, 1.0).unwrap(),
+            y_m: soccer_engine::config::num::Bounds::new(-1.0, 1.0).unwrap(),
+        });
     });
-    let text = format!(
-        "Scenario(name: \"tight\", base: {:?}, task: {})",
-        base.display().to_string(),
-        ron::to_string(&task).expect("serialises")
-    );
-    let file = dir.join("tight.ron");
-    std::fs::write(&file, text).expect("write");
-    let scenario = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
     let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
     let mut r = rng::stream(7, rng::BALL_STREAM);
     let mut env = VecEnv::new(&scenario, &robot, 1, &mut r).expect("env");
@@ -196,7 +186,6 @@ fn a_ball_outside_the_play_area_is_a_protocol_failure() {
     env.step(&[[0.0; 12]], &mut r).expect("steps");
     let info = env.infos[0].take().expect("ended at once");
     assert_eq!(info.outcome, End::Failure);
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
