@@ -19,20 +19,23 @@ fn every_shipped_curriculum_loads() {
 
 #[test]
 fn resolved_files_parse_back_to_the_same_resolution() {
-    let dir = std::env::temp_dir().join(format!("soccer_engine_roundtrip_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
     for path in ron_files("scenarios") {
         let first = ConfigFile::load(&path)
             .unwrap_or_else(|e| panic!("{e}"))
             .to_ron();
-        let copy = dir.join(path.file_name().expect("file name"));
+        // Beside the original, so that the paths in it (a periodic evaluation's scenario) stay
+        // relative to the same folder; not named `*.ron`, so that the tests listing the shipped
+        // files never see it.
+        let name = path.file_name().expect("file name").to_string_lossy();
+        let copy = path.with_file_name(format!(".{name}.roundtrip{}", std::process::id()));
         std::fs::write(&copy, &first).expect("write copy");
-        let second = ConfigFile::load(&copy)
+        let second = ConfigFile::load(&copy);
+        std::fs::remove_file(&copy).ok();
+        let second = second
             .unwrap_or_else(|e| panic!("{}: {e}\n{first}", display(&path)))
             .to_ron();
         assert_eq!(first, second, "{}", display(&path));
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
