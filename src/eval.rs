@@ -173,16 +173,18 @@ fn run_wave(
     }
     let mut ended: Vec<Option<TrialRow>> = vec![None; n];
     let mut actions = vec![vec![0.0f32; a_len]; n];
+    if let Controller::Policy(policy, _) = controller
+        && (policy.obs_dim() != d || policy.act_dim() != a_len)
+    {
+        return Err(format!(
+            "the policy maps {} observations to {} actions, but this scenario's task has {d} \
+             observations and {a_len} actions",
+            policy.obs_dim(),
+            policy.act_dim()
+        ));
+    }
     while ended.iter().any(Option::is_none) {
         if let Controller::Policy(policy, _) = controller {
-            if policy.obs_dim() != d || policy.act_dim() != a_len {
-                return Err(format!(
-                    "the policy maps {} observations to {} actions, but this scenario's task \
-                     has {d} observations and {a_len} actions",
-                    policy.obs_dim(),
-                    policy.act_dim()
-                ));
-            }
             for (obs, acts) in env.obs.chunks(BATCH).zip(actions.chunks_mut(BATCH)) {
                 flat.iter_mut().for_each(|v| *v = 0.0);
                 for (k, o) in obs.iter().enumerate() {
