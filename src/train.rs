@@ -206,16 +206,9 @@ pub fn run(
     let hash = config_hash(scenario, &spec, envs);
     let periodic = match scenario.training_evaluation() {
         Some(loaded) => {
-            let (eval, limit) = loaded.map_err(|e| e.to_string())?;
+            let (eval, every, limit) = loaded.map_err(|e| e.to_string())?;
             Some(Periodic {
-                every: scenario
-                    .spec()
-                    .training
-                    .evaluate
-                    .as_ref()
-                    .expect("loaded above")
-                    .every_updates
-                    .get(),
+                every,
                 scenario: eval,
                 robot: robot.clone(),
                 limit,
@@ -270,7 +263,6 @@ fn periodic_row<T: VecTask>(
     periodic: &Periodic,
     threads: usize,
 ) -> Result<String, String> {
-    use crate::task::rewards::End;
     let layout = trainer.task.layout().map(Box::new);
     let controller = crate::eval::Controller::Policy(Box::new(trainer.policy()), layout);
     let rows = crate::eval::evaluate(
@@ -281,26 +273,22 @@ fn periodic_row<T: VecTask>(
         (64, threads),
         &crate::interrupt::Stop::new(),
     )?;
-    let count = |e: End| rows.iter().filter(|r| r.outcome == e).count();
-    let (goals, falls, timeouts) = (count(End::Goal), count(End::Fall), count(End::Timeout));
-    let n = rows.len().max(1) as f64;
-    let times: Vec<f64> = rows
-        .iter()
-        .filter(|r| r.scored())
-        .map(|r| r.time_s)
-        .collect();
-    let mean_time = if times.is_empty() {
-        f64::NAN
-    } else {
-        times.iter().sum::<f64>() / times.len() as f64
-    };
+    let limit = periodic
+        .limit
+        .unwrap_or(periodic.scenario.spec().limits.episode_s.get());
+    let s = crate::report::tables::eval_stats("", String::new(), &periodic.scenario, limit, &rows);
+    let o = &s.overall;
     Ok(format!(
-        "{},{},{},{goals},{falls},{timeouts},{},{},{mean_time}",
+        "{},{},{},{},{},{},{},{},{}",
         trainer.updates,
         trainer.steps,
-        rows.len(),
-        goals as f64 / n,
-        falls as f64 / n
+        o.trials,
+        o.goals,
+        s.falls,
+        s.timeouts,
+        o.rate,
+        s.falls as f64 / o.trials.max(1) as f64,
+        s.success_time_s.map_or(f64::NAN, |t| t.mean)
     ))
 }
 

@@ -686,9 +686,10 @@ impl Scenario {
         &self.spec
     }
 
-    /// The periodic evaluation's scenario of `training.evaluate`, loaded (it must be an
-    /// evaluation scenario), with its time limit; `None` without one.
-    pub fn training_evaluation(&self) -> Option<Result<(Scenario, Option<f64>), ConfigError>> {
+    /// The periodic evaluation of `training.evaluate`: its scenario, loaded (it must be an
+    /// evaluation scenario), the updates between evaluations and the time limit; `None` without
+    /// one.
+    pub fn training_evaluation(&self) -> Option<Result<(Scenario, u64, Option<f64>), ConfigError>> {
         let e = self.spec.training.evaluate.as_ref()?;
         Some((|| {
             let file = super::relative_to(&self.training_file, &e.scenario);
@@ -703,7 +704,11 @@ impl Scenario {
                     )),
                 });
             }
-            Ok((scenario, e.time_limit_s.map(|t| t.get())))
+            Ok((
+                scenario,
+                e.every_updates.get(),
+                e.time_limit_s.map(|t| t.get()),
+            ))
         })())
     }
 

@@ -168,10 +168,9 @@ pub struct VecEnv {
     /// The walking skill and chase rules, one agent per environment: the closed-loop prior
     /// (`Prior::Walk`), or the rule-driven baseline playing alone.
     baseline: Option<Vec<crate::baseline::Agent>>,
-    /// The closed-loop prior's command gains (vx, vy, yaw rate), when the policy drives it.
+    /// The closed-loop prior's command gains (vx, vy, yaw rate), when the policy drives the
+    /// walking skill; `None` while the baseline plays alone (the actions are ignored).
     walk_prior: Option<[f64; 3]>,
-    /// Whether the baseline plays alone: the actions are ignored.
-    baseline_only: bool,
 }
 
 impl VecEnv {
@@ -222,7 +221,6 @@ impl VecEnv {
             episode_s: spec.limits.episode_s.get(),
             baseline: None,
             walk_prior: None,
-            baseline_only: false,
             layout,
         };
         if let crate::control::Prior::Walk(w) = &spec.task.actions.prior {
@@ -282,7 +280,7 @@ impl VecEnv {
     pub fn use_baseline(&mut self, baseline: &crate::baseline::Baseline, robot: &Robot) {
         let agent = crate::baseline::Agent::new(baseline, robot, self.dt);
         self.baseline = Some(vec![agent; self.envs.len()]);
-        self.baseline_only = true;
+        self.walk_prior = None;
     }
 
     /// Observation values per environment.
@@ -322,7 +320,7 @@ impl VecEnv {
                 ball: input.ball,
             };
             let (scale, residual) = match self.walk_prior {
-                Some(gains) if !self.baseline_only => {
+                Some(gains) => {
                     let (c_t, _) = phase_scales(a, machine.phase);
                     let u = &env.u;
                     let scale =
