@@ -162,22 +162,9 @@ Examples:
     Eval {
         /// The evaluation scenario.
         scenario: PathBuf,
-        /// A checkpoint whose policy plays the trials.
-        #[arg(long, required_unless_present_any = ["gait_only", "baseline"], conflicts_with_all = ["gait_only", "baseline"])]
-        policy: Option<PathBuf>,
-        /// The gait prior alone (zero residuals).
-        #[arg(long, conflicts_with = "baseline")]
-        gait_only: bool,
-        /// The rule-driven baseline (walking skill plus chasing and contact rules; 80 s per trial
-        /// unless --time-limit says otherwise).
-        #[arg(long)]
-        baseline: bool,
-        /// The baseline's walking skill.
-        #[arg(long, default_value = "assets/walking/r1_walk.ron")]
-        walk_gains: PathBuf,
-        /// The baseline's chasing and contact rules.
-        #[arg(long, default_value = "assets/walking/baseline_rules.ron")]
-        rules: PathBuf,
+        /// Who plays.
+        #[command(flatten)]
+        player: Player,
         /// Seconds per trial (default: the scenario's limit; 80 s for the baseline).
         #[arg(long)]
         time_limit: Option<f64>,
@@ -190,6 +177,65 @@ Examples:
         /// Write the rows here instead of standard output.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// The robot's drive file.
+        #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+        robot: PathBuf,
+    },
+    /// Play one trial of an evaluation scenario again, alone, and draw it: an animated GIF (a
+    /// top-down view of the field beside a perspective view of the robot), a filmstrip of key
+    /// frames (SVG or PNG), or the per-step trajectory as JSON.
+    #[command(after_help = "\
+The trial is played exactly as `engine eval` plays it (same start, same controller, same time
+limit), so its row, printed to standard output in the form of `engine eval --out`, equals the
+eval row of that trial. The format follows --format, or else the extension of --out.
+
+Examples:
+  engine replay scenarios/eval_200.ron --policy policies/walk_prior.bin --trial 3 --out trial3.gif
+  engine replay scenarios/fixed_positions.ron --baseline --trial 0 --out p1.svg
+  engine replay scenarios/eval_200.ron --policy policies/walk_prior.bin --trial 3 --out t3.json")]
+    Replay {
+        /// The evaluation scenario.
+        scenario: PathBuf,
+        /// Who plays.
+        #[command(flatten)]
+        player: Player,
+        /// The trial (its index in `engine eval`'s rows, from 0).
+        #[arg(long)]
+        trial: usize,
+        /// Seconds for the trial (default: the scenario's limit; 80 s for the baseline).
+        #[arg(long)]
+        time_limit: Option<f64>,
+        /// The file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// What to write (default: from the extension of --out; gif otherwise).
+        #[arg(long, value_enum)]
+        format: Option<ReplayFormat>,
+        /// The robot's drive file.
+        #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+        robot: PathBuf,
+    },
+    /// Export a checkpoint's policy as ONNX with its contract: `policy.onnx` maps raw
+    /// observations to the actions the engine applies, `contract.json` says what they are.
+    #[command(after_help = "\
+policy.onnx holds the observation normaliser, the policy network, its mean action and the
+clipping to [-1, 1]: input `obs` [batch, observations] float32, output `action` [batch, actions]
+float32. contract.json names every observation and action value in order (units, frames), and
+gives the decision period, the smoothing, the prior, the robot's joint order and nominal angles
+and the configuration hash of the run that trained the policy.
+
+Example:
+  engine export policies/walk_prior.bin --out exported/")]
+    Export {
+        /// The checkpoint or policy file.
+        checkpoint: PathBuf,
+        /// The folder to write into (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// The scenario whose task the contract describes (its decision period, smoothing and
+        /// residual scales; default: the checkpoint's own run configuration).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
         /// The robot's drive file.
         #[arg(long, default_value = "assets/robots/r1/r1.ron")]
         robot: PathBuf,
@@ -282,6 +328,65 @@ Examples:
         #[arg(long, default_value = "assets/robots/r1/r1.ron")]
         robot: PathBuf,
     },
+}
+
+/// Who plays an evaluation's trials (`engine eval`, `engine replay`).
+#[derive(Debug, clap::Args)]
+pub struct Player {
+    /// A checkpoint whose policy plays the trials.
+    #[arg(long, required_unless_present_any = ["gait_only", "baseline"], conflicts_with_all = ["gait_only", "baseline"])]
+    policy: Option<PathBuf>,
+    /// The gait prior alone (zero residuals).
+    #[arg(long, conflicts_with = "baseline")]
+    gait_only: bool,
+    /// The rule-driven baseline (walking skill plus chasing and contact rules; 80 s per trial
+    /// unless --time-limit says otherwise).
+    #[arg(long)]
+    baseline: bool,
+    /// The baseline's walking skill.
+    #[arg(long, default_value = "assets/walking/r1_walk.ron")]
+    walk_gains: PathBuf,
+    /// The baseline's chasing and contact rules.
+    #[arg(long, default_value = "assets/walking/baseline_rules.ron")]
+    rules: PathBuf,
+}
+
+impl Player {
+    /// The controller and the time limit it plays with (`limit`, or the baseline's 80 s).
+    fn load(&self, limit: Option<f64>) -> Result<(crate::eval::Controller, Option<f64>), Failure> {
+        use crate::eval::Controller;
+        Ok(match &self.policy {
+            Some(path) => (
+                Controller::from_checkpoint(path).map_err(Failure::Failed)?,
+                limit,
+            ),
+            None if self.gait_only => (Controller::GaitOnly, limit),
+            None if self.baseline => {
+                let b = crate::baseline::Baseline {
+                    walk: crate::walk::WalkGains::load(&self.walk_gains)?,
+                    rules: crate::baseline::Rules::load(&self.rules)?,
+                };
+                (
+                    Controller::Baseline(Box::new(b)),
+                    Some(limit.unwrap_or(crate::baseline::TIME_LIMIT_S)),
+                )
+            }
+            None => unreachable!("clap requires a controller"),
+        })
+    }
+}
+
+/// What `engine replay` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ReplayFormat {
+    /// An animated GIF, in real time.
+    Gif,
+    /// A filmstrip of key frames as SVG.
+    Svg,
+    /// A filmstrip of key frames as PNG.
+    Png,
+    /// The per-step trajectory.
+    Json,
 }
 
 /// The walking skill and the world it walks in (`engine walk`, `engine bench walk`).
@@ -547,6 +652,91 @@ pub fn main(cli: Cli) -> ExitCode {
                 learner_only,
             )
         })(),
+        Command::Replay {
+            scenario,
+            player,
+            trial,
+            time_limit,
+            out,
+            format,
+            robot,
+        } => (|| {
+            let scenario = Scenario::load(&scenario)?;
+            let robot = crate::robot::Robot::load(&robot)?;
+            let (controller, time_limit) = player.load(time_limit)?;
+            if scenario.evaluation_trials().is_none() {
+                return Err(Failure::Usage(format!(
+                    "{}: not an evaluation scenario (its protocol is Training)",
+                    scenario.spec().name
+                )));
+            }
+            let format = match format {
+                Some(f) => f,
+                None => match out.extension().and_then(|e| e.to_str()) {
+                    Some("svg") => ReplayFormat::Svg,
+                    Some("png") => ReplayFormat::Png,
+                    Some("json") => ReplayFormat::Json,
+                    _ => ReplayFormat::Gif,
+                },
+            };
+            let clock = std::time::Instant::now();
+            let t = crate::replay::record(&scenario, &robot, &controller, time_limit, trial)
+                .map_err(Failure::Usage)?;
+            let played_s = clock.elapsed().as_secs_f64();
+            let (bytes, what) = match format {
+                ReplayFormat::Json => {
+                    (t.to_json().into_bytes(), format!("{} steps", t.steps.len()))
+                }
+                ReplayFormat::Gif => {
+                    let (bytes, frames) =
+                        crate::replay::render::gif(&t).map_err(Failure::Failed)?;
+                    (bytes, format!("{frames} frames"))
+                }
+                ReplayFormat::Svg | ReplayFormat::Png => {
+                    let strip = crate::replay::render::filmstrip(&t).map_err(Failure::Failed)?;
+                    let frames = t.key_times(crate::replay::render::STRIP_FRAMES).len();
+                    if format == ReplayFormat::Svg {
+                        (strip.svg.into_bytes(), format!("{frames} key frames"))
+                    } else {
+                        (strip.png, format!("{frames} key frames"))
+                    }
+                }
+            };
+            crate::rl::checkpoint::write_atomic(&out, &bytes).map_err(Failure::Failed)?;
+            print!(
+                "{}",
+                crate::eval::rows_csv(&scenario, std::slice::from_ref(&t.row))
+            );
+            eprintln!(
+                "trial {}: {} at {:.2} s; wrote {} ({what}, {:.1} KB): played in {played_s:.1} s, \
+                 {:.1} s in all",
+                t.row.index,
+                crate::eval::outcome_name(t.row.outcome),
+                t.row.time_s,
+                out.display(),
+                bytes.len() as f64 / 1024.0,
+                clock.elapsed().as_secs_f64()
+            );
+            Ok(ExitCode::SUCCESS)
+        })(),
+        Command::Export {
+            checkpoint,
+            out,
+            scenario,
+            robot,
+        } => (|| {
+            let robot = crate::robot::Robot::load(&robot)?;
+            let scenario = match scenario {
+                Some(p) => Some(Scenario::load(&p)?),
+                None => None,
+            };
+            let written = crate::export::export(&checkpoint, scenario.as_ref(), &robot, &out)
+                .map_err(Failure::Failed)?;
+            for (path, bytes) in written {
+                eprintln!("wrote {} ({:.1} KB)", path.display(), bytes as f64 / 1024.0);
+            }
+            Ok(ExitCode::SUCCESS)
+        })(),
         Command::Strip { checkpoint, out } => (|| {
             let stored = crate::rl::checkpoint::read(&checkpoint).map_err(Failure::Failed)?;
             stored.write_policy(&out).map_err(Failure::Failed)?;
@@ -560,11 +750,7 @@ pub fn main(cli: Cli) -> ExitCode {
         })(),
         Command::Eval {
             scenario,
-            policy,
-            gait_only,
-            baseline,
-            walk_gains,
-            rules,
+            player,
             time_limit,
             envs,
             threads,
@@ -574,24 +760,7 @@ pub fn main(cli: Cli) -> ExitCode {
             let stop = crate::interrupt::Stop::ctrl_c();
             let scenario = Scenario::load(&scenario)?;
             let robot = crate::robot::Robot::load(&robot)?;
-            let (controller, time_limit) = match policy {
-                Some(path) => (
-                    crate::eval::Controller::from_checkpoint(&path).map_err(Failure::Failed)?,
-                    time_limit,
-                ),
-                None if gait_only => (crate::eval::Controller::GaitOnly, time_limit),
-                None if baseline => {
-                    let b = crate::baseline::Baseline {
-                        walk: crate::walk::WalkGains::load(&walk_gains)?,
-                        rules: crate::baseline::Rules::load(&rules)?,
-                    };
-                    (
-                        crate::eval::Controller::Baseline(Box::new(b)),
-                        Some(time_limit.unwrap_or(crate::baseline::TIME_LIMIT_S)),
-                    )
-                }
-                None => unreachable!("clap requires a controller"),
-            };
+            let (controller, time_limit) = player.load(time_limit)?;
             if scenario.evaluation_trials().is_none() {
                 return Err(Failure::Usage(format!(
                     "{}: not an evaluation scenario (its protocol is Training)",

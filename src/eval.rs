@@ -84,31 +84,28 @@ pub fn evaluate(
     (envs, threads): (usize, usize),
     stop: &crate::interrupt::Stop,
 ) -> Result<Vec<TrialRow>, String> {
-    let positions = scenario
-        .evaluation_positions()
-        .ok_or_else(|| {
-            format!(
-                "scenario `{}` is not an evaluation scenario",
-                scenario.spec().name
-            )
-        })?
-        .map_err(|e| e.to_string())?;
-    let n = positions.len().max(1);
+    let starts = trial_starts(scenario)?;
+    let n = starts.len().max(1);
     let threads = threads.clamp(1, n);
     // As many waves as `envs` allows, rounded up to a multiple of the threads, then equal waves:
     // the threads get equal work (the rows do not depend on the wave size).
     let wave_count = n.div_ceil(envs.clamp(1, n)).div_ceil(threads) * threads;
     let envs = n.div_ceil(wave_count.min(n));
     let limit = time_limit_s.unwrap_or(scenario.spec().limits.episode_s.get());
-    let offsets = scenario.start_offsets(positions.len());
-    let starts: Vec<(Point, StartOffsets)> = positions.into_iter().zip(offsets).collect();
     let waves: Vec<&[(Point, StartOffsets)]> = starts.chunks(envs).collect();
     let threads = threads.clamp(1, waves.len().max(1));
     let wave = |controller: &Controller, k: usize| {
         if stop.requested() {
             return Err("interrupted".to_owned());
         }
-        run_wave(scenario, robot, controller, limit, k * envs, waves[k])
+        run_wave(
+            scenario,
+            robot,
+            controller,
+            limit,
+            (k * envs, waves[k]),
+            None,
+        )
     };
     let mut done: Vec<(usize, Result<Vec<TrialRow>, String>)> = if threads == 1 {
         (0..waves.len()).map(|k| (k, wave(controller, k))).collect()
@@ -141,14 +138,75 @@ pub fn evaluate(
     Ok(rows)
 }
 
-/// One wave: the trials at `chunk` (numbered from `first`), side by side in a fresh world.
+/// Every trial's ball position and start offsets, in trial order.
+fn trial_starts(scenario: &Scenario) -> Result<Vec<(Point, StartOffsets)>, String> {
+    let positions = scenario
+        .evaluation_positions()
+        .ok_or_else(|| {
+            format!(
+                "scenario `{}` is not an evaluation scenario",
+                scenario.spec().name
+            )
+        })?
+        .map_err(|e| e.to_string())?;
+    let offsets = scenario.start_offsets(positions.len());
+    Ok(positions.into_iter().zip(offsets).collect())
+}
+
+/// One decision of a recorded trial: the state after it and the action that led to it (zeros
+/// for the first state and where the baseline or the gait alone plays).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recorded {
+    /// The state.
+    pub state: crate::task::env::Snapshot,
+    /// The controller's action, clipped to [-1, 1].
+    pub action: Vec<f32>,
+}
+
+/// Plays trial `trial` of `scenario` alone, recording its state at the start and after every
+/// decision up to its end: the row equals the one [`evaluate`] gives for that trial (each trial
+/// depends only on its start and the controller).
+pub fn replay_trial(
+    scenario: &Scenario,
+    robot: &Robot,
+    controller: &Controller,
+    time_limit_s: Option<f64>,
+    trial: usize,
+) -> Result<(TrialRow, Vec<Recorded>), String> {
+    let starts = trial_starts(scenario)?;
+    if trial >= starts.len() {
+        return Err(format!(
+            "trial {trial} does not exist: scenario `{}` has {} trials (0 to {})",
+            scenario.spec().name,
+            starts.len(),
+            starts.len().saturating_sub(1)
+        ));
+    }
+    let limit = time_limit_s.unwrap_or(scenario.spec().limits.episode_s.get());
+    let mut frames = Vec::new();
+    let chunk = &starts[trial..=trial];
+    let row = run_wave(
+        scenario,
+        robot,
+        controller,
+        limit,
+        (trial, chunk),
+        Some(&mut frames),
+    )?
+    .pop()
+    .expect("one trial");
+    Ok((row, frames))
+}
+
+/// One wave: the trials at `chunk` (numbered from `first`), side by side in a fresh world; with
+/// `record`, the first trial's states and actions (see [`replay_trial`]).
 fn run_wave(
     scenario: &Scenario,
     robot: &Robot,
     controller: &Controller,
     limit: f64,
-    first: usize,
-    chunk: &[(Point, StartOffsets)],
+    (first, chunk): (usize, &[(Point, StartOffsets)]),
+    mut record: Option<&mut Vec<Recorded>>,
 ) -> Result<Vec<TrialRow>, String> {
     // Balls drawn at resets are replaced by the trials' positions at once.
     let mut scratch = crate::rng::stream(0, "unused");
@@ -183,6 +241,13 @@ fn run_wave(
             policy.act_dim()
         ));
     }
+    if let Some(frames) = record.as_deref_mut() {
+        env.keep_end_snapshots();
+        frames.push(Recorded {
+            state: env.snapshot(0),
+            action: vec![0.0; a_len],
+        });
+    }
     while ended.iter().any(Option::is_none) {
         if let Controller::Policy(policy, _) = controller {
             for (obs, acts) in env.obs.chunks(BATCH).zip(actions.chunks_mut(BATCH)) {
@@ -198,6 +263,19 @@ fn run_wave(
         }
         env.step(&actions, &mut scratch)
             .map_err(|e| e.to_string())?;
+        if let Some(frames) = record.as_deref_mut()
+            && ended[0].is_none()
+        {
+            let state = match env.take_end_snapshot(0) {
+                Some(last) => last,
+                None => env.snapshot(0),
+            };
+            let action = match controller {
+                Controller::Policy(..) => actions[0].clone(),
+                _ => vec![0.0; a_len],
+            };
+            frames.push(Recorded { state, action });
+        }
         for (i, slot) in ended.iter_mut().enumerate() {
             let Some(info) = env.infos[i].take() else {
                 continue;

@@ -298,6 +298,9 @@ fn run_other(
                 rows_csv(scenario, &rows).as_bytes(),
             )?;
             write_atomic(&stage_dir.join("summary.txt"), text.as_bytes())?;
+            let replays = crate::replay::record_picks(scenario, robot, &controller, limit, &rows)?;
+            let json = serde_json::to_string(&replays).expect("serialises");
+            write_atomic(&stage_dir.join(crate::replay::REPLAYS), json.as_bytes())?;
             let json = serde_json::to_string(&rows).expect("serialises");
             write_atomic(&stage_dir.join(ROWS), json.as_bytes())
         }

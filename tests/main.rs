@@ -42,3 +42,9 @@ mod policy;
 
 /// The baseline's walking skill (stand, walk, turn) and its rules scoring from P1.
 mod walk;
+
+/// Episode replays: rows equal to eval's, GIF frames, filmstrips, the report's picks.
+mod replay;
+
+/// ONNX export checked in a real ONNX runtime, and its contract.
+mod export;

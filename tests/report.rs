@@ -173,6 +173,17 @@ fn a_run_interrupted_between_stages_resumes_to_the_same_report() {
     }
     let files = report::write(&whole).expect("report").files;
     assert!(files.len() >= 10, "{files:?}");
+    // Each evaluation shows replays of picked trials, drawn from what its stage stored.
+    let gifs: Vec<&PathBuf> = files.iter().filter(|f| f.starts_with("replays")).collect();
+    let picked: usize = report.evaluations.iter().map(|e| e.replays.len()).sum();
+    assert!(picked >= 3, "at least one replay per evaluation");
+    assert_eq!(gifs.len(), picked);
+    let md = std::fs::read_to_string(whole.join("report.md")).expect("report.md");
+    for g in &gifs {
+        assert!(md.contains(&*g.to_string_lossy()), "{} linked", g.display());
+        let bytes = std::fs::read(whole.join(g)).expect("a GIF");
+        assert!(bytes.starts_with(b"GIF89a"), "{} is a GIF", g.display());
+    }
     let (a, b) = (written(&whole, &files), written(&parts, &files));
     for ((name, x), (_, y)) in a.iter().zip(&b) {
         assert!(x == y, "{} differs between the runs", name.display());

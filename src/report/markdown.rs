@@ -352,6 +352,28 @@ fn evaluation(out: &mut String, e: &Evaluation) {
         "![outcomes of `{0}`](plots/{0}_outcomes.png)\n",
         s.stage
     );
+    if !e.replays.is_empty() {
+        let _ = writeln!(
+            out,
+            "Replays (ringed and numbered on the outcome map; `engine replay` plays any trial):\n"
+        );
+        for r in &e.replays {
+            let row = &r.trajectory.row;
+            let _ = writeln!(
+                out,
+                "- {}: trial {} at ({:.2}, {:.2}), {} at {:.2} s, {} touches\n\n  ![trial {}]({})\n",
+                r.pick.text(),
+                row.index,
+                row.x,
+                row.y,
+                crate::eval::outcome_name(row.outcome),
+                row.time_s,
+                row.touches,
+                row.index,
+                r.gif_path(&s.stage)
+            );
+        }
+    }
 }
 
 /// The CSV tables, by file name.

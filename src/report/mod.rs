@@ -50,6 +50,8 @@ pub struct Evaluation {
     pub scenario: Scenario,
     /// Its rows.
     pub rows: Vec<TrialRow>,
+    /// The replays its stage stored (none in runs made before replays were stored).
+    pub replays: Vec<crate::replay::StoredReplay>,
 }
 
 /// A diagnosis and the stage that made it.
@@ -171,10 +173,20 @@ impl Report {
                         limit,
                         &rows,
                     );
+                    let replays_path = stage_dir.join(crate::replay::REPLAYS);
+                    let replays = if replays_path.exists() {
+                        let text = std::fs::read_to_string(&replays_path)
+                            .map_err(|e| format!("{}: {e}", replays_path.display()))?;
+                        serde_json::from_str(&text)
+                            .map_err(|e| format!("{}: malformed: {e}", replays_path.display()))?
+                    } else {
+                        Vec::new()
+                    };
                     report.evaluations.push(Evaluation {
                         stats,
                         scenario,
                         rows,
+                        replays,
                     });
                 }
                 Stage::Diagnose { evaluation, .. } => report.diagnoses.push(DiagnosisRecord {
@@ -302,6 +314,12 @@ pub fn write(dir: &Path) -> Result<Written, String> {
             p.svg.as_bytes(),
         )?;
         put(Path::new("plots").join(format!("{}.png", p.name)), &p.png)?;
+    }
+    for e in &report.evaluations {
+        for r in &e.replays {
+            let (gif, _) = crate::replay::render::gif(&r.trajectory)?;
+            put(r.gif_path(&e.stats.stage).into(), &gif)?;
+        }
     }
     put("report.json".into(), report.json().as_bytes())?;
     put("report.md".into(), report.markdown().as_bytes())?;

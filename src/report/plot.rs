@@ -16,9 +16,9 @@ use crate::geometry::Rect;
 use crate::partition::{Cell, CellRegion, Partition};
 
 /// DejaVu Sans (Bitstream Vera license, `assets/fonts/DejaVuSans.LICENSE`).
-const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+pub(crate) const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// The family name the plots ask for.
-const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
 /// Size of the outcome maps, pixels.
 pub const MAP_SIZE: (u32, u32) = (1000, 720);
@@ -77,16 +77,17 @@ pub fn plots(report: &Report) -> Result<Vec<Plot>, String> {
         })?);
     }
     for e in &report.evaluations {
-        out.push(render(
-            format!("{}_outcomes", e.stats.stage),
-            MAP_SIZE,
-            &|a| outcomes(a, e),
-        )?);
+        let marks = std::cell::RefCell::new(Vec::new());
+        let mut plot = render(format!("{}_outcomes", e.stats.stage), MAP_SIZE, &|a| {
+            outcomes(a, e, &marks)
+        })?;
+        link_replays(&mut plot, e, &marks.borrow());
+        out.push(plot);
     }
     Ok(out)
 }
 
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
@@ -95,7 +96,7 @@ fn register_font() {
 }
 
 /// Draws with `draw` on both backends (SVG, then an RGB buffer encoded as PNG).
-fn render(
+pub(crate) fn render(
     name: String,
     size: (u32, u32),
     draw: &dyn Fn(Area<'_, '_>) -> Drawn,
@@ -130,7 +131,7 @@ fn render(
 
 /// The drawing area of either backend.
 #[derive(Clone, Copy)]
-enum Area<'r, 'b> {
+pub(crate) enum Area<'r, 'b> {
     Svg(&'r DrawingArea<SVGBackend<'b>, Shift>),
     Bitmap(&'r DrawingArea<BitMapBackend<'b>, Shift>),
 }
@@ -145,8 +146,39 @@ macro_rules! on_area {
     };
 }
 
-fn outcomes(area: Area<'_, '_>, e: &Evaluation) -> Drawn {
-    on_area!(area, draw_outcomes(e))
+fn outcomes(
+    area: Area<'_, '_>,
+    e: &Evaluation,
+    marks: &std::cell::RefCell<Vec<(i32, i32)>>,
+) -> Drawn {
+    on_area!(area, draw_outcomes(e, marks))
+}
+
+/// `s` as XML text.
+fn escape_xml(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Makes each replay's ring on the SVG outcome map a link to its GIF (the pixel positions come
+/// from the drawing, one per replay in order).
+fn link_replays(plot: &mut Plot, e: &Evaluation, marks: &[(i32, i32)]) {
+    let Some(end) = plot.svg.rfind("</svg>") else {
+        return;
+    };
+    let mut links = String::new();
+    for (r, (x, y)) in e.replays.iter().zip(marks) {
+        links.push_str(&format!(
+            "<a href=\"../{}\"><title>trial {}: {}</title><circle cx=\"{x}\" cy=\"{y}\" r=\"11\" \
+             fill=\"white\" fill-opacity=\"0\" stroke=\"none\"/></a>\n",
+            r.gif_path(&e.stats.stage),
+            r.trajectory.row.index,
+            escape_xml(&r.pick.text())
+        ));
+    }
+    plot.svg.insert_str(end, &links);
 }
 
 fn cells(area: Area<'_, '_>, c: &CompareStats, a: &Evaluation, b: &Evaluation) -> Drawn {
@@ -237,7 +269,7 @@ fn extent(s: &Scenario) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
 }
 
 /// The goal as a path: post, back of the net, back of the net, post.
-fn goal_outline(s: &Scenario) -> Vec<(f64, f64)> {
+pub(crate) fn goal_outline(s: &Scenario) -> Vec<(f64, f64)> {
     let g = &s.spec().field.goal;
     let (cx, cy, f) = (g.x_m.get(), g.y_m.get(), g.facing_deg.get().to_radians());
     let (w, d) = (g.mouth_width_m.get() / 2.0, g.depth_m.get());
@@ -256,7 +288,7 @@ fn goal_outline(s: &Scenario) -> Vec<(f64, f64)> {
 
 /// The cells of `part` as rectangles clipped to `field`, the rest cell of a rectangle partition
 /// (which is `field` itself) first, so that the rectangles drawn after it lie on top.
-fn cell_rects(part: &Partition, field: Rect) -> Vec<(&Cell, Rect)> {
+pub(crate) fn cell_rects(part: &Partition, field: Rect) -> Vec<(&Cell, Rect)> {
     let mut out: Vec<(&Cell, Rect)> = part
         .cells()
         .iter()
@@ -270,12 +302,16 @@ fn cell_rects(part: &Partition, field: Rect) -> Vec<(&Cell, Rect)> {
 }
 
 /// The robot's start position in `s`.
-fn start_of(s: &Scenario) -> (f64, f64) {
+pub(crate) fn start_of(s: &Scenario) -> (f64, f64) {
     let r = &s.spec().robot;
     (r.x_m.get(), r.y_m.get())
 }
 
-fn draw_outcomes<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, e: &Evaluation) -> Drawn
+fn draw_outcomes<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    e: &Evaluation,
+    marks: &std::cell::RefCell<Vec<(i32, i32)>>,
+) -> Drawn
 where
     DB::ErrorType: 'static,
 {
@@ -331,6 +367,27 @@ where
             Circle::new((r.x, r.y), 4, c.mix(0.85).filled())
         }))
         .map_err(err)?;
+    // The replayed trials: a ring and the trial's number.
+    let mut at = Vec::new();
+    for r in &e.replays {
+        let row = &r.trajectory.row;
+        chart
+            .draw_series(std::iter::once(Circle::new(
+                (row.x, row.y),
+                9,
+                BLACK.stroke_width(2),
+            )))
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                row.index.to_string(),
+                (row.x, row.y),
+                (FAMILY, 14).into_font().color(&BLACK),
+            )))
+            .map_err(err)?;
+        at.push(chart.backend_coord(&(row.x, row.y)));
+    }
+    *marks.borrow_mut() = at;
     Ok(())
 }
 

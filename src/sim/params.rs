@@ -112,6 +112,15 @@ impl Default for SimParams {
 }
 
 impl SimParams {
+    /// The physics step in seconds as the decimal it was written as (the f32 step's shortest
+    /// decimal form, so 0.01 and not 0.009999999776), for what the engine writes out.
+    pub fn dt_seconds(&self) -> f64 {
+        self.dt
+            .to_string()
+            .parse()
+            .expect("an f32 prints as a number")
+    }
+
     /// The physics settings, ball and robot start of a scenario (other fields at their defaults).
     pub fn from_scenario(s: &crate::config::ScenarioSpec) -> SimParams {
         let p = &s.physics;

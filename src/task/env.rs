@@ -48,6 +48,40 @@ impl EpisodeInfo {
     }
 }
 
+/// One environment's state after a decision, as a replay records it: the base pose, the joint
+/// angles, the ball, the phase machine and the reward so far.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    /// Episode time, seconds.
+    pub t: f64,
+    /// Base position, field frame, metres.
+    pub base_pos: [f32; 3],
+    /// Base orientation `(x, y, z, w)`.
+    pub base_quat: [f32; 4],
+    /// Actuated joint angles, engine order, radians.
+    pub q: Vec<f32>,
+    /// Ball position, metres.
+    pub ball: [f32; 3],
+    /// Ball velocity, m/s.
+    pub ball_vel: [f32; 3],
+    /// The phase.
+    pub phase: Phase,
+    /// The behind-ball point p_k.
+    pub kick_point: Point,
+    /// The smoothed action u (Eq. 1).
+    pub smoothed: Vec<f32>,
+    /// The reward of the last decision.
+    pub reward: f32,
+    /// Per-term reward sums so far, in the scenario's order.
+    pub term_sums: Vec<f64>,
+    /// Attempts started so far.
+    pub attempts: u32,
+    /// First effective touches so far.
+    pub touches: u32,
+    /// The baseline's walk command (vx, vy, yaw rate), where the walking skill plays.
+    pub command: Option<[f32; 3]>,
+}
+
 /// A controller: observations in, 12 actions in [-1, 1] out, per environment.
 pub trait Controller {
     /// Fills `actions[i]` for every environment `i` from `obs[i]`.
@@ -171,6 +205,9 @@ pub struct VecEnv {
     /// The closed-loop prior's command gains (vx, vy, yaw rate), when the policy drives the
     /// walking skill; `None` while the baseline plays alone (the actions are ignored).
     walk_prior: Option<[f64; 3]>,
+    /// When set, each environment's state at the end of its episode, taken before the reset
+    /// (see [`VecEnv::keep_end_snapshots`]).
+    end_snapshots: Option<Vec<Option<Snapshot>>>,
 }
 
 impl VecEnv {
@@ -221,6 +258,7 @@ impl VecEnv {
             episode_s: spec.limits.episode_s.get(),
             baseline: None,
             walk_prior: None,
+            end_snapshots: None,
             layout,
         };
         if let crate::control::Prior::Walk(w) = &spec.task.actions.prior {
@@ -401,6 +439,44 @@ impl VecEnv {
     /// The per-term reward sums of environment `i`'s running episode, in the scenario's order.
     pub fn term_sums(&self, i: usize) -> &[f64] {
         &self.envs[i].sums
+    }
+
+    /// Environment `i`'s state now (after the last decision, or after its reset where its
+    /// episode ended: see [`VecEnv::keep_end_snapshots`]).
+    pub fn snapshot(&self, i: usize) -> Snapshot {
+        let s = &self.world.states;
+        let j = self.world.joints();
+        let env = &self.envs[i];
+        Snapshot {
+            t: env.steps as f64 * self.dt,
+            base_pos: s.base_pos[i],
+            base_quat: s.base_quat[i],
+            q: s.q[i * j..(i + 1) * j].to_vec(),
+            ball: s.ball_pos[i],
+            ball_vel: s.ball_vel[i],
+            phase: env.machine.phase,
+            kick_point: env.machine.kick_point,
+            smoothed: env.u.clone(),
+            reward: self.rewards[i],
+            term_sums: env.sums.clone(),
+            attempts: env.machine.attempts,
+            touches: env.machine.touches,
+            command: self.baseline_agent(i).map(|a| {
+                let c = a.command;
+                [c.vx as f32, c.vy as f32, c.yaw_rate as f32]
+            }),
+        }
+    }
+
+    /// From now on, an environment whose episode ends keeps its last state, taken before the
+    /// reset, for [`VecEnv::take_end_snapshot`] (a replay's last frame).
+    pub fn keep_end_snapshots(&mut self) {
+        self.end_snapshots = Some(vec![None; self.envs.len()]);
+    }
+
+    /// Environment `i`'s state at the end of its last finished episode, once.
+    pub fn take_end_snapshot(&mut self, i: usize) -> Option<Snapshot> {
+        self.end_snapshots.as_mut().and_then(|e| e[i].take())
     }
 
     /// The physics world (for read-back).
@@ -648,6 +724,12 @@ impl VecEnv {
             });
             if end.is_some() {
                 self.observe_row(i, true);
+                if self.end_snapshots.is_some() {
+                    let last = self.snapshot(i);
+                    if let Some(ends) = &mut self.end_snapshots {
+                        ends[i] = Some(last);
+                    }
+                }
                 let k = i % rngs.len();
                 let ball = match self.draw(&mut rngs[k]) {
                     Ok(ball) => ball,
