@@ -174,7 +174,9 @@ fn run_refuses_an_invalid_curriculum_with_status_2() {
 
 #[test]
 fn help_explains_each_command_with_an_example() {
-    for cmd in ["validate", "sample", "run", "report", "eval"] {
+    for cmd in [
+        "validate", "sample", "run", "report", "eval", "replay", "export",
+    ] {
         let out = engine(&[cmd, "--help"]);
         assert!(out.status.success());
         assert!(
@@ -306,6 +308,59 @@ fn training_can_evaluate_its_policy_every_few_updates() {
         stderr(&refused).contains("needs an evaluation scenario"),
         "{}",
         stderr(&refused)
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn replay_writes_the_trial_and_prints_its_eval_row() {
+    let dir = std::env::temp_dir().join(format!("soccer_cli_replay_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let out_file = dir.join("p1.svg");
+    let args = [
+        "replay",
+        "scenarios/fixed_positions.ron",
+        "--gait-only",
+        "--trial",
+        "0",
+        "--time-limit",
+        "2",
+        "--out",
+    ];
+    let mut all: Vec<&str> = args.to_vec();
+    let path = out_file.to_string_lossy().into_owned();
+    all.push(&path);
+    let out = engine(&all);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let rows = stdout(&out);
+    let eval = engine(&[
+        "eval",
+        "scenarios/fixed_positions.ron",
+        "--gait-only",
+        "--time-limit",
+        "2",
+    ]);
+    let eval_rows = stdout(&eval);
+    let mut lines = eval_rows.lines();
+    let expected = format!("{}\n{}\n", lines.next().unwrap(), lines.next().unwrap());
+    assert_eq!(rows, expected, "the replay's row is the eval row");
+    let svg = std::fs::read_to_string(&out_file).expect("written");
+    assert!(svg.starts_with("<svg"), "an SVG filmstrip");
+    // A trial that does not exist is bad input.
+    let bad = engine(&[
+        "replay",
+        "scenarios/fixed_positions.ron",
+        "--gait-only",
+        "--trial",
+        "40",
+        "--out",
+        &path,
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        stderr(&bad).contains("trial 40 does not exist"),
+        "{}",
+        stderr(&bad)
     );
     std::fs::remove_dir_all(&dir).ok();
 }

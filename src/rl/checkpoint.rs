@@ -45,6 +45,10 @@ pub struct Header {
     /// the paper's 59 observations and 12 residuals on the gait prior).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub layout: Option<PolicyLayout>,
+    /// The running statistics of the discounted return, in runs with `normalize_returns` (the
+    /// critic's values are in its units).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub return_normalizer: Option<Normalizer>,
 }
 
 /// Refuses a task whose layout differs from the stored policy's, naming both.
@@ -106,6 +110,11 @@ pub fn save<T: VecTask>(
         rng: RngState::of(&trainer.rng),
         env_rngs: trainer.boundary_rngs.iter().map(RngState::of).collect(),
         layout: trainer.task.layout(),
+        return_normalizer: trainer
+            .spec
+            .ppo
+            .normalize_returns
+            .then(|| trainer.ret_norm.clone()),
     };
     let json = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
     let model = trainer
@@ -290,7 +299,12 @@ pub fn resume<T: VecTask>(
         device,
         model,
         optim,
-        h.normalizer.clone(),
+        (
+            h.normalizer.clone(),
+            h.return_normalizer
+                .clone()
+                .unwrap_or_else(|| Normalizer::new(1)),
+        ),
         rng,
         envs,
         c,
@@ -326,6 +340,10 @@ pub fn init_from<T: VecTask>(
     let mut t = Trainer::new(spec, task, device)?;
     t.model = model;
     t.norm = stored.header.normalizer.clone();
+    if let Some(r) = &stored.header.return_normalizer {
+        // The critic continues in the units it learned.
+        t.ret_norm = r.clone();
+    }
     Ok(t)
 }
 

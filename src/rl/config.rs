@@ -97,6 +97,12 @@ pub struct PpoConfig {
     pub normalize_advantages: bool,
     /// Normalise observations with running statistics (Table III: normalized obs.).
     pub normalize_observations: bool,
+    /// Beyond Table III: divide every reward by the running standard deviation of the
+    /// discounted return (γ above), as Stable-Baselines3's `VecNormalize(norm_reward)` and
+    /// CleanRL do, so that the critic's targets are of order one whatever the reward scale (a
+    /// +30 goal beside 0.002 per step). The statistics are updated once per rollout from its
+    /// returns and stored in checkpoints; logged returns stay in reward units.
+    pub normalize_returns: bool,
     /// Adam ε.
     pub adam_epsilon: f64,
 }
@@ -119,6 +125,7 @@ impl Default for PpoConfig {
             max_grad_norm: 0.5,
             normalize_advantages: true,
             normalize_observations: true,
+            normalize_returns: false,
             adam_epsilon: 1e-5,
         }
     }

@@ -195,6 +195,10 @@ pub struct Trainer<T: VecTask> {
     pub episodes: u64,
     ep_return: Vec<f64>,
     seg_len: Vec<usize>,
+    /// Running statistics of the discounted return, when `normalize_returns` is on.
+    pub(super) ret_norm: Normalizer,
+    /// Each environment's discounted return so far (restarted with each episode).
+    ret_acc: Vec<f64>,
 }
 
 /// The environments' ball streams of a run.
@@ -241,6 +245,8 @@ impl<T: VecTask> Trainer<T> {
             episodes: 0,
             ep_return: vec![0.0; n],
             seg_len: vec![0; n],
+            ret_norm: Normalizer::new(1),
+            ret_acc: vec![0.0; n],
         };
         t.boundary()?;
         Ok(t)
@@ -251,6 +257,7 @@ impl<T: VecTask> Trainer<T> {
         self.boundary_rngs = self.env_rngs.clone();
         self.task.reset_all(&mut self.env_rngs)?;
         self.ep_return.iter_mut().for_each(|r| *r = 0.0);
+        self.ret_acc.iter_mut().for_each(|r| *r = 0.0);
         Ok(())
     }
 
@@ -262,13 +269,15 @@ impl<T: VecTask> Trainer<T> {
         device: &Device,
         model: ActorCritic,
         optim: ModuleOptimizer,
-        norm: Normalizer,
+        (norm, ret_norm): (Normalizer, Normalizer),
         rng: ChaCha8Rng,
         boundary_rngs: Vec<ChaCha8Rng>,
         counters: &Counters,
     ) -> Result<Trainer<T>, String> {
         let n = task.envs();
         let mut t = Trainer {
+            ret_norm,
+            ret_acc: vec![0.0; n],
             spec,
             task,
             model,
@@ -340,6 +349,7 @@ impl<T: VecTask> Trainer<T> {
         let (mut final_rows, mut final_at): (Vec<f32>, Vec<usize>) = (Vec::new(), Vec::new());
         self.seg_len.iter_mut().for_each(|s| *s = 0);
         let mut timing = Timing::default();
+        let mut disc_returns: Vec<f32> = Vec::new();
         let ln_std: f32 = std.iter().map(|s| s.ln()).sum();
         for t in 0..t_len {
             let raw = self.task.observations();
@@ -368,6 +378,14 @@ impl<T: VecTask> Trainer<T> {
             for i in 0..n {
                 let r = self.task.rewards()[i];
                 rewards[t * n + i] = r;
+                if ppo.normalize_returns {
+                    let acc = &mut self.ret_acc[i];
+                    *acc = ppo.gamma * *acc + f64::from(r);
+                    disc_returns.push(*acc as f32);
+                    if self.task.ends()[i].is_some() {
+                        *acc = 0.0;
+                    }
+                }
                 self.ep_return[i] += f64::from(r);
                 self.seg_len[i] += 1;
                 let k = t * n + i;
@@ -440,6 +458,12 @@ impl<T: VecTask> Trainer<T> {
         self.episodes += ep_count;
         if ppo.normalize_observations {
             self.norm.update(&raw_obs);
+        }
+
+        if ppo.normalize_returns {
+            self.ret_norm.update(&disc_returns);
+            let scale = (1.0 / (self.ret_norm.variance(0) + 1e-8).sqrt()) as f32;
+            rewards.iter_mut().for_each(|r| *r *= scale);
         }
 
         let learn_clock = std::time::Instant::now();
@@ -845,9 +869,33 @@ mod tests {
 
     #[test]
     fn stopping_at_a_checkpoint_and_resuming_equals_the_uninterrupted_run() {
-        let dir = std::env::temp_dir().join(format!("soccer_resume_{}", std::process::id()));
+        resume_equals_whole(toy_spec(10 * 2048), "plain");
+    }
+
+    #[test]
+    fn with_normalised_returns_ppo_still_solves_the_point_task_and_resumes_exactly() {
+        let mut spec = toy_spec(24_000);
+        spec.ppo.normalize_returns = true;
+        let mut t = Trainer::new(spec.clone(), toy(16), &Device::flex()).expect("trainer");
+        let rows = run(&mut t);
+        let end = rows.last().unwrap();
+        assert!(end.success_rate > 0.95, "success {}", end.success_rate);
+        // Logged returns stay in reward units (the oracle earns ~1.5).
+        assert!(end.mean_return > 1.3, "return {}", end.mean_return);
+        let var = t.ret_norm.variance(0);
+        assert!(
+            t.ret_norm.count > 0.0 && var.is_finite() && var > 0.0,
+            "{var}"
+        );
+        let mut spec = toy_spec(10 * 2048);
+        spec.ppo.normalize_returns = true;
+        resume_equals_whole(spec, "returns");
+    }
+
+    /// A run stopped at a checkpoint and resumed gives the rows and policy of the whole run.
+    fn resume_equals_whole(spec: TrainSpec, tag: &str) {
+        let dir = std::env::temp_dir().join(format!("soccer_resume_{tag}_{}", std::process::id()));
         let path = dir.join("ckpt.bin");
-        let spec = toy_spec(10 * 2048);
         let mut whole = Trainer::new(spec.clone(), toy(16), &Device::flex()).unwrap();
         let all = run(&mut whole);
 
@@ -868,6 +916,7 @@ mod tests {
         let obs: Vec<f32> = (0..30).map(|k| (k as f32 * 0.37).sin()).collect();
         assert_eq!(a.act(&obs, 10), b.act(&obs, 10), "identical final policies");
         assert_eq!(a.norm, b.norm);
+        assert_eq!(whole.ret_norm, second.ret_norm);
 
         let refused = crate::rl::checkpoint::resume(&path, toy(16), &Device::flex(), "other");
         let message = refused.err().expect("a changed config is refused");
