@@ -323,7 +323,7 @@ pub fn rows_csv(scenario: &Scenario, rows: &[TrialRow]) -> String {
         out.push_str(&format!("{},{:.6},{:.6}", r.index, r.x, r.y));
         for c in &r.cells {
             out.push(',');
-            out.push_str(c);
+            out.push_str(&crate::report::text::csv_field(c));
         }
         out.push_str(&format!(
             ",{},{:.2},{},{}\n",

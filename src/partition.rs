@@ -126,7 +126,16 @@ impl Partition {
     /// Resolves a partition over the field's ball-sampling bounds `field`.
     pub fn resolve(spec: &PartitionSpec, field: &Rect) -> Result<Partition, Problem> {
         let name = &spec.name;
-        check_label(name, "partition name")?;
+        check_path_name(name, "partition name", &[])?;
+        if ROW_COLUMNS.contains(&name.as_str()) {
+            return Err(Problem::invalid(
+                name,
+                format!(
+                    "partition name `{name}` is a column of the trial rows ({}): name it otherwise",
+                    ROW_COLUMNS.join(", ")
+                ),
+            ));
+        }
         let partition = match &spec.split {
             SplitSpec::Quadrants { x_m, y_m } => {
                 let (xs, ys) = (vec![x_m.get()], vec![y_m.get()]);
@@ -438,6 +447,44 @@ pub fn check_label(label: &str, what: &str) -> Result<(), Problem> {
         ))
     }
 }
+
+/// Longest label that becomes a file or folder name (with room for what the engine appends:
+/// `_trial_<n>.gif`, `_outcomes.svg`).
+pub const MAX_PATH_NAME: usize = 64;
+
+/// Checks a label that becomes a file or folder name (a stage's folder, a run folder, a file in
+/// `plots/` or `replays/`): [`check_label`]'s characters, not starting with `.` (so neither
+/// `.`, `..` nor a hidden name), at most [`MAX_PATH_NAME`] characters, and none of `reserved`
+/// (the entries its folder already holds).
+pub fn check_path_name(label: &str, what: &str, reserved: &[&str]) -> Result<(), Problem> {
+    check_label(label, what)?;
+    let problem = if label.starts_with('.') {
+        Some(format!(
+            "{what} `{label}` becomes a file or folder name and must not start with `.`"
+        ))
+    } else if label.len() > MAX_PATH_NAME {
+        Some(format!(
+            "{what} `{label}` becomes a file or folder name and must be at most {MAX_PATH_NAME} \
+             characters (it has {})",
+            label.len()
+        ))
+    } else if reserved.iter().any(|r| r.eq_ignore_ascii_case(label)) {
+        Some(format!(
+            "{what} `{label}` is the name of a file the run folder already holds ({}): name it \
+             otherwise",
+            reserved.join(", ")
+        ))
+    } else {
+        None
+    };
+    problem.map_or(Ok(()), |m| Err(Problem::invalid(label, m)))
+}
+
+/// The columns of the trial rows (`engine eval`, `rows.csv`) beside the partitions' own: a
+/// partition may not take one of these names.
+pub const ROW_COLUMNS: [&str; 7] = [
+    "index", "x", "y", "outcome", "time_s", "attempts", "touches",
+];
 
 #[cfg(test)]
 mod tests {

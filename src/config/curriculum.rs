@@ -12,8 +12,20 @@ use super::num::Positive;
 use super::scenario::{Protocol, Scenario, check_kind};
 use super::source::Source;
 use crate::error::{ConfigError, ErrorKind, Problem};
-use crate::partition::check_label;
+use crate::partition::check_path_name;
 use crate::sampling::{Distribution, Region};
+
+/// What a run folder holds beside its stage folders (`engine run` and `engine report` write
+/// these): no stage may take one of these names.
+pub const RUN_ENTRIES: [&str; 7] = [
+    "curriculum.ron",
+    "curriculum.sha256",
+    "report.md",
+    "report.json",
+    "tables",
+    "plots",
+    "replays",
+];
 
 /// A curriculum file as written; `engine validate --resolved` prints it back with every default
 /// filled in.
@@ -229,7 +241,7 @@ struct Checker<'a> {
 impl Checker<'_> {
     fn check(&mut self, mut file: CurriculumFile) -> Result<CurriculumFile, ConfigError> {
         let src = self.source;
-        check_label(&file.name, "curriculum name").map_err(|p| p.locate(src))?;
+        check_path_name(&file.name, "curriculum name", &[]).map_err(|p| p.locate(src))?;
         if file.stages.is_empty() {
             return Err(
                 Problem::new(ErrorKind::Invalid("the curriculum has no stages".into()))
@@ -240,7 +252,7 @@ impl Checker<'_> {
         for k in 0..file.stages.len() {
             let (earlier, rest) = file.stages.split_at_mut(k);
             let stage = &mut rest[0];
-            check_label(stage.name(), "stage name").map_err(|p| p.locate(src))?;
+            check_path_name(stage.name(), "stage name", &RUN_ENTRIES).map_err(|p| p.locate(src))?;
             if earlier.iter().any(|s| s.name() == stage.name()) {
                 return Err(Problem::at_nth(
                     stage.name(),

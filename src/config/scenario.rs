@@ -17,7 +17,7 @@ use super::num::{Bounds, Finite, NonNegative, Positive, Share};
 use super::source::Source;
 use crate::error::{ConfigError, ErrorKind, Problem};
 use crate::geometry::{Point, Rect};
-use crate::partition::{Partition, PartitionSpec, check_label};
+use crate::partition::{Partition, PartitionSpec, check_label, check_path_name};
 use crate::reward::RewardEntry;
 use crate::sampling::{BallSampler, Distribution, SamplingContext};
 
@@ -521,7 +521,7 @@ impl Scenario {
         files: Vec<PathBuf>,
     ) -> Result<Scenario, ConfigError> {
         let at = |i: usize| &o.sources[i];
-        check_label(&spec.name, "scenario name").map_err(|p| p.locate(at(0)))?;
+        check_path_name(&spec.name, "scenario name", &[]).map_err(|p| p.locate(at(0)))?;
 
         // -- rewards: unique, well-formed labels
         let mut labels = HashSet::new();

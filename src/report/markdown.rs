@@ -508,11 +508,4 @@ pub fn csv_tables(r: &Report) -> Vec<(String, String)> {
     ]
 }
 
-/// A CSV field, quoted when it holds a comma or a quote.
-fn quote(s: &str) -> String {
-    if s.contains([',', '"']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_owned()
-    }
-}
+use super::text::csv_field as quote;

@@ -8,6 +8,7 @@
 mod markdown;
 pub mod plot;
 pub mod tables;
+pub mod text;
 
 use std::path::{Path, PathBuf};
 
@@ -330,7 +331,7 @@ pub fn write(dir: &Path) -> Result<Written, String> {
 fn controller_text(c: &Controller) -> String {
     match c {
         Controller::Policy(stage) => format!("policy of `{stage}`"),
-        Controller::Checkpoint(path) => format!("checkpoint `{path}`"),
+        Controller::Checkpoint(path) => format!("checkpoint `{}`", text::markdown_cell(path)),
         Controller::Baseline => "rule-driven baseline".into(),
         Controller::GaitOnly => "gait prior only".into(),
     }

@@ -57,7 +57,21 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
                 )));
             }
             let mut out = Vec::with_capacity(points.len());
+            let mut names = std::collections::HashSet::new();
             for (i, p) in points.iter().enumerate() {
+                if let Some(name) = &p.name {
+                    crate::partition::check_label(name, "point name")?;
+                    if !names.insert(name.as_str()) {
+                        return Err(Problem::at_nth(
+                            name,
+                            1,
+                            ErrorKind::Duplicate {
+                                what: "point name".into(),
+                                name: name.clone(),
+                            },
+                        ));
+                    }
+                }
                 let pt = Point::new(p.x_m.get(), p.y_m.get());
                 if !ctx.field.contains_closed(pt) {
                     let label = p.name.clone().unwrap_or_else(|| format!("#{}", i + 1));
