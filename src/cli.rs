@@ -357,7 +357,7 @@ impl Player {
         use crate::eval::Controller;
         Ok(match &self.policy {
             Some(path) => (
-                Controller::from_checkpoint(path).map_err(Failure::Failed)?,
+                Controller::from_checkpoint(path).map_err(Failure::Usage)?,
                 limit,
             ),
             None if self.gait_only => (Controller::GaitOnly, limit),
@@ -730,6 +730,7 @@ pub fn main(cli: Cli) -> ExitCode {
                 Some(p) => Some(Scenario::load(&p)?),
                 None => None,
             };
+            crate::rl::checkpoint::read(&checkpoint).map_err(Failure::Usage)?;
             let written = crate::export::export(&checkpoint, scenario.as_ref(), &robot, &out)
                 .map_err(Failure::Failed)?;
             for (path, bytes) in written {
@@ -738,7 +739,7 @@ pub fn main(cli: Cli) -> ExitCode {
             Ok(ExitCode::SUCCESS)
         })(),
         Command::Strip { checkpoint, out } => (|| {
-            let stored = crate::rl::checkpoint::read(&checkpoint).map_err(Failure::Failed)?;
+            let stored = crate::rl::checkpoint::read(&checkpoint).map_err(Failure::Usage)?;
             stored.write_policy(&out).map_err(Failure::Failed)?;
             eprintln!(
                 "wrote the policy of {} ({} updates) to {}",
@@ -802,6 +803,31 @@ pub fn main(cli: Cli) -> ExitCode {
         } => (|| {
             let scenario = Scenario::load(&scenario)?;
             let robot = crate::robot::Robot::load(&robot)?;
+            if scenario.evaluation_trials().is_some() {
+                return Err(Failure::Usage(format!(
+                    "{}: an evaluation scenario (its protocol is Evaluation): train on a training \
+                     scenario, and play this one with `engine eval`",
+                    scenario.spec().name
+                )));
+            }
+            if let Some(p) = &init_from {
+                crate::rl::checkpoint::read(p).map_err(Failure::Usage)?;
+            }
+            if let Some(n) = steps {
+                // Training runs whole updates: say so when the budget is rounded up.
+                let t = &scenario.spec().training;
+                let envs = envs.unwrap_or(t.envs).max(1);
+                let per = (t.ppo.rollout_len(envs) * envs) as u64;
+                if n % per != 0 {
+                    eprintln!(
+                        "note: --steps {n} is rounded up to {} updates of {per} experiences \
+                         ({} steps; buffer_size {} over {envs} environments)",
+                        n.div_ceil(per),
+                        n.div_ceil(per) * per,
+                        t.ppo.buffer_size
+                    );
+                }
+            }
             let o = crate::train::Overrides {
                 steps,
                 envs,
@@ -864,7 +890,7 @@ impl Failure {
             Failure::Config(_)
             | Failure::Usage(_)
             | Failure::Robot(_)
-            | Failure::Run(RunError::Config(_)) => 2,
+            | Failure::Run(RunError::Config(_) | RunError::Folder(_)) => 2,
             Failure::Run(RunError::Interrupted { .. }) => 130,
             Failure::Run(RunError::Stage { .. }) | Failure::Io(_) | Failure::Failed(_) => 1,
         }

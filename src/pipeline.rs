@@ -31,14 +31,18 @@ pub enum RunError {
         /// The stage that was running or next.
         stage: String,
     },
-    /// Occurs when a stage fails while running, or the run folder cannot be used.
+    /// Occurs when a stage fails while running.
     #[error("stage `{stage}`: {message}")]
     Stage {
-        /// The stage's label (empty for the run folder itself).
+        /// The stage's label.
         stage: String,
         /// What went wrong.
         message: String,
     },
+    /// Occurs when the run folder cannot be used: a run is already there (without `--resume`),
+    /// the run there was started from another curriculum, or it cannot be created.
+    #[error("{0}")]
+    Folder(String),
 }
 
 /// How to run a curriculum.
@@ -78,10 +82,7 @@ pub fn run(
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(&curriculum.file().name));
-    let folder = |message: String| RunError::Stage {
-        stage: String::new(),
-        message,
-    };
+    let folder = RunError::Folder;
     let hash_file = dir.join("curriculum.sha256");
     let hash = curriculum.hash();
     if opts.resume {

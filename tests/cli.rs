@@ -364,3 +364,58 @@ fn replay_writes_the_trial_and_prints_its_eval_row() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn protocol_misuse_is_bad_input_with_status_2() {
+    // Training on an evaluation scenario's frozen positions.
+    let out = engine(&[
+        "train",
+        "scenarios/eval_200.ron",
+        "--out",
+        "/nonexistent/never",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("an evaluation scenario"),
+        "{}",
+        stderr(&out)
+    );
+    // A checkpoint that is not there, for every command that reads one.
+    for args in [
+        vec![
+            "eval",
+            "scenarios/fixed_positions.ron",
+            "--policy",
+            "missing.bin",
+        ],
+        vec!["strip", "missing.bin", "--out", "/nonexistent/x.bin"],
+        vec!["export", "missing.bin", "--out", "/nonexistent/dir"],
+        vec![
+            "train",
+            "tests/fixtures/train/tiny.ron",
+            "--init-from",
+            "missing.bin",
+        ],
+    ] {
+        let out = engine(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert!(
+            stderr(&out).contains("missing.bin"),
+            "{args:?}: {}",
+            stderr(&out)
+        );
+    }
+    // A run folder already in use, named without an empty stage.
+    let dir = std::env::temp_dir().join(format!("soccer_cli_taken_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    std::fs::write(dir.join("curriculum.sha256"), "0\n").expect("write");
+    let path = dir.to_string_lossy().into_owned();
+    let out = engine(&["run", "tests/fixtures/curricula/tiny.ron", "--out", &path]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.contains("a run is already there") && !err.contains("stage ``"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
