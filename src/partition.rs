@@ -25,6 +25,7 @@ pub struct PartitionSpec {
 
 /// How a partition cuts the field.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum SplitSpec {
     /// The paper's four quadrants around the point `(x_m, y_m)`: cells `upper_left`,
     /// `upper_right`, `lower_left`, `lower_right`, where "upper" is x ≥ `x_m` (towards the goal)

@@ -499,17 +499,26 @@ impl Default for Console {
 
 fn summary(row: &UpdateRow) -> String {
     let e = &row.episode;
+    let tail = format!(
+        "EV {:.2} · {:.0} steps/s",
+        row.explained_variance, row.steps_per_second
+    );
+    if row.rollout_episodes == 0 {
+        // Means over no episode are not numbers: say so instead of printing NaN.
+        return format!(
+            "{} steps · no episode ended in this rollout · {tail}",
+            row.env_steps
+        );
+    }
     format!(
         "{} steps · return {:.3} · success {:.1}% · length {:.0} · falls {:.0}% · touches {:.2} \
-         · EV {:.2} · {:.0} steps/s",
+         · {tail}",
         row.env_steps,
         row.mean_return,
         100.0 * row.success_rate,
         e.length,
         100.0 * e.fall_rate,
         e.touches,
-        row.explained_variance,
-        row.steps_per_second
     )
 }
 

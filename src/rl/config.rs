@@ -16,6 +16,7 @@ pub enum Activation {
 
 /// How the weights start.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Init {
     /// U(-g/√fan_in, g/√fan_in) for weights and biases: PyTorch's `Linear` default at g = 1.
     FanInUniform {

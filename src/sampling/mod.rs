@@ -20,6 +20,7 @@ pub use sampler::{BallSampler, SampleError, normal_cdf};
 
 /// How ball positions are drawn, in the field frame (metres).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Distribution {
     /// Uniform over a region (clipped to the field's ball-sampling bounds).
     /// `Uniform(Rect(x_m: (-5.5, 5.5), y_m: (-4.0, 4.0)))`.
@@ -73,6 +74,7 @@ pub enum Distribution {
 
 /// A region of the field, to sample uniformly or to remove.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Region {
     /// The whole ball-sampling bounds of the field.
     Field,
@@ -105,6 +107,7 @@ pub enum Region {
 
 /// The centre of a ring and the direction its bearings count from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Anchor {
     /// The robot's start position; bearing 0 is the robot's start heading.
     Robot,
