@@ -395,6 +395,8 @@ struct Origins<'a> {
     partitions: usize,
     protocol: usize,
     rewards: usize,
+    limits: usize,
+    task: usize,
 }
 
 impl Scenario {
@@ -489,6 +491,8 @@ impl Scenario {
             partitions: o_partitions.unwrap_or(0),
             protocol: o_protocol,
             rewards: o_rewards,
+            limits: o_limits,
+            task: o_task,
         };
         let take = |i: usize| &files[i];
         let spec = ScenarioSpec {
@@ -575,6 +579,28 @@ impl Scenario {
             }
         }
 
+        // -- limits against the action path: an episode holds at least one decision, and a
+        // decision is at most a second of physics (beyond that it is not control).
+        let decision_s = spec.physics.dt_s.get() * spec.task.actions.decision_period.get() as f64;
+        if decision_s > 1.0 {
+            return Err(Problem::new(ErrorKind::Invalid(format!(
+                "task: a decision period of {} physics steps of {} s is {decision_s} s; expected \
+                 at most 1 s per decision",
+                spec.task.actions.decision_period.get(),
+                spec.physics.dt_s.get()
+            )))
+            .or_near("decision_period")
+            .locate(at(o.task)));
+        }
+        if spec.limits.episode_s.get() < decision_s {
+            return Err(Problem::new(ErrorKind::Invalid(format!(
+                "limits: an episode of {} s is shorter than one decision ({decision_s} s)",
+                spec.limits.episode_s.get()
+            )))
+            .or_near("episode_s")
+            .locate(at(o.limits)));
+        }
+
         // -- training
         let t = &spec.training;
         if t.threads == 0 || t.checkpoint_every == 0 || t.steps == 0 {
@@ -585,6 +611,12 @@ impl Scenario {
             .or_near("training:")
             .locate(at(o.training)));
         }
+        t.net.check().map_err(|why| {
+            Problem::new(ErrorKind::Invalid(format!("training: net: {why}")))
+                .or_near("net:")
+                .or_near("training:")
+                .locate(at(o.training))
+        })?;
         t.ppo.check(t.envs).map_err(|why| {
             Problem::new(ErrorKind::Invalid(format!("training: {why}")))
                 .or_near("training:")

@@ -132,9 +132,53 @@ impl Default for PpoConfig {
     }
 }
 
+impl NetConfig {
+    /// Checks the widths and the numbers of the initialisation; `Err` says what was expected.
+    pub fn check(&self) -> Result<(), String> {
+        if let Some(w) = self.hidden.iter().find(|&&w| w == 0 || w > 65_536) {
+            return Err(format!(
+                "hidden widths must lie in 1..=65536, found {w} in {:?}",
+                self.hidden
+            ));
+        }
+        if !(self.initial_log_std.is_finite() && (-20.0..=2.0).contains(&self.initial_log_std)) {
+            return Err(format!(
+                "initial_log_std must be a finite number in [-20, 2], found {}",
+                self.initial_log_std
+            ));
+        }
+        let (gain, output_gain) = match self.init {
+            Init::FanInUniform { gain, output_gain }
+            | Init::XavierUniform { gain, output_gain } => (gain, output_gain),
+        };
+        for (name, g) in [("gain", gain), ("output_gain", output_gain)] {
+            if !(g.is_finite() && g > 0.0 && g <= 100.0) {
+                return Err(format!(
+                    "init {name} must be a finite number in (0, 100], found {g}"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 impl PpoConfig {
-    /// Checks the sizes fit together; `Err` says what was expected.
+    /// Checks the sizes fit together and every number is finite; `Err` says what was expected.
     pub fn check(&self, envs: usize) -> Result<(), String> {
+        for (name, v) in [
+            ("learning_rate", self.learning_rate),
+            ("clip", self.clip),
+            ("entropy_coef", self.entropy_coef),
+            ("value_coef", self.value_coef),
+            ("gae_lambda", self.gae_lambda),
+            ("gamma", self.gamma),
+            ("max_grad_norm", self.max_grad_norm),
+            ("adam_epsilon", self.adam_epsilon),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("{name} must be a finite number, found {v}"));
+            }
+        }
         if envs == 0 {
             return Err("expected at least one environment".into());
         }

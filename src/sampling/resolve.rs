@@ -121,6 +121,13 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
                 cumulative.push(total);
                 nodes.push(node(&part.of, ctx)?);
             }
+            if !total.is_finite() {
+                return Err(Problem::new(ErrorKind::Invalid(format!(
+                    "the `Mixture` weights sum to {total}: expected weights whose sum is a finite \
+                     number (they are relative, so 1, 2, 3 will do)"
+                )))
+                .or_near("Mixture"));
+            }
             Ok(Node::Mixture {
                 cumulative,
                 parts: nodes,
