@@ -299,8 +299,8 @@ impl Checker<'_> {
                         );
                     }
                     let p = super::relative_to(self.path, file);
-                    if !p.is_file() {
-                        return invalid(format!("checkpoint `{}` is not a file", p.display()));
+                    if let Err(why) = crate::rl::checkpoint::read(&p) {
+                        return invalid(format!("checkpoint: {why}"));
                     }
                 }
                 if let Some(ball) = ball {
@@ -324,14 +324,11 @@ impl Checker<'_> {
                     }
                     Controller::Checkpoint(file) => {
                         let p = super::relative_to(self.path, file);
-                        if !p.is_file() {
+                        if let Err(why) = crate::rl::checkpoint::read(&p) {
                             return Err(Problem::in_owner(
                                 &owner,
                                 file,
-                                ErrorKind::Invalid(format!(
-                                    "checkpoint `{}` does not exist",
-                                    p.display()
-                                )),
+                                ErrorKind::Invalid(format!("checkpoint: {why}")),
                             )
                             .locate(src));
                         }
@@ -468,14 +465,11 @@ impl Checker<'_> {
     ) -> Result<String, ConfigError> {
         let path = super::relative_to(self.path, written);
         if !self.scenarios.contains_key(written) {
-            if !path.is_file() {
+            if let Some(problem) = super::source::file_problem(&path) {
                 return Err(Problem::in_owner(
                     owner,
                     written,
-                    ErrorKind::Invalid(format!(
-                        "scenario file `{}` does not exist",
-                        path.display()
-                    )),
+                    ErrorKind::Invalid(format!("scenario file `{}` {problem}", path.display())),
                 )
                 .locate(self.source));
             }

@@ -14,6 +14,44 @@ pub fn ron_options() -> ron::Options {
     ron::Options::default().with_default_extension(Extensions::IMPLICIT_SOME)
 }
 
+/// The largest configuration file read (RON scenarios, curricula, drive and gains files, URDFs).
+pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
+
+/// What keeps `path` from being read as a file: missing, a folder, or not a regular file (a
+/// device, a FIFO, a socket); `None` when it is a regular file.
+pub fn file_problem(path: &Path) -> Option<String> {
+    match std::fs::metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Some("does not exist".into()),
+        Err(e) => Some(format!("cannot be read: {e}")),
+        Ok(m) if m.is_dir() => Some("is a folder, not a file".into()),
+        Ok(m) if !m.is_file() => {
+            Some("is not a regular file (a device, a FIFO or a socket?)".into())
+        }
+        Ok(_) => None,
+    }
+}
+
+/// The bytes of the regular file `path`, at most `limit` of them: anything else (a folder, a
+/// device, a FIFO, a larger file) is refused before reading, with a message saying what it is.
+pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
+    use std::io::Read;
+    if let Some(problem) = file_problem(path) {
+        return Err(problem);
+    }
+    let len = std::fs::metadata(path).map_err(|e| e.to_string())?.len();
+    if len > limit {
+        return Err(format!("is {len} bytes; expected at most {limit}"));
+    }
+    let mut bytes = Vec::with_capacity(len as usize);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > limit {
+        return Err(format!("grew past {limit} bytes while being read"));
+    }
+    Ok(bytes)
+}
+
 /// The text of one configuration file and the name it was given by.
 #[derive(Clone, Debug)]
 pub struct Source {
@@ -26,11 +64,13 @@ pub struct Source {
 impl Source {
     /// Reads `path`.
     pub fn read(path: &Path) -> Result<Source, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+        let fail = |why: String| ConfigError {
             path: path.to_owned(),
             position: None,
-            kind: ErrorKind::Io(e.to_string()),
-        })?;
+            kind: ErrorKind::Io(why),
+        };
+        let bytes = read_bounded(path, MAX_CONFIG_BYTES).map_err(fail)?;
+        let text = String::from_utf8(bytes).map_err(|_| fail("is not UTF-8 text".into()))?;
         Ok(Source {
             path: path.to_owned(),
             text,

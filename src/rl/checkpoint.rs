@@ -157,10 +157,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
     })
 }
 
-/// Reads the checkpoint at `path`.
+/// The largest checkpoint read (a 3 × 512 policy with its Adam state is a few MB).
+pub const MAX_CHECKPOINT_BYTES: u64 = 1 << 30;
+
+/// Reads the checkpoint or policy file at `path` (at most [`MAX_CHECKPOINT_BYTES`]).
 pub fn read(path: &Path) -> Result<Stored, String> {
     let at = |what: String| format!("{}: {what}", path.display());
-    let bytes = std::fs::read(path).map_err(|e| at(format!("cannot read: {e}")))?;
+    let bytes = crate::config::source::read_bounded(path, MAX_CHECKPOINT_BYTES)
+        .map_err(|e| at(format!("cannot be read: it {e}")))?;
     let rest = bytes
         .strip_prefix(MAGIC)
         .ok_or_else(|| at("not a soccer_engine checkpoint (its first line is wrong)".into()))?;

@@ -143,8 +143,11 @@ impl RobotModel {
             path: path.to_owned(),
             message,
         };
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| fail(format!("cannot read the file: {e}")))?;
+        let bytes =
+            crate::config::source::read_bounded(path, crate::config::source::MAX_CONFIG_BYTES)
+                .map_err(|e| fail(format!("cannot read the file: it {e}")))?;
+        let text = String::from_utf8(bytes)
+            .map_err(|_| fail("cannot read the file: it is not UTF-8 text".into()))?;
         let urdf =
             urdf_rs::read_from_string(&text).map_err(|e| fail(format!("not a valid URDF: {e}")))?;
         build(&urdf, path.parent().unwrap_or(Path::new(""))).map_err(fail)
