@@ -175,14 +175,15 @@ fn task_code_allocates_nothing_between_episode_ends() {
 fn a_ball_outside_the_play_area_is_a_protocol_failure() {
     let scenario = tweaked("tight", "Training(seed: 1)", |task| {
         task.ball_out_of = Some(soccer_engine::config::scenario::PlayArea {
-            x_m: soccer_engine::config::num::Bounds::new(-1.0, 1.0).unwrap(),
-            y_m: soccer_engine::config::num::Bounds::new(-1.0, 1.0).unwrap(),
+            // Just around the ball region (a play area must hold every start).
+            x_m: soccer_engine::config::num::Bounds::new(-5.6, 5.6).unwrap(),
+            y_m: soccer_engine::config::num::Bounds::new(-4.1, 4.1).unwrap(),
         });
     });
     let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
     let mut r = rng::stream(7, rng::BALL_STREAM);
     let mut env = VecEnv::new(&scenario, &robot, 1, &mut r).expect("env");
-    env.reset_with(0, Point::new(2.2, 0.0)); // P1 lies outside x ∈ [-1, 1]
+    env.reset_with(0, Point::new(6.0, 3.0)); // outside x ∈ [-5.6, 5.6], beside the goal
     env.step(&[[0.0; 12]], &mut r).expect("steps");
     let info = env.infos[0].take().expect("ended at once");
     assert_eq!(info.outcome, End::Failure);

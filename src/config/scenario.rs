@@ -544,6 +544,39 @@ impl Scenario {
             }
         }
 
+        // -- impossible tasks: the goal outside the ball region, every start in play
+        let (bx, by) = (
+            spec.field.ball_x_m.interval(),
+            spec.field.ball_y_m.interval(),
+        );
+        let g = &spec.field.goal;
+        if bx.contains_closed(g.x_m.get()) && by.contains_closed(g.y_m.get()) {
+            return Err(Problem::new(ErrorKind::Invalid(format!(
+                "the goal mouth's centre ({}, {}) lies inside the ball region x ∈ [{}, {}], y ∈ \
+                 [{}, {}]: a ball could start in the goal",
+                g.x_m.get(),
+                g.y_m.get(),
+                bx.lo,
+                bx.hi,
+                by.lo,
+                by.hi
+            )))
+            .or_near("goal:")
+            .locate(at(o.field)));
+        }
+        if let Some(a) = &spec.task.ball_out_of {
+            let (ax, ay) = (a.x_m.interval(), a.y_m.interval());
+            if !(ax.lo <= bx.lo && bx.hi <= ax.hi && ay.lo <= by.lo && by.hi <= ay.hi) {
+                return Err(Problem::new(ErrorKind::Invalid(format!(
+                    "task: ball_out_of x ∈ [{}, {}], y ∈ [{}, {}] does not hold the ball region \
+                     x ∈ [{}, {}], y ∈ [{}, {}]: balls could start out of play",
+                    ax.lo, ax.hi, ay.lo, ay.hi, bx.lo, bx.hi, by.lo, by.hi
+                )))
+                .or_near("ball_out_of")
+                .locate(at(o.task)));
+            }
+        }
+
         // -- walls: around the ball region, the robot's start and the goal
         if let Some(w) = &spec.field.walls {
             let (x, y) = (w.x_m.interval(), w.y_m.interval());
