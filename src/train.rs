@@ -95,15 +95,21 @@ pub fn settings(scenario: &Scenario, o: &Overrides) -> (TrainSpec, usize, usize)
 }
 
 /// The hash of what decides a run's results: the resolved scenario (threads aside), the training
-/// settings and the number of environments.
+/// settings and the number of environments, all but the step budget: a run resumes to a larger
+/// budget (`--resume DIR --steps N`), any other change is refused.
 pub fn config_hash(scenario: &Scenario, spec: &TrainSpec, envs: usize) -> String {
     let mut resolved = scenario.spec().clone();
     resolved.training.threads = 0;
     resolved.training.envs = envs;
+    resolved.training.steps = 0;
+    let spec = TrainSpec {
+        total_steps: 0,
+        ..spec.clone()
+    };
     let text = format!(
         "{}\n{}",
         crate::config::to_ron("", &resolved),
-        serde_json::to_string(spec).expect("serialises")
+        serde_json::to_string(&spec).expect("serialises")
     );
     sha256_hex(&text)
 }
@@ -313,7 +319,13 @@ pub fn train_task<T: VecTask>(
     let envs = task.envs();
     let terms = task.term_names();
     let mut trainer = match start {
-        Start::Resume => checkpoint::resume(&ckpt, task, &device, hash)?,
+        Start::Resume => {
+            let mut t = checkpoint::resume(&ckpt, task, &device, hash)?;
+            // The budget may have grown (the hash leaves it out): the run goes on to the new
+            // one, with a linearly decaying learning rate now decaying over the new budget.
+            t.spec.total_steps = spec.total_steps;
+            t
+        }
         Start::Fresh | Start::InitFrom(_) => {
             if ckpt.exists() {
                 return Err(format!(

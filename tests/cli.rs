@@ -217,7 +217,20 @@ fn train_writes_a_run_that_resumes_and_refuses_a_changed_config() {
 
     let resumed = engine(&["train", fixture, "--resume", &out_dir]);
     assert!(resumed.status.success(), "{}", stderr(&resumed));
-    let changed = engine(&["train", fixture, "--resume", &out_dir, "--steps", "256"]);
+    // A finished run resumes to a larger budget and logs the new updates.
+    let updates = |dir: &std::path::Path| {
+        std::fs::read_to_string(dir.join("log.csv"))
+            .expect("log")
+            .lines()
+            .count()
+            - 1
+    };
+    let before = updates(&dir);
+    let more = engine(&["train", fixture, "--resume", &out_dir, "--steps", "256"]);
+    assert!(more.status.success(), "{}", stderr(&more));
+    assert!(updates(&dir) > before, "more updates after a larger budget");
+    // Any other change of the configuration is refused.
+    let changed = engine(&["train", fixture, "--resume", &out_dir, "--seed", "99"]);
     assert_eq!(changed.status.code(), Some(1));
     assert!(
         stderr(&changed).contains("refusing to resume"),
