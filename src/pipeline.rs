@@ -102,7 +102,7 @@ pub fn run(
             dir.display()
         )));
     } else {
-        std::fs::create_dir_all(&dir).map_err(|e| folder(format!("{}: {e}", dir.display())))?;
+        crate::train::check_writable(&dir).map_err(folder)?;
         crate::rl::checkpoint::write_atomic(
             &dir.join("curriculum.ron"),
             curriculum.to_ron().as_bytes(),

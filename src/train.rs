@@ -195,6 +195,7 @@ pub fn run(
     out: &Path,
     progress: &mut dyn Progress,
 ) -> Result<Outcome, String> {
+    check_writable(out)?;
     let record_path = out.join("run.json");
     // A resume takes the stored run's settings unless told otherwise.
     let mut o = o.clone();
@@ -296,6 +297,16 @@ fn periodic_row<T: VecTask>(
         s.falls as f64 / o.trials.max(1) as f64,
         s.success_time_s.map_or(f64::NAN, |t| t.mean)
     ))
+}
+
+/// Creates the folder `dir` if needed and checks a file can be written there, before any work
+/// is done (a run that cannot save its checkpoints must not start).
+pub fn check_writable(dir: &Path) -> Result<(), String> {
+    let fail = |e: std::io::Error| format!("{}: cannot write the run folder: {e}", dir.display());
+    std::fs::create_dir_all(dir).map_err(fail)?;
+    let probe = dir.join(".write_probe");
+    std::fs::write(&probe, b"").map_err(fail)?;
+    std::fs::remove_file(&probe).map_err(fail)
 }
 
 /// As [`run`], over any task (the built-in one in tests).

@@ -418,6 +418,29 @@ fn protocol_misuse_is_bad_input_with_status_2() {
             stderr(&out)
         );
     }
+    // An output folder that cannot be written, before any work.
+    for args in [
+        vec![
+            "train",
+            "tests/fixtures/train/tiny.ron",
+            "--out",
+            "/dev/null/run",
+        ],
+        vec![
+            "run",
+            "tests/fixtures/curricula/tiny.ron",
+            "--out",
+            "/dev/null/run",
+        ],
+    ] {
+        let out = engine(&args);
+        assert_ne!(out.status.code(), Some(0), "{args:?}");
+        let err = stderr(&out);
+        assert!(
+            err.contains("cannot write the run folder") && !err.contains("update 1"),
+            "{args:?}: {err}"
+        );
+    }
     // A run folder already in use, named without an empty stage.
     let dir = std::env::temp_dir().join(format!("soccer_cli_taken_{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
