@@ -351,7 +351,36 @@ pub struct Player {
     rules: PathBuf,
 }
 
+/// What `engine eval` and `engine replay` play: the evaluation scenario, the robot, the
+/// controller and its time limit.
+type Play = (
+    Scenario,
+    crate::robot::Robot,
+    crate::eval::Controller,
+    Option<f64>,
+);
+
 impl Player {
+    /// Loads the evaluation scenario at `scenario` (refusing a training one), the robot and the
+    /// controller.
+    fn load_evaluation(
+        &self,
+        scenario: &std::path::Path,
+        robot: &std::path::Path,
+        limit: Option<f64>,
+    ) -> Result<Play, Failure> {
+        let scenario = Scenario::load(scenario)?;
+        let robot = crate::robot::Robot::load(robot)?;
+        let (controller, limit) = self.load(limit)?;
+        if scenario.evaluation_trials().is_none() {
+            return Err(Failure::Usage(format!(
+                "{}: not an evaluation scenario (its protocol is Training)",
+                scenario.spec().name
+            )));
+        }
+        Ok((scenario, robot, controller, limit))
+    }
+
     /// The controller and the time limit it plays with (`limit`, or the baseline's 80 s).
     fn load(&self, limit: Option<f64>) -> Result<(crate::eval::Controller, Option<f64>), Failure> {
         use crate::eval::Controller;
@@ -661,15 +690,8 @@ pub fn main(cli: Cli) -> ExitCode {
             format,
             robot,
         } => (|| {
-            let scenario = Scenario::load(&scenario)?;
-            let robot = crate::robot::Robot::load(&robot)?;
-            let (controller, time_limit) = player.load(time_limit)?;
-            if scenario.evaluation_trials().is_none() {
-                return Err(Failure::Usage(format!(
-                    "{}: not an evaluation scenario (its protocol is Training)",
-                    scenario.spec().name
-                )));
-            }
+            let (scenario, robot, controller, time_limit) =
+                player.load_evaluation(&scenario, &robot, time_limit)?;
             let format = match format {
                 Some(f) => f,
                 None => match out.extension().and_then(|e| e.to_str()) {
@@ -730,9 +752,10 @@ pub fn main(cli: Cli) -> ExitCode {
                 Some(p) => Some(Scenario::load(&p)?),
                 None => None,
             };
-            crate::rl::checkpoint::read(&checkpoint).map_err(Failure::Usage)?;
-            let written = crate::export::export(&checkpoint, scenario.as_ref(), &robot, &out)
-                .map_err(Failure::Failed)?;
+            let stored = crate::rl::checkpoint::read(&checkpoint).map_err(Failure::Usage)?;
+            let written =
+                crate::export::export((&stored, &checkpoint), scenario.as_ref(), &robot, &out)
+                    .map_err(Failure::Failed)?;
             for (path, bytes) in written {
                 eprintln!("wrote {} ({:.1} KB)", path.display(), bytes as f64 / 1024.0);
             }
@@ -759,15 +782,8 @@ pub fn main(cli: Cli) -> ExitCode {
             robot,
         } => (|| {
             let stop = crate::interrupt::Stop::ctrl_c();
-            let scenario = Scenario::load(&scenario)?;
-            let robot = crate::robot::Robot::load(&robot)?;
-            let (controller, time_limit) = player.load(time_limit)?;
-            if scenario.evaluation_trials().is_none() {
-                return Err(Failure::Usage(format!(
-                    "{}: not an evaluation scenario (its protocol is Training)",
-                    scenario.spec().name
-                )));
-            }
+            let (scenario, robot, controller, time_limit) =
+                player.load_evaluation(&scenario, &robot, time_limit)?;
             let threads = threads
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let rows = crate::eval::evaluate(

@@ -30,7 +30,8 @@ fn the_exported_onnx_file_gives_the_engines_actions_in_a_real_onnx_runtime() {
     std::fs::remove_dir_all(&dir).ok();
     let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
     let shipped = std::path::Path::new("policies/walk_prior.bin");
-    let written = soccer_engine::export::export(shipped, None, &robot, &dir)
+    let stored = soccer_engine::rl::checkpoint::read(shipped).expect("reads");
+    let written = soccer_engine::export::export((&stored, shipped), None, &robot, &dir)
         .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(written.len(), 2);
     let Controller::Policy(policy, _) = Controller::from_checkpoint(shipped).expect("reads") else {

@@ -204,17 +204,16 @@ pub fn contract(
     })
 }
 
-/// Writes `policy.onnx` and `contract.json` of the policy in `checkpoint` into `out` (created
-/// if missing), each atomically; the layout is the checkpoint's, or `scenario`'s where the
-/// checkpoint records none (a scenario whose layout differs is refused). Returns the files
-/// written with their sizes.
+/// Writes `policy.onnx` and `contract.json` of the policy `stored` (read from `checkpoint`)
+/// into `out` (created if missing), each atomically; the layout is the checkpoint's, or
+/// `scenario`'s where the checkpoint records none (a scenario whose layout differs is refused).
+/// Returns the files written with their sizes.
 pub fn export(
-    checkpoint: &Path,
+    (stored, checkpoint): (&crate::rl::checkpoint::Stored, &Path),
     scenario: Option<&Scenario>,
     robot: &Robot,
     out: &Path,
 ) -> Result<Vec<(PathBuf, usize)>, String> {
-    let stored = crate::rl::checkpoint::read(checkpoint)?;
     let policy = stored.policy(&burn::tensor::Device::flex())?;
     let h = &stored.header;
     let given = scenario.map(|s| s.spec().task.policy_layout());

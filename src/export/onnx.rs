@@ -87,35 +87,22 @@ pub struct Initializer {
 impl Initializer {
     /// A float32 tensor.
     pub fn f32(name: &str, dims: &[usize], values: &[f32]) -> Initializer {
-        assert_eq!(
-            dims.iter().product::<usize>(),
-            values.len(),
-            "shape and data"
-        );
-        Initializer {
-            name: name.to_owned(),
-            dims: dims.to_vec(),
-            data: (
-                DataType::Float,
-                values.iter().flat_map(|v| v.to_le_bytes()).collect(),
-            ),
-        }
+        let bytes = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        Initializer::of(name, dims, (DataType::Float, bytes), values.len())
     }
 
     /// A float64 tensor.
     pub fn f64(name: &str, dims: &[usize], values: &[f64]) -> Initializer {
-        assert_eq!(
-            dims.iter().product::<usize>(),
-            values.len(),
-            "shape and data"
-        );
+        let bytes = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        Initializer::of(name, dims, (DataType::Double, bytes), values.len())
+    }
+
+    fn of(name: &str, dims: &[usize], data: (DataType, Vec<u8>), count: usize) -> Initializer {
+        assert_eq!(dims.iter().product::<usize>(), count, "shape and data");
         Initializer {
             name: name.to_owned(),
             dims: dims.to_vec(),
-            data: (
-                DataType::Double,
-                values.iter().flat_map(|v| v.to_le_bytes()).collect(),
-            ),
+            data,
         }
     }
 }
