@@ -92,8 +92,34 @@ impl Source {
                 line: e.span.start.line,
                 col: e.span.start.col,
             };
-            self.error(Some(position), ErrorKind::Parse(e.code.to_string()))
+            let message = match self.fraction_at(position) {
+                Some(number) => {
+                    format!("expected an integer here, found the fractional number `{number}`")
+                }
+                None => e.code.to_string(),
+            };
+            self.error(Some(position), ErrorKind::Parse(message))
         })
+    }
+
+    /// The number written around `at` when `at` is the decimal point of a fractional number
+    /// (where ron, reading an integer, stops and expects a comma).
+    fn fraction_at(&self, at: Position) -> Option<String> {
+        let line: Vec<char> = self
+            .text
+            .lines()
+            .nth(at.line.checked_sub(1)?)?
+            .chars()
+            .collect();
+        let k = at.col.checked_sub(1)?;
+        let digit = |i: usize| line.get(i).is_some_and(char::is_ascii_digit);
+        if line.get(k) != Some(&'.') || !digit(k.checked_sub(1)?) || !digit(k + 1) {
+            return None;
+        }
+        let number = |c: &char| c.is_ascii_digit() || *c == '.' || *c == '-' || *c == '_';
+        let start = (0..k).rev().take_while(|&i| number(&line[i])).last()?;
+        let end = (k..line.len()).take_while(|&i| number(&line[i])).last()?;
+        Some(line[start..=end].iter().collect())
     }
 
     /// An error in this file at `position`.
