@@ -8,18 +8,7 @@ const SHIPPED: &str = "policies/walk_prior.bin";
 
 #[test]
 fn the_shipped_policy_plays_the_first_positions_of_the_200_set_as_the_readme_says() {
-    let dir = std::env::temp_dir().join(format!("soccer_engine_shipped_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let base = std::fs::canonicalize("scenarios/eval_200.ron").expect("shipped scenario");
-    let file = dir.join("first.ron");
-    let text = format!(
-        "Scenario(name: \"eval_200_first\", base: {:?}, \
-         protocol: Evaluation(seed: 202608, trials: Count(4)))",
-        base.display().to_string()
-    );
-    std::fs::write(&file, text).expect("write");
-    let scenario = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
-    std::fs::remove_dir_all(&dir).ok();
+    let scenario = crate::util::first_of_eval_200(4);
     let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
     let policy = Controller::from_checkpoint(SHIPPED.as_ref()).expect("the shipped policy reads");
     let Controller::Policy(_, Some(layout)) = &policy else {

@@ -1,25 +1,7 @@
-use soccer_engine::config::Scenario;
 use soccer_engine::eval::{Controller, evaluate};
 use soccer_engine::interrupt::Stop;
 use soccer_engine::replay::{self, Trajectory, render};
 use soccer_engine::robot::Robot;
-
-/// The first `n` trials of the 200-position set, as a scenario of their own.
-fn first_of_eval_200(n: usize) -> Scenario {
-    let dir = std::env::temp_dir().join(format!("soccer_engine_replay_{}_{n}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let base = std::fs::canonicalize("scenarios/eval_200.ron").expect("shipped scenario");
-    let file = dir.join("first.ron");
-    let text = format!(
-        "Scenario(name: \"eval_200_first\", base: {:?}, \
-         protocol: Evaluation(seed: 202608, trials: Count({n})))",
-        base.display().to_string()
-    );
-    std::fs::write(&file, text).expect("write");
-    let scenario = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
-    std::fs::remove_dir_all(&dir).ok();
-    scenario
-}
 
 /// Frames of a GIF, counted by decoding every one.
 fn gif_frames(bytes: &[u8]) -> (usize, (u16, u16)) {
@@ -37,7 +19,7 @@ fn gif_frames(bytes: &[u8]) -> (usize, (u16, u16)) {
 #[test]
 fn a_replay_plays_the_trial_exactly_as_eval_does_and_draws_it() {
     let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
-    let scenario = first_of_eval_200(4);
+    let scenario = crate::util::first_of_eval_200(4);
     let policy = Controller::from_checkpoint("policies/walk_prior.bin".as_ref()).expect("reads");
     let rows =
         evaluate(&scenario, &robot, &policy, Some(30.0), (4, 2), &Stop::new()).expect("evaluates");
@@ -91,7 +73,7 @@ fn a_replay_plays_the_trial_exactly_as_eval_does_and_draws_it() {
 #[test]
 fn replaying_a_trial_that_does_not_exist_names_the_range() {
     let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
-    let scenario = first_of_eval_200(2);
+    let scenario = crate::util::first_of_eval_200(2);
     let err = replay::record(&scenario, &robot, &Controller::GaitOnly, Some(1.0), 2)
         .expect_err("no trial 2");
     assert!(
@@ -104,7 +86,7 @@ fn replaying_a_trial_that_does_not_exist_names_the_range() {
 fn reports_replay_the_first_success_fall_and_timeout_and_the_weakest_cells_failure() {
     use soccer_engine::eval::TrialRow;
     use soccer_engine::task::rewards::End;
-    let scenario = first_of_eval_200(8);
+    let scenario = crate::util::first_of_eval_200(8);
     let positions = scenario.evaluation_positions().unwrap().unwrap();
     let cells = |i: usize| soccer_engine::eval::cells_of(&scenario, positions[i]);
     let row = |i: usize, outcome: End| TrialRow {

@@ -43,3 +43,21 @@ pub fn stderr(o: &Output) -> String {
 pub fn display(p: &Path) -> String {
     p.to_string_lossy().replace('\\', "/")
 }
+
+/// The first `n` trials of the 200-position set (`scenarios/eval_200.ron`), as a scenario of
+/// their own (same seed, so the same first positions).
+pub fn first_of_eval_200(n: usize) -> soccer_engine::config::Scenario {
+    let dir = std::env::temp_dir().join(format!("soccer_engine_first_{}_{n}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let base = std::fs::canonicalize("scenarios/eval_200.ron").expect("shipped scenario");
+    let file = dir.join("first.ron");
+    let text = format!(
+        "Scenario(name: \"eval_200_first\", base: {:?}, \
+         protocol: Evaluation(seed: 202608, trials: Count({n})))",
+        base.display().to_string()
+    );
+    std::fs::write(&file, text).expect("write");
+    let scenario = soccer_engine::config::Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
+    std::fs::remove_dir_all(&dir).ok();
+    scenario
+}
