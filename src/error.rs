@@ -25,6 +25,9 @@ pub struct ConfigError {
     pub position: Option<Position>,
     /// What is wrong.
     pub kind: ErrorKind,
+    /// How the engine came to read this file when it was not the one named to it, nearest
+    /// referrer first (e.g. "base of `near_ball.ron`", "scenario of curriculum `c.ron`").
+    pub via: Vec<String>,
 }
 
 /// What is wrong with a configuration file.
@@ -85,7 +88,22 @@ impl fmt::Display for ConfigError {
         if let Some(p) = self.position {
             write!(f, ":{}:{}", p.line, p.col)?;
         }
-        write!(f, ": {}", self.kind)
+        write!(f, ": {}", self.kind)?;
+        if !self.via.is_empty() {
+            write!(f, " ({})", self.via.join(", "))?;
+        }
+        Ok(())
+    }
+}
+
+impl ConfigError {
+    /// This error, noting that `referrer` led to its file as `how` (e.g. "base", "scenario of
+    /// curriculum"), unless the error is in `referrer` itself.
+    pub fn reached_from(mut self, how: &str, referrer: &std::path::Path) -> ConfigError {
+        if self.path != referrer {
+            self.via.push(format!("{how} `{}`", referrer.display()));
+        }
+        self
     }
 }
 

@@ -473,8 +473,11 @@ impl Checker<'_> {
                 )
                 .locate(self.source));
             }
-            self.scenarios
-                .insert(written.to_owned(), Scenario::load(&path)?);
+            self.scenarios.insert(
+                written.to_owned(),
+                Scenario::load(&path)
+                    .map_err(|e| e.reached_from("scenario of", &self.source.path))?,
+            );
         }
         let s = &self.scenarios[written];
         let ok = matches!(s.spec().protocol, Protocol::Evaluation { .. }) == evaluation;

@@ -402,6 +402,20 @@ struct Origins<'a> {
 impl Scenario {
     /// Loads the scenario file `path`, following its `base` chain.
     pub fn load(path: &Path) -> Result<Scenario, ConfigError> {
+        let mut chain: Vec<PathBuf> = Vec::new();
+        Self::load_chain(path, &mut chain).map_err(|mut e| {
+            // A mistake in a base file names the files that led to it, nearest first.
+            if let Some(k) = chain.iter().position(|p| *p == e.path) {
+                for referrer in chain[..k].iter().rev() {
+                    e = e.reached_from("base of", referrer);
+                }
+            }
+            e
+        })
+    }
+
+    /// Reads `path` and its `base` chain, each file's path pushed on `chain` as it is read.
+    fn load_chain(path: &Path, chain: &mut Vec<PathBuf>) -> Result<Scenario, ConfigError> {
         let mut sources = Vec::new();
         let mut files: Vec<ScenarioFile> = Vec::new();
         let mut seen: Vec<PathBuf> = Vec::new();
@@ -421,6 +435,7 @@ impl Scenario {
                     .unwrap_or_default();
                 return Err(Problem::at(&base, ErrorKind::BaseCycle(chain)).locate(last));
             }
+            chain.push(p.clone());
             let source = match Source::read(&p) {
                 Ok(s) => s,
                 Err(e) => match sources.last() {
@@ -758,7 +773,8 @@ impl Scenario {
         let e = self.spec.training.evaluate.as_ref()?;
         Some((|| {
             let file = super::relative_to(&self.training_file, &e.scenario);
-            let scenario = Scenario::load(&file)?;
+            let scenario = Scenario::load(&file)
+                .map_err(|e| e.reached_from("training.evaluate of", &self.training_file))?;
             if scenario.evaluation_trials().is_none() {
                 return Err(ConfigError {
                     path: self.training_file.clone(),
@@ -767,6 +783,7 @@ impl Scenario {
                         "training.evaluate needs an evaluation scenario, and `{}` trains",
                         file.display()
                     )),
+                    via: Vec::new(),
                 });
             }
             Ok((

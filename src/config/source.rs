@@ -68,6 +68,7 @@ impl Source {
             path: path.to_owned(),
             position: None,
             kind: ErrorKind::Io(why),
+            via: Vec::new(),
         };
         let bytes = read_bounded(path, MAX_CONFIG_BYTES).map_err(fail)?;
         let text = String::from_utf8(bytes).map_err(|_| fail("is not UTF-8 text".into()))?;
@@ -128,6 +129,7 @@ impl Source {
             path: self.path.clone(),
             position,
             kind,
+            via: Vec::new(),
         }
     }
 

@@ -7,17 +7,26 @@ use super::sampler::{BallSampler, Node, Ring, Shape};
 use super::{Anchor, Distribution, Region};
 use crate::error::{ErrorKind, Problem};
 use crate::geometry::{Point, Rect};
-use crate::partition::Partition;
+use crate::partition::{CellRegion, Partition};
 use crate::rng;
 
-/// Trial draws that check, at load time, that a rejection sampler can produce a point.
+/// Trial draws that measure, at load time, the share of its draws a rejection sampler keeps.
 const SUPPORT_TRIALS: usize = 20_000;
 
-/// Least share of a gaussian's probability that must lie inside the field.
-const MIN_GAUSSIAN_MASS: f64 = 1e-5;
+/// Most draws of the underlying shapes one ball position may cost, on average. Every rejection
+/// step (a `Difference`, a ring or a gaussian cut to the field, the rest-of-field cell of a
+/// partition) has its acceptance measured at load (exactly where the areas or the gaussian's mass
+/// give it, else on [`SUPPORT_TRIALS`] trial draws); the costs multiply through nested steps and
+/// average over a mixture's weights, and a distribution above this bound is refused with the
+/// measured share in the message. So a draw costs at most about a thousand uniform draws, and
+/// `validate` of any file finishes in seconds.
+pub const MAX_DRAWS_PER_POINT: f64 = 1_000.0;
 
 /// Most points a `Frozen` dataset may hold (it is drawn and kept in memory at load time).
 pub const MAX_FROZEN_POINTS: usize = 1_000_000;
+
+/// Most underlying draws a `Frozen` dataset may cost at load (its points times the cost of one).
+pub const MAX_FROZEN_DRAWS: f64 = 2e7;
 
 /// What a distribution is resolved against.
 #[derive(Clone, Debug)]
@@ -41,15 +50,80 @@ impl Distribution {
     /// replaces it with the diagnosed cells before it resolves the distribution.
     pub fn resolve(&self, ctx: &SamplingContext<'_>) -> Result<BallSampler, Problem> {
         Ok(BallSampler {
-            root: node(self, ctx)?,
+            root: node(self, ctx)?.node,
             field: ctx.field,
         })
     }
+
+    /// The expected number of underlying uniform draws one ball position costs (1 for a
+    /// rectangle or a point list; more where draws are rejected), as checked at load.
+    pub fn draws_per_point(&self, ctx: &SamplingContext<'_>) -> Result<f64, Problem> {
+        Ok(node(self, ctx)?.cost)
+    }
 }
 
-fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
+/// A resolved node and its expected cost in underlying draws per point.
+struct Built {
+    node: Node,
+    cost: f64,
+}
+
+impl Built {
+    fn exact(node: Node) -> Built {
+        Built { node, cost: 1.0 }
+    }
+}
+
+/// Refuses a rejection step that keeps only `share` of its draws when the cost of one point,
+/// `cost` draws on average, passes [`MAX_DRAWS_PER_POINT`]. `what` names the step and `measured`
+/// says how the share was found.
+fn check_cost(what: &str, share: f64, cost: f64, measured: &str) -> Result<(), Problem> {
+    if cost <= MAX_DRAWS_PER_POINT {
+        return Ok(());
+    }
+    let keeps = if share > 0.0 {
+        format!(
+            "keeps only {} of its draws ({measured}), so one ball position would cost about {} \
+             draws",
+            percent(share),
+            draws(cost)
+        )
+    } else {
+        format!("keeps none of its draws ({measured})")
+    };
+    Err(Problem::new(ErrorKind::Invalid(format!(
+        "{what} {keeps}: at most {MAX_DRAWS_PER_POINT} draws per position are allowed; draw from \
+         a smaller region that holds what is kept (sampling must have a bounded cost)"
+    ))))
+}
+
+/// A share as a percentage with enough digits to be told from zero.
+fn percent(share: f64) -> String {
+    if share >= 0.01 {
+        format!("{:.1} %", share * 100.0)
+    } else {
+        format!("{:.2e} %", share * 100.0)
+    }
+}
+
+/// A draw count, rounded, or in e-notation where it is large.
+fn draws(cost: f64) -> String {
+    if cost.is_finite() && cost < 1e7 {
+        format!("{cost:.0}")
+    } else {
+        format!("{cost:.1e}")
+    }
+}
+
+fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Built, Problem> {
     match d {
-        Distribution::Uniform(region) => Ok(Node::Uniform(shape(region, ctx, true)?)),
+        Distribution::Uniform(region) => {
+            let (shape, cost) = shape(region, ctx, true)?;
+            Ok(Built {
+                node: Node::Uniform(shape),
+                cost,
+            })
+        }
         Distribution::Points { points, order } => {
             if points.is_empty() {
                 return Err(Problem::new(ErrorKind::Invalid(
@@ -86,11 +160,11 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
                 }
                 out.push(pt);
             }
-            Ok(Node::Points {
+            Ok(Built::exact(Node::Points {
                 points: out,
                 random: *order == super::PointOrder::Random,
                 next: 0,
-            })
+            }))
         }
         Distribution::Gaussian { mean_m, std_m } => {
             let (m, s) = (mean_m.point(), (std_m.0.get(), std_m.1.get()));
@@ -99,13 +173,18 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
             };
             let mass = mass_on(ctx.field.x.lo, ctx.field.x.hi, m.x, s.0)
                 * mass_on(ctx.field.y.lo, ctx.field.y.hi, m.y, s.1);
-            if mass < MIN_GAUSSIAN_MASS {
-                return Err(Problem::new(ErrorKind::Invalid(format!(
-                    "only {mass:.3e} of the gaussian around ({}, {}) lies inside the field (at least {MIN_GAUSSIAN_MASS:e} is needed)",
-                    m.x, m.y
-                ))));
-            }
-            Ok(Node::Gaussian { mean: m, std: s })
+            let cost = 1.0 / mass;
+            check_cost(
+                &format!("the gaussian around ({}, {}), cut to the field,", m.x, m.y),
+                mass,
+                cost,
+                "its probability that lies inside the field",
+            )
+            .map_err(|p| p.or_near("Gaussian"))?;
+            Ok(Built {
+                node: Node::Gaussian { mean: m, std: s },
+                cost,
+            })
         }
         Distribution::Mixture(parts) => {
             if parts.is_empty() {
@@ -114,12 +193,15 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
                 )));
             }
             let mut total = 0.0;
+            let mut weighted_cost = 0.0;
             let mut cumulative = Vec::with_capacity(parts.len());
             let mut nodes = Vec::with_capacity(parts.len());
             for part in parts {
+                let built = node(&part.of, ctx)?;
                 total += part.weight.get();
+                weighted_cost += part.weight.get() * built.cost;
                 cumulative.push(total);
-                nodes.push(node(&part.of, ctx)?);
+                nodes.push(built.node);
             }
             if !total.is_finite() {
                 return Err(Problem::new(ErrorKind::Invalid(format!(
@@ -128,14 +210,17 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
                 )))
                 .or_near("Mixture"));
             }
-            Ok(Node::Mixture {
-                cumulative,
-                parts: nodes,
+            Ok(Built {
+                node: Node::Mixture {
+                    cumulative,
+                    parts: nodes,
+                },
+                cost: weighted_cost / total,
             })
         }
         Distribution::Difference { from, minus } => {
-            let from = node(from, ctx)?;
-            let minus = shape(minus, ctx, false)?;
+            let Built { node: from, cost } = node(from, ctx)?;
+            let (minus, _) = shape(minus, ctx, false)?;
             let mut trial = from.clone();
             let mut r = rng::stream(0, rng::SUPPORT_CHECK_STREAM);
             let mut kept = 0;
@@ -150,11 +235,24 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
             if kept == 0 {
                 return Err(Problem::new(ErrorKind::Invalid(format!(
                     "`Difference` removes everything: none of {SUPPORT_TRIALS} trial draws of `from` lies outside `minus`"
-                ))));
+                )))
+                .or_near("Difference"));
             }
-            Ok(Node::Difference {
-                from: Box::new(from),
-                minus,
+            let share = kept as f64 / SUPPORT_TRIALS as f64;
+            let cost = cost / share;
+            check_cost(
+                "`Difference`",
+                share,
+                cost,
+                &format!("{kept} of {SUPPORT_TRIALS} trial draws of `from` lie outside `minus`"),
+            )
+            .map_err(|p| p.or_near("Difference"))?;
+            Ok(Built {
+                node: Node::Difference {
+                    from: Box::new(from),
+                    minus,
+                },
+                cost,
             })
         }
         Distribution::Frozen { n, seed, from } => {
@@ -163,19 +261,31 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
                     "`Frozen` holds at most {MAX_FROZEN_POINTS} points, found n: {n}"
                 ))));
             }
+            let Built { node: root, cost } = node(from, ctx)?;
+            let total = cost * n.get() as f64;
+            if total > MAX_FROZEN_DRAWS {
+                return Err(Problem::new(ErrorKind::Invalid(format!(
+                    "`Frozen` of n: {n} points would cost about {} draws at load ({} per point): \
+                     at most {MAX_FROZEN_DRAWS:e} are allowed; use fewer points or a `from` that \
+                     rejects fewer draws",
+                    draws(total),
+                    draws(cost),
+                )))
+                .or_near("Frozen"));
+            }
             let mut sampler = BallSampler {
-                root: node(from, ctx)?,
+                root,
                 field: ctx.field,
             };
             let mut r = rng::stream(*seed, rng::FROZEN_STREAM);
             let points = sampler
                 .draw(n.get(), &mut r)
                 .map_err(|e| Problem::new(ErrorKind::Invalid(e.to_string())))?;
-            Ok(Node::Points {
+            Ok(Built::exact(Node::Points {
                 points,
                 random: false,
                 next: 0,
-            })
+            }))
         }
         Distribution::Chosen { diagnosis, .. } => Err(Problem::at(
             diagnosis,
@@ -186,14 +296,20 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Node, Problem> {
     }
 }
 
-fn shape(region: &Region, ctx: &SamplingContext<'_>, sampled: bool) -> Result<Shape, Problem> {
+/// The shape of `region` and, where it is `sampled` (not only removed), its expected cost in
+/// underlying draws per point.
+fn shape(
+    region: &Region,
+    ctx: &SamplingContext<'_>,
+    sampled: bool,
+) -> Result<(Shape, f64), Problem> {
     let f = &ctx.field;
     match region {
-        Region::Field => Ok(Shape::Rect(*f)),
+        Region::Field => Ok((Shape::Rect(*f), 1.0)),
         Region::Rect { x_m, y_m } => {
             let rect = Rect::new(x_m.interval(), y_m.interval());
             match rect.intersect(f) {
-                Some(clipped) => Ok(Shape::Rect(clipped)),
+                Some(clipped) => Ok((Shape::Rect(clipped), 1.0)),
                 None => Err(Problem::new(ErrorKind::Invalid(format!(
                     "rectangle x ∈ [{}, {}], y ∈ [{}, {}] has no area inside the field's ball bounds x ∈ [{}, {}], y ∈ [{}, {}]",
                     rect.x.lo, rect.x.hi, rect.y.lo, rect.y.hi, f.x.lo, f.x.hi, f.y.lo, f.y.hi
@@ -237,16 +353,33 @@ fn shape(region: &Region, ctx: &SamplingContext<'_>, sampled: bool) -> Result<Sh
                 start,
                 width,
             };
+            let mut cost = 1.0;
             if sampled {
                 let mut r = rng::stream(0, rng::SUPPORT_CHECK_STREAM);
-                if !(0..SUPPORT_TRIALS).any(|_| f.contains_closed(ring.sample(&mut r))) {
+                let kept = (0..SUPPORT_TRIALS)
+                    .filter(|_| f.contains_closed(ring.sample(&mut r)))
+                    .count();
+                if kept == 0 {
                     return Err(Problem::new(ErrorKind::Invalid(format!(
                         "ring of radius ({}, {}) m around ({:.2}, {:.2}) has no area inside the field's ball bounds",
                         ring.r0, ring.r1, centre.x, centre.y
-                    ))));
+                    )))
+                    .or_near("Ring"));
                 }
+                let share = kept as f64 / SUPPORT_TRIALS as f64;
+                cost = 1.0 / share;
+                check_cost(
+                    &format!(
+                        "the ring of radius ({}, {}) m around ({:.2}, {:.2}), cut to the field,",
+                        ring.r0, ring.r1, centre.x, centre.y
+                    ),
+                    share,
+                    cost,
+                    &format!("{kept} of {SUPPORT_TRIALS} trial draws lie inside the field"),
+                )
+                .map_err(|p| p.or_near("Ring"))?;
             }
-            Ok(Shape::Ring(ring))
+            Ok((Shape::Ring(ring), cost))
         }
         Region::Cells { partition, cells } => {
             let Some(part) = ctx.partitions.iter().find(|p| p.name() == partition) else {
@@ -268,6 +401,9 @@ fn shape(region: &Region, ctx: &SamplingContext<'_>, sampled: bool) -> Result<Sh
             let mut indices = Vec::with_capacity(cells.len());
             let mut cumulative_area = Vec::with_capacity(cells.len());
             let mut total = 0.0;
+            // Area-weighted draws: a rectangle cell costs one, the rest-of-field cell draws over
+            // the field and rejects the others' rectangles (field area / its area).
+            let mut weighted_cost = 0.0;
             for cell in cells {
                 let Some(i) = part.cell_index(cell) else {
                     return Err(Problem::at(
@@ -298,15 +434,31 @@ fn shape(region: &Region, ctx: &SamplingContext<'_>, sampled: bool) -> Result<Sh
                         )),
                     ));
                 }
+                if sampled && matches!(part.cells()[i].region, CellRegion::Rest(_)) {
+                    let share = area / f.area();
+                    check_cost(
+                        &format!(
+                            "cell `{cell}` of partition `{partition}` (the rest of the field)"
+                        ),
+                        share,
+                        1.0 / share,
+                        "its area over the field's",
+                    )
+                    .map_err(|p| Problem::at(cell, p.kind))?;
+                    weighted_cost += f.area();
+                } else {
+                    weighted_cost += area;
+                }
                 total += area;
                 indices.push(i);
                 cumulative_area.push(total);
             }
-            Ok(Shape::Cells {
+            let shape = Shape::Cells {
                 partition: Arc::clone(part),
                 cells: indices,
                 cumulative_area,
-            })
+            };
+            Ok((shape, if sampled { weighted_cost / total } else { 1.0 }))
         }
     }
 }

@@ -290,6 +290,14 @@ fn gaussian_is_truncated_to_the_field() {
         std_m: (pos(1.0), pos(1.0)),
     };
     assert!(refusal(&far).contains("lies inside the field"));
+    // Inside the field, but only 1.3e-4 of it (a corner 4σ out): a bounded cost is refused.
+    let corner = Distribution::Gaussian {
+        mean_m: (9.5, 0.0).try_into().unwrap(),
+        std_m: (pos(1.0), pos(1.0)),
+    };
+    let why = refusal(&corner);
+    assert!(why.contains("keeps only 3.17e-3 % of its draws"), "{why}");
+    assert!(why.contains("at most 1000 draws per position"), "{why}");
 }
 
 #[test]
@@ -367,6 +375,91 @@ fn difference_rejects_the_removed_region() {
         minus: rect((-6.0, 0.0), (-5.0, 0.0)),
     };
     assert!(refusal(&all).contains("removes everything"));
+}
+
+#[test]
+fn sampling_cost_is_measured_and_bounded() {
+    let cost = |d: &Distribution| with_ctx(0.0, |ctx| d.draws_per_point(ctx).unwrap());
+    // A strip of 0.1 m of the 11 m field: about 110 draws per point, accepted.
+    let strip = Distribution::Difference {
+        from: Box::new(Distribution::Uniform(Region::Field)),
+        minus: rect((-5.4, 6.0), (-5.0, 5.0)),
+    };
+    let c = cost(&strip);
+    assert!((c / 110.0 - 1.0).abs() < 0.1, "strip costs {c}");
+    assert!(draw(&strip, 200, 3).iter().all(|p| p.x <= -5.4));
+    // Cutting 95 % of that strip again: the costs multiply (about 2,200) and it is refused with
+    // the measured share, although each step alone would pass.
+    let nested = Distribution::Difference {
+        from: Box::new(strip.clone()),
+        minus: rect((-6.0, 6.0), (-3.6, 5.0)),
+    };
+    let why = refusal(&nested);
+    assert!(
+        why.contains("`Difference` keeps only 4.9 % of its draws (979 of 20000"),
+        "{why}"
+    );
+    assert!(why.contains("would cost about 2"), "{why}");
+    // A mixture averages its components' costs by weight.
+    let mix = Distribution::Mixture(vec![
+        Component {
+            weight: pos(1.0),
+            of: strip,
+        },
+        Component {
+            weight: pos(1.0),
+            of: Distribution::Uniform(Region::Field),
+        },
+    ]);
+    let m = cost(&mix);
+    assert!((m - (c + 1.0) / 2.0).abs() < 1e-9, "mixture costs {m}");
+    // A frozen dataset is bounded by its points times the cost of one.
+    let frozen = |n| Distribution::Frozen {
+        n: NonZeroUsize::new(n).unwrap(),
+        seed: 1,
+        from: Box::new(mix.clone()),
+    };
+    assert_eq!(cost(&frozen(1000)), 1.0);
+    assert!(refusal(&frozen(1_000_000)).contains("would cost about"));
+}
+
+#[test]
+fn a_thin_rest_cell_is_refused_with_its_share() {
+    let field = field();
+    let zones = PartitionSpec {
+        name: "zones".into(),
+        split: SplitSpec::Rects {
+            // Everything but a strip 1 mm wide at the far end.
+            cells: vec![crate::partition::NamedRect {
+                name: "most".into(),
+                x_m: b(-9.0, 5.499),
+                y_m: b(-9.0, 9.0),
+            }],
+            rest: "sliver".into(),
+        },
+    };
+    let parts = vec![Arc::new(Partition::resolve(&zones, &field).unwrap())];
+    let ctx = SamplingContext {
+        field,
+        robot: Point::new(-1.3, 0.0),
+        robot_yaw_rad: 0.0,
+        goal: Point::new(7.0, 0.0),
+        goal_facing_rad: std::f64::consts::PI,
+        partitions: &parts,
+    };
+    let e = Distribution::Uniform(cells("zones", &["sliver"]))
+        .resolve(&ctx)
+        .unwrap_err();
+    let why = e.kind.to_string();
+    assert!(
+        why.contains(
+            "cell `sliver` of partition `zones` (the rest of the field) keeps only 9.09e-3 %"
+        ),
+        "{why}"
+    );
+    // The rectangle cell is drawn directly, at no extra cost.
+    let most = Distribution::Uniform(cells("zones", &["most"]));
+    assert_eq!(most.draws_per_point(&ctx).unwrap(), 1.0);
 }
 
 #[test]
