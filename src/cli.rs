@@ -102,7 +102,8 @@ Examples:
 Examples:
   engine bench physics                       # N = 1 and N = 64, one thread
   engine bench physics --envs 64 --threads 2 --seconds 5
-  engine bench walk --commands 100")]
+  engine bench walk --commands 100
+  engine bench soak --decisions 1000000      # zero non-finite values reach the learner")]
     Bench {
         /// What to measure.
         #[command(subcommand)]
@@ -506,6 +507,29 @@ pub enum BenchKind {
         #[arg(long, default_value = "assets/robots/r1/r1.ron")]
         robot: PathBuf,
     },
+    /// Random actions (uniform in [-1, 1], seeded) through the learner's own task interface for
+    /// a number of decisions: counts episodes, falls, physics blow-ups (reset and bootstrapped)
+    /// and every non-finite observation, reward or final observation the learner would be handed.
+    Soak {
+        /// Decisions in all environments together.
+        #[arg(long, default_value_t = 1_000_000)]
+        decisions: u64,
+        /// Environments.
+        #[arg(long, default_value_t = 64)]
+        envs: usize,
+        /// Threads stepping them.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Seed of the actions and the balls.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The scenario.
+        #[arg(long, default_value = "scenarios/full_region.ron")]
+        scenario: PathBuf,
+        /// The robot's drive file.
+        #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+        robot: PathBuf,
+    },
     /// Environment-steps per second of the physics world: the robot standing, and driven by
     /// random joint targets; plus the cost of reading every environment's state back.
     Physics {
@@ -618,6 +642,17 @@ pub fn main(cli: Cli) -> ExitCode {
                     robot,
                 },
         } => bench_env(envs, seconds, &scenario, &robot),
+        Command::Bench {
+            what:
+                BenchKind::Soak {
+                    decisions,
+                    envs,
+                    threads,
+                    seed,
+                    scenario,
+                    robot,
+                },
+        } => bench_soak(decisions, envs, threads, seed, &scenario, &robot),
         Command::Bench {
             what:
                 BenchKind::Physics {
@@ -1467,6 +1502,53 @@ fn bench_env(
         "  time in physics {:>7.0} %, in task code {:.0} %",
         100.0 * share,
         100.0 * (1.0 - share)
+    )?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_soak(
+    decisions: u64,
+    envs: usize,
+    threads: usize,
+    seed: u64,
+    scenario: &std::path::Path,
+    robot: &std::path::Path,
+) -> Result<ExitCode, Failure> {
+    if envs == 0 || threads == 0 || decisions == 0 {
+        return Err(Failure::Usage(
+            "--envs, --threads and --decisions must be at least 1".into(),
+        ));
+    }
+    let path = scenario;
+    let scenario = Scenario::load(path)?;
+    let robot = crate::robot::Robot::load(robot)?;
+    let f = crate::bench::soak(&scenario, &robot, envs, threads, decisions, seed)
+        .map_err(Failure::Usage)?;
+    let mut out = io::stdout().lock();
+    writeln!(
+        out,
+        "soak: {} decisions of random actions, {envs} envs on {threads} threads, {}, seed {seed}",
+        f.decisions,
+        path.display()
+    )?;
+    writeln!(
+        out,
+        "  episodes {} ({} falls), physics resets {}",
+        f.episodes, f.falls, f.physics_resets
+    )?;
+    writeln!(
+        out,
+        "  non-finite values handed to the learner: {} (observations {}, rewards {}, final observations {})",
+        f.bad_observations + f.bad_rewards + f.bad_final_observations,
+        f.bad_observations,
+        f.bad_rewards,
+        f.bad_final_observations
+    )?;
+    writeln!(
+        out,
+        "  {:.0} s wall, {:.0} decisions/s",
+        f.wall_s,
+        f.decisions as f64 / f.wall_s
     )?;
     Ok(ExitCode::SUCCESS)
 }

@@ -143,6 +143,7 @@ fn header(terms: &[String]) -> String {
             "inference_s",
             "learn_s",
             "total_s",
+            "physics_resets",
         ]
         .iter()
         .map(|s| (*s).to_owned()),
@@ -169,7 +170,7 @@ pub fn csv_row(row: &UpdateRow) -> String {
     }
     let t = &row.timing;
     out.push_str(&format!(
-        ",{},{},{},{},{},{},{},{:.1},{:.3},{:.3},{:.3},{:.3}",
+        ",{},{},{},{},{},{},{},{:.1},{:.3},{:.3},{:.3},{:.3},{}",
         row.policy_loss,
         row.value_loss,
         row.entropy,
@@ -181,7 +182,8 @@ pub fn csv_row(row: &UpdateRow) -> String {
         t.env_s,
         t.inference_s,
         t.learn_s,
-        t.total_s
+        t.total_s,
+        row.physics_resets
     ));
     out
 }
@@ -372,11 +374,16 @@ pub fn train_task<T: VecTask>(
     let mut lines = vec![header(&terms)];
     if let Start::Resume = start {
         let text = std::fs::read_to_string(&log).unwrap_or_default();
+        // A log written before a column was added gets empty (unknown) trailing fields.
+        let columns = lines[0].split(',').count();
         lines.extend(
             text.lines()
                 .skip(1)
                 .take(trainer.updates as usize)
-                .map(str::to_owned),
+                .map(|l| {
+                    let missing = columns.saturating_sub(l.split(',').count());
+                    format!("{l}{}", ",".repeat(missing))
+                }),
         );
     }
     checkpoint::write_atomic(&log, (lines.join("\n") + "\n").as_bytes())?;
@@ -522,8 +529,12 @@ impl Default for Console {
 
 fn summary(row: &UpdateRow) -> String {
     let e = &row.episode;
+    let resets = match row.physics_resets {
+        0 => String::new(),
+        n => format!("physics resets {n} · "),
+    };
     let tail = format!(
-        "EV {:.2} · {:.0} steps/s",
+        "{resets}EV {:.2} · {:.0} steps/s",
         row.explained_variance, row.steps_per_second
     );
     if row.rollout_episodes == 0 {

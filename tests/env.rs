@@ -351,3 +351,52 @@ fn perturbed_rounds_start_each_trial_a_little_differently() {
     let p1: Vec<_> = (0..5).map(|k| offsets[8 * k]).collect();
     assert!(p1.windows(2).all(|w| w[0] != w[1]));
 }
+
+#[test]
+fn a_physics_blow_up_resets_its_environment_is_counted_and_hands_on_no_bad_number() {
+    // Two environments side by side, and the same two untouched as the reference.
+    let (_, mut env, mut r) = full_region(2);
+    let (_, mut reference, mut r_ref) = full_region(2);
+    let actions = vec![[0.0f32; 12]; 2];
+    for _ in 0..5 {
+        env.step(&actions, &mut r).expect("steps");
+        reference.step(&actions, &mut r_ref).expect("steps");
+    }
+    let last_sane = env.obs[0].clone();
+    // An absurd ball speed in environment 0 (upwards, where no wall stops it): the next read-back
+    // is no sane state.
+    env.set_ball_velocity(0, bevy::math::Vec3::new(0.0, 0.0, 1e9));
+    env.step(&actions, &mut r).expect("steps");
+    reference.step(&actions, &mut r_ref).expect("steps");
+    assert_eq!(env.physics_resets(), 1);
+    assert!(env.dones[0], "the blown-up episode ends");
+    let info = env.infos[0].take().expect("its outcome");
+    assert!(info.physics_reset);
+    assert_eq!(info.outcome, End::Failure);
+    assert_eq!(env.rewards[0], 0.0, "the step earns nothing");
+    assert_eq!(
+        env.final_obs[0], last_sane,
+        "the final observation is the last sane one"
+    );
+    assert!(
+        env.obs[0].iter().all(|v| v.is_finite()),
+        "the new episode starts from a sane state"
+    );
+    assert!(info.term_sums.iter().all(|v| v.is_finite()));
+    // The other environment did not notice.
+    assert!(!env.dones[1]);
+    assert_eq!(env.obs[1], reference.obs[1]);
+    assert_eq!(env.rewards[1], reference.rewards[1]);
+    // Again, and the environment goes on stepping (a NaN read-back is refused the same way:
+    // tests/sim.rs; rapier itself drops a NaN velocity set from outside).
+    env.set_ball_velocity(0, bevy::math::Vec3::new(0.0, 0.0, 1e9));
+    env.step(&actions, &mut r).expect("steps");
+    assert_eq!(env.physics_resets(), 2);
+    assert!(env.infos[0].take().is_some_and(|i| i.physics_reset));
+    for _ in 0..20 {
+        env.step(&actions, &mut r).expect("steps");
+        assert!(env.obs.iter().flatten().all(|v| v.is_finite()));
+        assert!(env.rewards.iter().all(|v| v.is_finite()));
+    }
+    assert_eq!(env.physics_resets(), 2);
+}

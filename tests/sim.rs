@@ -256,3 +256,23 @@ fn walls_keep_the_ball_on_the_field() {
     assert!(w.states.ball_vel[0][1] <= 0.0 || walled[1] < 4.0);
     assert!(free[1] > 6.0, "without walls it rolls on: {free:?}");
 }
+
+#[test]
+fn a_read_back_with_a_nan_or_an_absurd_value_is_not_a_sane_state() {
+    let mut w = world(2);
+    w.step();
+    let joints = w.joints();
+    let sane = w.states.clone();
+    assert!(sane.is_sane(0, joints) && sane.is_sane(1, joints));
+    let spoilt = |f: &dyn Fn(&mut soccer_engine::sim::States)| {
+        let mut s = sane.clone();
+        f(&mut s);
+        (s.is_sane(0, joints), s.is_sane(1, joints))
+    };
+    assert_eq!(spoilt(&|s| s.base_pos[0][2] = f32::NAN), (false, true));
+    assert_eq!(spoilt(&|s| s.qd[joints + 3] = f32::INFINITY), (true, false));
+    assert_eq!(spoilt(&|s| s.ball_pos[1][0] = 2e3), (true, false));
+    assert_eq!(spoilt(&|s| s.base_angvel[0][1] = -500.0), (false, true));
+    assert_eq!(spoilt(&|s| s.base_quat[0][3] = f32::NAN), (false, true));
+    assert_eq!(spoilt(&|s| s.tilt[0] = f32::NAN), (false, true));
+}

@@ -67,6 +67,9 @@ pub struct UpdateRow {
     pub rollout_episodes: u64,
     /// Mean return of those episodes (NaN when none ended).
     pub mean_return: f64,
+    /// Episodes a physics blow-up cut in this rollout (reset, bootstrapped from the last sane
+    /// observation, and left out of every episode figure of the row).
+    pub physics_resets: u64,
     /// Share of them that succeeded (NaN when none ended).
     pub success_rate: f64,
     /// What those episodes did, on average (NaN when none ended).
@@ -344,6 +347,7 @@ impl<T: VecTask> Trainer<T> {
         let mut ends = vec![StepEnd::Continues; t_len * n];
         let mut applied = vec![0.0f32; n * a_dim];
         let (mut ep_count, mut ep_return, mut ep_wins) = (0u64, 0.0f64, 0u64);
+        let mut physics_resets = 0u64;
         let mut ep_terms = vec![0.0f64; self.task.term_names().len()];
         let mut ep_stats = Vec::new();
         let (mut final_rows, mut final_at): (Vec<f32>, Vec<usize>) = (Vec::new(), Vec::new());
@@ -390,6 +394,14 @@ impl<T: VecTask> Trainer<T> {
                 self.seg_len[i] += 1;
                 let k = t * n + i;
                 match &self.task.ends()[i] {
+                    Some(end) if end.stats.physics_reset => {
+                        physics_resets += 1;
+                        self.ep_return[i] = 0.0;
+                        self.seg_len[i] = 0;
+                        // Bootstrapped from the final (last sane) observation, like a timeout.
+                        ends[k] = StepEnd::Bootstrap(0.0);
+                        timeouts.push(i);
+                    }
                     Some(end) => {
                         ep_count += 1;
                         ep_return += self.ep_return[i];
@@ -533,6 +545,7 @@ impl<T: VecTask> Trainer<T> {
             episodes: self.episodes,
             rollout_episodes: ep_count,
             mean_return: per_ep(ep_return),
+            physics_resets,
             success_rate: per_ep(ep_wins as f64),
             episode: EpisodeMeans::of(&ep_stats.iter().collect::<Vec<_>>()),
             mean_terms: ep_terms.into_iter().map(per_ep).collect(),
@@ -865,6 +878,104 @@ mod tests {
             end.mean_return
         );
         assert!(end.explained_variance > 0.5, "{}", end.explained_variance);
+    }
+
+    /// The point task with a made-up physics reset cutting environment 0 every 7th step (where
+    /// its episode does not end anyway).
+    struct Blowing {
+        inner: PointReach,
+        steps: u64,
+        ends: Vec<Option<crate::rl::task::EpisodeEnd>>,
+        injected: u64,
+        episodes: u64,
+    }
+
+    impl VecTask for Blowing {
+        fn envs(&self) -> usize {
+            self.inner.envs()
+        }
+        fn obs_dim(&self) -> usize {
+            self.inner.obs_dim()
+        }
+        fn act_dim(&self) -> usize {
+            self.inner.act_dim()
+        }
+        fn term_names(&self) -> Vec<String> {
+            self.inner.term_names()
+        }
+        fn observations(&self) -> &[f32] {
+            self.inner.observations()
+        }
+        fn reset_all(&mut self, rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
+            self.inner.reset_all(rngs)
+        }
+        fn step(&mut self, actions: &[f32], rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
+            self.inner.step(actions, rngs)?;
+            self.steps += 1;
+            self.ends = self.inner.ends().to_vec();
+            if self.steps.is_multiple_of(7) && self.ends[0].is_none() {
+                self.ends[0] = Some(crate::rl::task::EpisodeEnd {
+                    terminal: false,
+                    success: false,
+                    term_sums: vec![0.0; self.term_names().len()],
+                    stats: crate::rl::task::EpisodeStats {
+                        physics_reset: true,
+                        ..Default::default()
+                    },
+                });
+                self.injected += 1;
+            }
+            let cut = self.ends.iter().filter(|e| e.is_some()).count() as u64;
+            self.episodes +=
+                cut - u64::from(self.ends[0].as_ref().is_some_and(|e| e.stats.physics_reset));
+            Ok(())
+        }
+        fn rewards(&self) -> &[f32] {
+            self.inner.rewards()
+        }
+        fn ends(&self) -> &[Option<crate::rl::task::EpisodeEnd>] {
+            &self.ends
+        }
+        fn final_observation(&self, i: usize) -> &[f32] {
+            if self.inner.ends()[i].is_some() {
+                self.inner.final_observation(i)
+            } else {
+                let d = self.obs_dim();
+                &self.inner.observations()[i * d..(i + 1) * d]
+            }
+        }
+    }
+
+    #[test]
+    fn physics_resets_are_counted_apart_and_left_out_of_the_episode_figures() {
+        let task = Blowing {
+            inner: toy(16),
+            steps: 0,
+            ends: Vec::new(),
+            injected: 0,
+            episodes: 0,
+        };
+        let mut t = Trainer::new(toy_spec(4 * 2048), task, &Device::flex()).expect("trainer");
+        let mut rows = Vec::new();
+        while !t.finished() {
+            rows.push(t.update().expect("update"));
+        }
+        let resets: u64 = rows.iter().map(|r| r.physics_resets).sum();
+        let episodes: u64 = rows.iter().map(|r| r.rollout_episodes).sum();
+        assert!(t.task.injected > 10, "{}", t.task.injected);
+        assert_eq!(resets, t.task.injected);
+        assert_eq!(episodes, t.task.episodes, "only the task's own episodes");
+        for r in &rows {
+            for v in [
+                r.policy_loss,
+                r.value_loss,
+                r.entropy,
+                r.explained_variance,
+                r.mean_return,
+            ] {
+                assert!(v.is_finite(), "{r:?}");
+            }
+        }
     }
 
     #[test]

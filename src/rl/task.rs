@@ -37,6 +37,9 @@ pub struct EpisodeStats {
     pub kick_entries: u32,
     /// Decisions in each phase (MoveToKickPoint, FaceGoal, KickTrain, PostKick).
     pub phase_decisions: [u64; 4],
+    /// Whether a physics blow-up cut the episode: the learner bootstraps its last step from the
+    /// last sane observation and leaves it out of the episode figures.
+    pub physics_reset: bool,
 }
 
 /// N environments for the learner.
@@ -188,9 +191,11 @@ fn end_of(info: EpisodeInfo) -> EpisodeEnd {
         touches: info.touches,
         kick_entries: info.kick_entries() as u32,
         phase_decisions: info.phase_decisions,
+        physics_reset: info.physics_reset,
     };
     EpisodeEnd {
-        terminal: info.outcome != End::Timeout,
+        // A blow-up is no outcome of the policy's: cut like a timeout, not a terminal state.
+        terminal: info.outcome != End::Timeout && !info.physics_reset,
         success: info.outcome == End::Goal,
         term_sums: info.term_sums,
         stats,

@@ -144,6 +144,38 @@ pub struct States {
     pub tilt: Vec<f32>,
 }
 
+/// Largest distance from the field's origin, metres, of a body in a sane state.
+pub const MAX_SANE_DISTANCE_M: f32 = 1e3;
+
+/// Largest linear (m/s) or angular (rad/s) speed, of a body or a joint, in a sane state: far
+/// above anything a walking or falling humanoid or a kicked ball (about 30 m/s) reaches.
+pub const MAX_SANE_SPEED: f32 = 200.0;
+
+impl States {
+    /// Whether environment `env`'s read-back is a state the physics can be trusted in: every value
+    /// finite, every body within [`MAX_SANE_DISTANCE_M`] and every speed within
+    /// [`MAX_SANE_SPEED`]. Anything else is a blow-up (a solver divergence), which the task
+    /// resets instead of learning from.
+    pub fn is_sane(&self, env: usize, joints: usize) -> bool {
+        let within = |v: &[f32], limit: f32| v.iter().all(|x| x.abs() <= limit); // false for NaN
+        within(&self.base_pos[env], MAX_SANE_DISTANCE_M)
+            && within(&self.ball_pos[env], MAX_SANE_DISTANCE_M)
+            && self.feet_pos[env]
+                .iter()
+                .all(|f| within(f, MAX_SANE_DISTANCE_M))
+            && within(&self.base_quat[env], 1.5)
+            && within(&self.base_linvel[env], MAX_SANE_SPEED)
+            && within(&self.base_angvel[env], MAX_SANE_SPEED)
+            && within(&self.ball_vel[env], MAX_SANE_SPEED)
+            && within(
+                &self.q[env * joints..(env + 1) * joints],
+                MAX_SANE_DISTANCE_M,
+            )
+            && within(&self.qd[env * joints..(env + 1) * joints], MAX_SANE_SPEED)
+            && self.tilt[env].is_finite()
+    }
+}
+
 /// N environments in one headless Bevy + rapier world.
 pub struct SimWorld {
     app: App,
@@ -706,6 +738,23 @@ impl SimWorld {
         ball_rb.set_rotation(Quat::IDENTITY, true);
         ball_rb.set_linvel(ball_vel, true);
         ball_rb.set_angvel(Vec3::ZERO, true);
+        self.read_env(env);
+    }
+
+    /// Sets the ball's velocity in environment `env` (a disturbance; a test gives an absurd one
+    /// to force a blow-up).
+    pub fn set_ball_velocity(&mut self, env: usize, velocity: Vec3) {
+        let h = &self.envs[env];
+        let mut bodies = self
+            .app
+            .world_mut()
+            .get_mut::<RapierRigidBodySet>(h.context)
+            .expect("bodies");
+        bodies
+            .bodies
+            .get_mut(h.ball)
+            .expect("ball")
+            .set_linvel(velocity, true);
         self.read_env(env);
     }
 

@@ -36,6 +36,10 @@ pub struct EpisodeInfo {
     pub decisions: u64,
     /// Decisions taken in each phase, by [`Phase::index`].
     pub phase_decisions: [u64; 4],
+    /// Whether the episode was cut by a physics blow-up (a read-back that is not a sane state,
+    /// [`crate::sim::States::is_sane`]): its outcome is `Failure`, its last step earned nothing,
+    /// and its final observation is the last sane one.
+    pub physics_reset: bool,
 }
 
 impl EpisodeInfo {
@@ -208,6 +212,8 @@ pub struct VecEnv {
     /// When set, each environment's state at the end of its episode, taken before the reset
     /// (see [`VecEnv::keep_end_snapshots`]).
     end_snapshots: Option<Vec<Option<Snapshot>>>,
+    /// Episodes cut by a physics blow-up so far.
+    physics_resets: u64,
 }
 
 impl VecEnv {
@@ -259,6 +265,7 @@ impl VecEnv {
             baseline: None,
             walk_prior: None,
             end_snapshots: None,
+            physics_resets: 0,
             layout,
         };
         if let crate::control::Prior::Walk(w) = &spec.task.actions.prior {
@@ -657,9 +664,29 @@ impl VecEnv {
         }
         let phases = &spec.task.phases;
         let episode_s = self.episode_s;
+        let joints = self.world.joints();
         for (i, &b) in before.iter().enumerate() {
-            let input = self.phase_input(i);
             let t = self.envs[i].steps as f64 * dt;
+            if !self.world.states.is_sane(i, joints) {
+                // A blow-up: nothing of this step is trusted. The episode ends with no reward for
+                // the step, its final observation the last sane one, and the environment starts
+                // afresh.
+                self.physics_resets += 1;
+                self.rewards[i] = 0.0;
+                self.dones[i] = true;
+                let (obs, fin) = (&self.obs[i], &mut self.final_obs[i]);
+                fin.clone_from(obs);
+                self.infos[i] = Some(self.episode_info(i, End::Failure, t, true));
+                if let Some(ends) = &mut self.end_snapshots {
+                    ends[i] = None; // no picture of a state that is not one
+                }
+                if let Err(e) = self.restart(i, rngs) {
+                    self.before = vec![(0.0, 0.0, 0.0, 0.0); self.envs.len()];
+                    return Err(e);
+                }
+                continue;
+            }
+            let input = self.phase_input(i);
             let phase = self.envs[i].machine.phase;
             let touched_before = self.envs[i].machine.touches;
             if let Some(change) =
@@ -712,16 +739,7 @@ impl VecEnv {
             };
             self.rewards[i] = reward(&spec.rewards, &view, &mut self.envs[i].sums) as f32;
             self.dones[i] = end.is_some();
-            self.infos[i] = end.map(|outcome| EpisodeInfo {
-                outcome,
-                time_s: t,
-                attempts: self.envs[i].machine.attempts,
-                touches: self.envs[i].machine.touches,
-                term_sums: self.envs[i].sums.clone(),
-                phases: self.envs[i].phases.clone(),
-                decisions: self.envs[i].decisions,
-                phase_decisions: self.envs[i].phase_decisions,
-            });
+            self.infos[i] = end.map(|outcome| self.episode_info(i, outcome, t, false));
             if end.is_some() {
                 self.observe_row(i, true);
                 if self.end_snapshots.is_some() {
@@ -730,22 +748,52 @@ impl VecEnv {
                         ends[i] = Some(last);
                     }
                 }
-                let k = i % rngs.len();
-                let ball = match self.draw(&mut rngs[k]) {
-                    Ok(ball) => ball,
-                    Err(e) => {
-                        // Only this error path allocates: the buffer is rebuilt.
-                        self.before = vec![(0.0, 0.0, 0.0, 0.0); self.envs.len()];
-                        return Err(e);
-                    }
-                };
-                self.place(i, ball, RobotOffset::ZERO);
+                if let Err(e) = self.restart(i, rngs) {
+                    // Only this error path allocates: the buffer is rebuilt.
+                    self.before = vec![(0.0, 0.0, 0.0, 0.0); self.envs.len()];
+                    return Err(e);
+                }
             } else {
                 self.observe_row(i, false);
             }
         }
         self.before = before;
         Ok(())
+    }
+
+    /// The outcome of environment `i`'s episode, ending now at `t` seconds.
+    fn episode_info(&self, i: usize, outcome: End, t: f64, physics_reset: bool) -> EpisodeInfo {
+        let env = &self.envs[i];
+        EpisodeInfo {
+            outcome,
+            time_s: t,
+            attempts: env.machine.attempts,
+            touches: env.machine.touches,
+            term_sums: env.sums.clone(),
+            phases: env.phases.clone(),
+            decisions: env.decisions,
+            phase_decisions: env.phase_decisions,
+            physics_reset,
+        }
+    }
+
+    /// Starts environment `i`'s next episode with a ball drawn from `rngs[i % rngs.len()]`.
+    fn restart<R: Rng>(&mut self, i: usize, rngs: &mut [R]) -> Result<(), SampleError> {
+        let k = i % rngs.len();
+        let ball = self.draw(&mut rngs[k])?;
+        self.place(i, ball, RobotOffset::ZERO);
+        Ok(())
+    }
+
+    /// Episodes cut by a physics blow-up since the environments were built.
+    pub fn physics_resets(&self) -> u64 {
+        self.physics_resets
+    }
+
+    /// Sets the ball's velocity in environment `i` (a disturbance; a test gives an absurd one to
+    /// force a blow-up).
+    pub fn set_ball_velocity(&mut self, i: usize, velocity: Vec3) {
+        self.world.set_ball_velocity(i, velocity);
     }
 
     /// Runs `probe` just before and just after every physics step from now on, so that a
