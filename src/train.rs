@@ -659,10 +659,22 @@ mod tests {
     /// The log without its wall-clock columns.
     fn log_without_timing(dir: &Path) -> Vec<String> {
         let text = std::fs::read_to_string(dir.join("log.csv")).unwrap();
+        let timing = [
+            "steps_per_second",
+            "env_s",
+            "inference_s",
+            "learn_s",
+            "total_s",
+        ];
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
         text.lines()
             .map(|l| {
-                let cols: Vec<&str> = l.split(',').collect();
-                cols[..cols.len() - 5].join(",")
+                l.split(',')
+                    .zip(&header)
+                    .filter(|(_, h)| !timing.contains(h))
+                    .map(|(v, _)| v)
+                    .collect::<Vec<_>>()
+                    .join(",")
             })
             .collect()
     }

@@ -16,6 +16,10 @@ mod shipped;
 /// Every invalid fixture fails with the message it expects, at its line and column.
 mod errors;
 
+/// Broken copies of the shipped files: loaded or refused with a file and position, never a panic
+/// or a hang (a property test).
+mod mutate;
+
 /// Snapshots of the resolved scenarios, their first points and the resolved curricula.
 mod snapshots;
 
