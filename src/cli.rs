@@ -307,7 +307,8 @@ Examples:
 The run folder (default runs/<curriculum name>) holds curriculum.ron (resolved), its hash and one
 folder per stage; a Train stage's folder is a training run (see `engine train --help`). A stopped
 run continues with --resume: finished stages are skipped, an unfinished Train stage continues
-from its last checkpoint, a changed curriculum is refused. Ctrl-C stops at the next training
+from its last checkpoint, a Train stage whose env_steps grew trains on (the later stages' folders
+move to superseded/ and run again), any other change of the curriculum is refused. Ctrl-C stops at the next training
 checkpoint (every `checkpoint_every` updates) or before the next evaluation wave, leaving a run that resumes
 (exit status 130). Evaluate stages with controller Baseline play the rule-driven baseline (80 s
 per trial unless the stage sets time_limit_s). At the end, or wherever the run stopped, the report of the stages done

@@ -88,7 +88,11 @@ pub fn run(
     if opts.resume {
         let stored = std::fs::read_to_string(&hash_file)
             .map_err(|e| folder(format!("{}: cannot resume: {e}", hash_file.display())))?;
-        if stored.trim() != hash {
+        if stored.trim() == curriculum.hash_with_budgets() {
+            // Started before budgets could grow: the same curriculum, stored the old way.
+            crate::rl::checkpoint::write_atomic(&hash_file, format!("{hash}\n").as_bytes())
+                .map_err(folder)?;
+        } else if stored.trim() != hash {
             return Err(folder(format!(
                 "{}: the run was started from a curriculum (or scenarios) hashing to {}, but \
                  this one hashes to {hash}: refusing to resume a changed curriculum",
@@ -96,6 +100,12 @@ pub fn run(
                 stored.trim()
             )));
         }
+        // The same curriculum up to its budgets: the folder keeps the one it now runs.
+        crate::rl::checkpoint::write_atomic(
+            &dir.join("curriculum.ron"),
+            curriculum.to_ron().as_bytes(),
+        )
+        .map_err(folder)?;
     } else if hash_file.exists() {
         return Err(folder(format!(
             "{}: a run is already there; resume it with --resume, or choose another --out",
@@ -142,11 +152,20 @@ fn run_stages(
     progress: &mut dyn FnMut(&str) -> Box<dyn Progress>,
     done: &mut Vec<String>,
 ) -> Result<(), RunError> {
+    // Set once a finished Train stage trains on to a grown budget: every later stage's result
+    // came from the old policy, so it is moved aside and run again.
+    let mut stale_after: Option<String> = None;
     for stage in curriculum.stages() {
         if opts.stop.requested() {
             return Err(RunError::Interrupted {
                 stage: stage.name().to_owned(),
             });
+        }
+        if let Some(grown) = &stale_after {
+            supersede(dir, stage.name(), grown).map_err(|message| RunError::Stage {
+                stage: stage.name().to_owned(),
+                message,
+            })?;
         }
         let (name, scenario, env_steps, init_from, init_checkpoint, ball) = match stage {
             Stage::Train {
@@ -209,6 +228,14 @@ fn run_stages(
                 done.push(name.clone());
                 continue; // finished before the resume
             }
+            if h.counters.updates >= h.spec.total_updates(envs) {
+                eprintln!(
+                    "stage `{name}`: its budget grew from {} to {} steps; it trains on, and the \
+                     stages after it run again",
+                    h.spec.total_steps, spec.total_steps
+                );
+                stale_after.get_or_insert_with(|| name.clone());
+            }
             Start::Resume
         } else {
             match (init_from, init_checkpoint) {
@@ -247,6 +274,29 @@ fn run_stages(
 }
 
 use crate::report::{DONE as ROWS, stage_result};
+
+/// Moves stage `name`'s folder, if any, to `superseded/<name>` (`.1`, `.2`, ... when taken),
+/// because stage `grown` before it trained on: nothing written is lost, and the stage runs again.
+fn supersede(dir: &Path, name: &str, grown: &str) -> Result<(), String> {
+    let from = dir.join(name);
+    if !from.exists() {
+        return Ok(());
+    }
+    let aside = dir.join(crate::config::curriculum::SUPERSEDED);
+    std::fs::create_dir_all(&aside).map_err(|e| format!("{}: {e}", aside.display()))?;
+    let mut to = aside.join(name);
+    let mut k = 0;
+    while to.exists() {
+        k += 1;
+        to = aside.join(format!("{name}.{k}"));
+    }
+    std::fs::rename(&from, &to).map_err(|e| format!("{}: {e}", from.display()))?;
+    eprintln!(
+        "stage `{name}`: its result came before `{grown}` trained on; moved to {} and run again",
+        to.display()
+    );
+    Ok(())
+}
 
 /// Runs an `Evaluate` stage (rows, CSV, summary) or a `Compare` stage (paired counts, McNemar).
 fn run_other(

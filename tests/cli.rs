@@ -1,4 +1,4 @@
-use crate::util::{engine, stderr, stdout};
+use crate::util::{display, engine, stderr, stdout};
 
 #[test]
 fn validate_prints_ok_for_every_shipped_file() {
@@ -160,6 +160,78 @@ fn run_runs_every_stage_kind_and_resumes_without_redoing_any() {
     );
     let fresh = engine(&["run", curriculum, "--out", &out_dir]);
     assert!(stderr(&fresh).contains("--resume"), "{}", stderr(&fresh));
+
+    // A grown Train budget: that stage trains on, the stages after it are moved aside and run
+    // again. The copy sits beside the fixture so that its relative paths read the same.
+    let side = std::path::PathBuf::from(format!("tests/fixtures/grown_{}", std::process::id()));
+    std::fs::create_dir_all(&side).expect("dir");
+    let text = std::fs::read_to_string(curriculum).expect("fixture");
+    let write = |name: &str, text: String| {
+        let p = side.join(name);
+        std::fs::write(&p, text).expect("write");
+        crate::util::display(&p)
+    };
+    let grown = write(
+        "grown.ron",
+        text.replace(
+            r#"env_steps: 64, init_from: "first""#,
+            r#"env_steps: 128, init_from: "first""#,
+        ),
+    );
+    let seeded = write("seeded.ron", text.replace("seed: 3", "seed: 4"));
+    let more = engine(&["run", &grown, "--resume", &out_dir]);
+    assert!(more.status.success(), "{}", stderr(&more));
+    let err = stderr(&more);
+    assert!(
+        err.contains("stage `second`: its budget grew from 64 to 128 steps"),
+        "{err}"
+    );
+    assert!(!err.contains("stage `first`: its budget"), "{err}");
+    let log_rows = |stage: &str| {
+        std::fs::read_to_string(dir.join(stage).join("log.csv"))
+            .expect("log")
+            .lines()
+            .count()
+            - 1
+    };
+    assert_eq!(log_rows("second"), 2, "64 steps more: one more update");
+    for moved in [
+        "eval_first",
+        "first_vs_gait",
+        "diagnose",
+        "weak",
+        "eval_rule",
+    ] {
+        assert!(
+            dir.join("superseded").join(moved).exists(),
+            "{moved} kept aside"
+        );
+        assert!(
+            err.contains(&format!("stage `{moved}`: its result came before")),
+            "{err}"
+        );
+    }
+    for file in [
+        "eval_first/rows.csv",
+        "weak/checkpoint.bin",
+        "eval_rule/rows.csv",
+    ] {
+        assert!(dir.join(file).exists(), "{file} again");
+    }
+    let stored = std::fs::read_to_string(dir.join("curriculum.ron")).expect("curriculum");
+    assert!(
+        stored.contains("env_steps: 128"),
+        "the folder holds the curriculum it ran"
+    );
+    // Any other change is still refused.
+    let changed = engine(&["run", &seeded, "--resume", &out_dir]);
+    assert!(!changed.status.success());
+    assert!(
+        stderr(&changed).contains("refusing to resume a changed curriculum"),
+        "{}",
+        stderr(&changed)
+    );
+    std::fs::remove_dir_all(&side).ok();
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -454,4 +526,113 @@ fn protocol_misuse_is_bad_input_with_status_2() {
         "{err}"
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The log's rows with the wall-clock columns left out (the only values that differ between
+/// identical runs).
+fn log_rows_without_timing(dir: &std::path::Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join("log.csv")).expect("log");
+    let timing = [
+        "steps_per_second",
+        "env_s",
+        "inference_s",
+        "learn_s",
+        "total_s",
+    ];
+    let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
+    text.lines()
+        .map(|l| {
+            let fields: Vec<&str> = l.split(',').collect();
+            assert_eq!(fields.len(), header.len(), "a whole row: {l}");
+            fields
+                .iter()
+                .zip(&header)
+                .filter(|(_, h)| !timing.contains(h))
+                .map(|(v, _)| *v)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
+}
+
+#[test]
+fn train_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
+    use rand::RngExt;
+    let root = std::env::temp_dir().join(format!("soccer_cli_kill_{}", std::process::id()));
+    let (whole, killed) = (root.join("whole"), root.join("killed"));
+    let fixture = "tests/fixtures/train/tiny.ron";
+    let steps = "4096"; // 64 updates, a checkpoint after each
+    let out = engine(&[
+        "train",
+        fixture,
+        "--out",
+        &display(&whole),
+        "--steps",
+        steps,
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+
+    let bin = env!("CARGO_BIN_EXE_engine");
+    let mut r = soccer_engine::rng::stream(5, "kill_moments");
+    let dir = display(&killed);
+    let mut kills = 0;
+    for attempt in 0..6 {
+        let args: Vec<&str> = if attempt == 0 {
+            vec!["train", fixture, "--out", &dir, "--steps", steps]
+        } else {
+            vec!["train", fixture, "--resume", &dir, "--steps", steps]
+        };
+        let mut child = std::process::Command::new(bin)
+            .args(&args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("engine starts");
+        // Let the first run write its first checkpoint, then kill at a random moment.
+        while attempt == 0 && !killed.join("checkpoint.bin").exists() {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(r.random_range(0..400)));
+        if child.try_wait().expect("status").is_some() {
+            break; // it finished before the kill
+        }
+        child.kill().expect("SIGKILL"); // kill -9
+        child.wait().expect("reaped");
+        kills += 1;
+        // Nothing half-written: the checkpoint reads, every log row is whole, and the log holds
+        // at most one checkpoint interval (1 update) more than the checkpoint.
+        let stored = soccer_engine::rl::checkpoint::read(&killed.join("checkpoint.bin"))
+            .unwrap_or_else(|e| panic!("after kill {kills}: {e}"));
+        let rows = log_rows_without_timing(&killed).len() as u64 - 1;
+        let saved = stored.header.counters.updates;
+        assert!(
+            rows == saved || rows == saved + 1,
+            "after kill {kills}: {rows} log rows, checkpoint at update {saved}"
+        );
+    }
+    let last = engine(&["train", fixture, "--resume", &dir, "--steps", steps]);
+    assert!(last.status.success(), "{}", stderr(&last));
+    assert!(kills >= 2, "killed {kills} times");
+    assert_eq!(
+        log_rows_without_timing(&killed),
+        log_rows_without_timing(&whole),
+        "killed {kills} times and resumed: the same log as the run never stopped"
+    );
+    // The same final state: header (counters, normaliser, streams) and policy.
+    let read = |dir: &std::path::Path| {
+        soccer_engine::rl::checkpoint::read(&dir.join("checkpoint.bin")).expect("checkpoint")
+    };
+    let (a, b) = (read(&whole), read(&killed));
+    assert_eq!(a.header, b.header);
+    let device = burn::tensor::Device::flex();
+    let (pa, pb) = (
+        a.policy(&device).expect("policy"),
+        b.policy(&device).expect("policy"),
+    );
+    let obs: Vec<f32> = (0..pa.obs_dim() * 8)
+        .map(|k| (k as f32 * 0.37).sin())
+        .collect();
+    assert_eq!(pa.act(&obs, 8), pb.act(&obs, 8), "identical final policies");
+    std::fs::remove_dir_all(&root).ok();
 }

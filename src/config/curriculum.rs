@@ -17,7 +17,7 @@ use crate::sampling::{Distribution, Region};
 
 /// What a run folder holds beside its stage folders (`engine run` and `engine report` write
 /// these): no stage may take one of these names.
-pub const RUN_ENTRIES: [&str; 7] = [
+pub const RUN_ENTRIES: [&str; 8] = [
     "curriculum.ron",
     "curriculum.sha256",
     "report.md",
@@ -25,7 +25,12 @@ pub const RUN_ENTRIES: [&str; 7] = [
     "tables",
     "plots",
     "replays",
+    SUPERSEDED,
 ];
+
+/// The run folder's entry that holds stage folders run again after an earlier Train stage's
+/// budget grew.
+pub const SUPERSEDED: &str = "superseded";
 
 /// A curriculum file as written; `engine validate --resolved` prints it back with every default
 /// filled in.
@@ -220,9 +225,26 @@ impl Curriculum {
         super::to_ron("Curriculum", &self.file)
     }
 
-    /// SHA-256 of the resolved curriculum and of every scenario it names.
+    /// SHA-256 of the resolved curriculum and of every scenario it names, with every `Train`
+    /// stage's `env_steps` left out: a run resumes with a grown budget (its stage trains on and
+    /// the stages after it run again), any other change is refused.
     pub fn hash(&self) -> String {
-        let mut text = self.to_ron();
+        let mut file = self.file.clone();
+        for stage in &mut file.stages {
+            if let Stage::Train { env_steps, .. } = stage {
+                *env_steps = NonZeroU64::MIN;
+            }
+        }
+        self.hash_of(super::to_ron("Curriculum", &file))
+    }
+
+    /// [`Curriculum::hash`] as runs started before budgets could grow stored it (the budgets
+    /// included), so that such a run still resumes unchanged.
+    pub fn hash_with_budgets(&self) -> String {
+        self.hash_of(self.to_ron())
+    }
+
+    fn hash_of(&self, mut text: String) -> String {
         let mut names: Vec<&String> = self.scenarios.keys().collect();
         names.sort();
         for n in names {

@@ -129,7 +129,15 @@ impl Worker {
                             (env.step_each(&actions, &mut rngs), rngs)
                         }
                         Command::Reset(mut rngs) => {
-                            let r = env.reset_all(&mut rngs);
+                            // A fresh physics world: rapier keeps contact and warm-start state
+                            // across a reset, so only a new world makes the episodes after a
+                            // checkpoint the same in a resumed run as in the run that went on.
+                            let r = VecEnv::new(&scenario, &robot, envs, &mut scratch).and_then(
+                                |fresh| {
+                                    env = fresh;
+                                    env.reset_all(&mut rngs)
+                                },
+                            );
                             env.infos.iter_mut().for_each(|i| *i = None);
                             (r, rngs)
                         }
