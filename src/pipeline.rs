@@ -15,6 +15,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::config::curriculum::stage_folder;
 use crate::config::{Curriculum, Stage};
 use crate::error::ConfigError;
 use crate::train::{self, Overrides, Progress, Start};
@@ -179,7 +180,7 @@ fn run_stages(
             Stage::Evaluate { name, .. }
             | Stage::Compare { name, .. }
             | Stage::Diagnose { name, .. } => {
-                let stage_dir = dir.join(name);
+                let stage_dir = stage_folder(dir, name);
                 if !stage_dir.join(ROWS).exists() {
                     eprintln!("stage `{name}` ({})", stage.kind());
                     run_other(curriculum, stage, dir, robot, &opts.stop).map_err(|message| {
@@ -213,7 +214,7 @@ fn run_stages(
             None => scenario.clone(),
         };
         let scenario = &scenario;
-        let stage_dir = dir.join(name);
+        let stage_dir = stage_folder(dir, name);
         let overrides = Overrides {
             steps: Some(env_steps.get()),
             seed: Some(curriculum.file().seed),
@@ -239,7 +240,7 @@ fn run_stages(
             Start::Resume
         } else {
             match (init_from, init_checkpoint) {
-                (Some(from), _) => Start::InitFrom(dir.join(from).join("checkpoint.bin")),
+                (Some(from), _) => Start::InitFrom(stage_folder(dir, from).join("checkpoint.bin")),
                 (None, Some(file)) => {
                     Start::InitFrom(crate::config::relative_to(curriculum.path(), file))
                 }
@@ -278,7 +279,7 @@ use crate::report::{DONE as ROWS, stage_result};
 /// Moves stage `name`'s folder, if any, to `superseded/<name>` (`.1`, `.2`, ... when taken),
 /// because stage `grown` before it trained on: nothing written is lost, and the stage runs again.
 fn supersede(dir: &Path, name: &str, grown: &str) -> Result<(), String> {
-    let from = dir.join(name);
+    let from = stage_folder(dir, name);
     if !from.exists() {
         return Ok(());
     }
@@ -309,7 +310,7 @@ fn run_other(
     use crate::config::curriculum::Controller as C;
     use crate::eval::{Controller, TrialRow, evaluate, rows_csv, summary};
     use crate::rl::checkpoint::write_atomic;
-    let stage_dir = dir.join(stage.name());
+    let stage_dir = stage_folder(dir, stage.name());
     std::fs::create_dir_all(&stage_dir).map_err(|e| format!("{}: {e}", stage_dir.display()))?;
     match stage {
         Stage::Evaluate {
@@ -323,7 +324,7 @@ fn run_other(
                 .expect("the checker loaded every scenario");
             let controller = match controller {
                 C::Policy(train) => {
-                    Controller::from_checkpoint(&dir.join(train).join("checkpoint.bin"))?
+                    Controller::from_checkpoint(&stage_folder(dir, train).join("checkpoint.bin"))?
                 }
                 C::Checkpoint(path) => Controller::from_checkpoint(&crate::config::relative_to(
                     curriculum.path(),

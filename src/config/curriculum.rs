@@ -28,6 +28,22 @@ pub const RUN_ENTRIES: [&str; 8] = [
     SUPERSEDED,
 ];
 
+/// The folder of stage `stage` inside the run folder `run`: the one way a stage name becomes a
+/// path. The checker refuses any stage name that is not a plain file name at load; this refuses
+/// it again here, so no write can leave the run folder even if a name slipped past the checker.
+pub fn stage_folder(run: &Path, stage: &str) -> PathBuf {
+    let mut parts = Path::new(stage).components();
+    assert!(
+        matches!(
+            (parts.next(), parts.next()),
+            (Some(std::path::Component::Normal(_)), None)
+        ) && !stage.starts_with('.')
+            && !RUN_ENTRIES.iter().any(|e| e.eq_ignore_ascii_case(stage)),
+        "stage name `{stage}` is not a plain name inside the run folder"
+    );
+    run.join(stage)
+}
+
 /// The run folder's entry that holds stage folders run again after an earlier Train stage's
 /// budget grew.
 pub const SUPERSEDED: &str = "superseded";
@@ -616,5 +632,21 @@ fn find_stage<'s>(
                     .collect(),
             },
         )),
+    }
+}
+
+#[cfg(test)]
+mod folder_tests {
+    use super::stage_folder;
+    use std::path::Path;
+
+    #[test]
+    fn a_stage_folder_is_a_direct_child_of_the_run_folder() {
+        let run = Path::new("runs/r");
+        assert_eq!(stage_folder(run, "near_ball"), run.join("near_ball"));
+        for bad in ["..", ".", "a/b", "/etc", "../x", "report.md", ".hidden", ""] {
+            let caught = std::panic::catch_unwind(|| stage_folder(run, bad));
+            assert!(caught.is_err(), "`{bad}` must not become a path");
+        }
     }
 }

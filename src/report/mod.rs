@@ -119,7 +119,7 @@ pub const SCENARIO: &str = "scenario.ron";
 
 /// The stored result `DONE` of the stage `name` in the run folder `dir`.
 pub fn stage_result<T: serde::de::DeserializeOwned>(dir: &Path, name: &str) -> Result<T, String> {
-    let path = dir.join(name).join(DONE);
+    let path = crate::config::curriculum::stage_folder(dir, name).join(DONE);
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     serde_json::from_str(&text).map_err(|e| format!("{}: malformed: {e}", path.display()))
 }
@@ -146,7 +146,7 @@ impl Report {
         };
         for stage in &curriculum.stages {
             let name = stage.name();
-            let stage_dir = dir.join(name);
+            let stage_dir = crate::config::curriculum::stage_folder(dir, name);
             let done = match stage {
                 Stage::Train { .. } => stage_dir.join("log.csv").exists(),
                 _ => stage_dir.join(DONE).exists(),
