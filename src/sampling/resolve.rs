@@ -13,6 +13,11 @@ use crate::rng;
 /// Trial draws that measure, at load time, the share of its draws a rejection sampler keeps.
 const SUPPORT_TRIALS: usize = 20_000;
 
+/// Most underlying draws one `Difference`'s trial draws may cost: where its `from` is costly it
+/// takes fewer trials (at least 4,000; a share near the bound is still measured on thousands of
+/// kept draws).
+const MAX_TRIAL_COST: f64 = 4e6;
+
 /// Most draws of the underlying shapes one ball position may cost, on average. Every rejection
 /// step (a `Difference`, a ring or a gaussian cut to the field, the rest-of-field cell of a
 /// partition) has its acceptance measured at load (exactly where the areas or the gaussian's mass
@@ -27,6 +32,30 @@ pub const MAX_FROZEN_POINTS: usize = 1_000_000;
 
 /// Most underlying draws a `Frozen` dataset may cost at load (its points times the cost of one).
 pub const MAX_FROZEN_DRAWS: f64 = 2e7;
+
+/// Most underlying draws the load-time checks of one distribution may make in all (trial draws of
+/// every rejection step, the points of every `Frozen` set): a distribution with many costly parts
+/// is refused before its checks could take more than a few seconds.
+pub const MAX_CHECK_DRAWS: f64 = 5e7;
+
+/// Counts the underlying draws the load-time checks spend, against [`MAX_CHECK_DRAWS`].
+struct Spent(std::cell::Cell<f64>);
+
+impl Spent {
+    /// Books `draws` more, or refuses the distribution when the total would pass the bound.
+    fn book(&self, draws: f64, near: &str) -> Result<(), Problem> {
+        let total = self.0.get() + draws;
+        if total > MAX_CHECK_DRAWS {
+            return Err(Problem::new(ErrorKind::Invalid(format!(
+                "checking this distribution would take more than {MAX_CHECK_DRAWS:e} draws (its \
+                 rejection steps and frozen sets together): use fewer or cheaper parts"
+            )))
+            .or_near(near));
+        }
+        self.0.set(total);
+        Ok(())
+    }
+}
 
 /// What a distribution is resolved against.
 #[derive(Clone, Debug)]
@@ -50,7 +79,7 @@ impl Distribution {
     /// replaces it with the diagnosed cells before it resolves the distribution.
     pub fn resolve(&self, ctx: &SamplingContext<'_>) -> Result<BallSampler, Problem> {
         Ok(BallSampler {
-            root: node(self, ctx)?.node,
+            root: node(self, ctx, &Spent(Default::default()))?.node,
             field: ctx.field,
         })
     }
@@ -58,7 +87,7 @@ impl Distribution {
     /// The expected number of underlying uniform draws one ball position costs (1 for a
     /// rectangle or a point list; more where draws are rejected), as checked at load.
     pub fn draws_per_point(&self, ctx: &SamplingContext<'_>) -> Result<f64, Problem> {
-        Ok(node(self, ctx)?.cost)
+        Ok(node(self, ctx, &Spent(Default::default()))?.cost)
     }
 }
 
@@ -115,10 +144,10 @@ fn draws(cost: f64) -> String {
     }
 }
 
-fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Built, Problem> {
+fn node(d: &Distribution, ctx: &SamplingContext<'_>, spent: &Spent) -> Result<Built, Problem> {
     match d {
         Distribution::Uniform(region) => {
-            let (shape, cost) = shape(region, ctx, true)?;
+            let (shape, cost) = shape(region, ctx, true, spent)?;
             Ok(Built {
                 node: Node::Uniform(shape),
                 cost,
@@ -197,7 +226,7 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Built, Problem> {
             let mut cumulative = Vec::with_capacity(parts.len());
             let mut nodes = Vec::with_capacity(parts.len());
             for part in parts {
-                let built = node(&part.of, ctx)?;
+                let built = node(&part.of, ctx, spent)?;
                 total += part.weight.get();
                 weighted_cost += part.weight.get() * built.cost;
                 cumulative.push(total);
@@ -219,12 +248,14 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Built, Problem> {
             })
         }
         Distribution::Difference { from, minus } => {
-            let Built { node: from, cost } = node(from, ctx)?;
-            let (minus, _) = shape(minus, ctx, false)?;
+            let Built { node: from, cost } = node(from, ctx, spent)?;
+            let (minus, _) = shape(minus, ctx, false, spent)?;
+            let trials = ((MAX_TRIAL_COST / cost) as usize).clamp(4_000, SUPPORT_TRIALS);
+            spent.book(cost * trials as f64, "Difference")?;
             let mut trial = from.clone();
             let mut r = rng::stream(0, rng::SUPPORT_CHECK_STREAM);
             let mut kept = 0;
-            for _ in 0..SUPPORT_TRIALS {
+            for _ in 0..trials {
                 let p = trial
                     .sample(&mut r, &ctx.field)
                     .map_err(|e| Problem::new(ErrorKind::Invalid(e.to_string())))?;
@@ -234,17 +265,17 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Built, Problem> {
             }
             if kept == 0 {
                 return Err(Problem::new(ErrorKind::Invalid(format!(
-                    "`Difference` removes everything: none of {SUPPORT_TRIALS} trial draws of `from` lies outside `minus`"
+                    "`Difference` removes everything: none of {trials} trial draws of `from` lies outside `minus`"
                 )))
                 .or_near("Difference"));
             }
-            let share = kept as f64 / SUPPORT_TRIALS as f64;
+            let share = kept as f64 / trials as f64;
             let cost = cost / share;
             check_cost(
                 "`Difference`",
                 share,
                 cost,
-                &format!("{kept} of {SUPPORT_TRIALS} trial draws of `from` lie outside `minus`"),
+                &format!("{kept} of {trials} trial draws of `from` lie outside `minus`"),
             )
             .map_err(|p| p.or_near("Difference"))?;
             Ok(Built {
@@ -261,7 +292,7 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Built, Problem> {
                     "`Frozen` holds at most {MAX_FROZEN_POINTS} points, found n: {n}"
                 ))));
             }
-            let Built { node: root, cost } = node(from, ctx)?;
+            let Built { node: root, cost } = node(from, ctx, spent)?;
             let total = cost * n.get() as f64;
             if total > MAX_FROZEN_DRAWS {
                 return Err(Problem::new(ErrorKind::Invalid(format!(
@@ -273,6 +304,7 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>) -> Result<Built, Problem> {
                 )))
                 .or_near("Frozen"));
             }
+            spent.book(total, "Frozen")?;
             let mut sampler = BallSampler {
                 root,
                 field: ctx.field,
@@ -302,6 +334,7 @@ fn shape(
     region: &Region,
     ctx: &SamplingContext<'_>,
     sampled: bool,
+    spent: &Spent,
 ) -> Result<(Shape, f64), Problem> {
     let f = &ctx.field;
     match region {
@@ -355,6 +388,7 @@ fn shape(
             };
             let mut cost = 1.0;
             if sampled {
+                spent.book(SUPPORT_TRIALS as f64, "Ring")?;
                 let mut r = rng::stream(0, rng::SUPPORT_CHECK_STREAM);
                 let kept = (0..SUPPORT_TRIALS)
                     .filter(|_| f.contains_closed(ring.sample(&mut r)))

@@ -421,6 +421,23 @@ fn sampling_cost_is_measured_and_bounded() {
     };
     assert_eq!(cost(&frozen(1000)), 1.0);
     assert!(refusal(&frozen(1_000_000)).contains("would cost about"));
+    // Many costly parts, each allowed alone: the checks together are bounded.
+    let costly = Distribution::Difference {
+        from: Box::new(Distribution::Difference {
+            from: Box::new(Distribution::Uniform(Region::Field)),
+            minus: rect((-5.4, 6.0), (-5.0, 5.0)),
+        }),
+        minus: rect((-6.0, 6.0), (-5.0, -3.9)),
+    };
+    let many = Distribution::Mixture(
+        (0..100)
+            .map(|_| Component {
+                weight: pos(1.0),
+                of: costly.clone(),
+            })
+            .collect(),
+    );
+    assert!(refusal(&many).contains("checking this distribution would take more than 5e7 draws"));
 }
 
 #[test]
