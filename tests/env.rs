@@ -400,3 +400,50 @@ fn a_physics_blow_up_resets_its_environment_is_counted_and_hands_on_no_bad_numbe
     }
     assert_eq!(env.physics_resets(), 2);
 }
+
+#[test]
+fn the_walking_prior_allocates_nothing_outside_the_physics_world_between_episode_ends() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let scenario = Scenario::load("scenarios/walk_prior/full_region.ron".as_ref()).expect("loads");
+    let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
+    let mut r = rng::stream(7, rng::BALL_STREAM);
+    let mut env = VecEnv::new(&scenario, &robot, 4, &mut r).expect("env");
+    for (i, x) in [2.2, 3.0, 4.0, 5.0].into_iter().enumerate() {
+        env.reset_with(i, Point::new(x, 1.0));
+    }
+    let in_physics = Arc::new(AtomicU64::new(0));
+    let entered = Arc::new(AtomicU64::new(0));
+    let (sum, mark) = (Arc::clone(&in_physics), Arc::clone(&entered));
+    env.set_physics_probe(Box::new(move |edge| {
+        let now = crate::alloc::allocations();
+        match edge {
+            PhysicsEdge::Enter => mark.store(now, Ordering::Relaxed),
+            PhysicsEdge::Leave => {
+                sum.fetch_add(now - mark.load(Ordering::Relaxed), Ordering::Relaxed);
+            }
+        }
+    }));
+    let actions = vec![vec![0.0f32; env.act_len()]; 4];
+    for _ in 0..10 {
+        env.step(&actions, &mut r).expect("steps");
+    }
+    let (before, physics_before) = (
+        crate::alloc::allocations(),
+        in_physics.load(Ordering::Relaxed),
+    );
+    for _ in 0..20 {
+        env.step(&actions, &mut r).expect("steps");
+        assert!(
+            env.dones.iter().all(|d| !d),
+            "no episode may end in the window"
+        );
+    }
+    let all = crate::alloc::allocations() - before;
+    let physics = in_physics.load(Ordering::Relaxed) - physics_before;
+    assert_eq!(
+        all - physics,
+        0,
+        "walking-skill and task-code allocations in 20 decisions of 4 environments"
+    );
+}

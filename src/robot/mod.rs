@@ -174,7 +174,19 @@ impl RobotModel {
     /// World pose of every body with the root at the origin and the actuated joints at `angles`
     /// (radians, engine order; missing ones are 0).
     pub fn forward_kinematics(&self, angles: &[f64]) -> Vec<Iso> {
-        let mut poses: Vec<Iso> = Vec::with_capacity(self.bodies.len());
+        let mut poses = Vec::with_capacity(self.bodies.len());
+        self.forward_kinematics_into(|k| angles.get(k).copied(), &mut poses);
+        poses
+    }
+
+    /// As [`RobotModel::forward_kinematics`], into `poses` (cleared first; no allocation once it
+    /// holds every body), with actuated joint `k` at `angle(k)` (0 where `None`).
+    pub fn forward_kinematics_into(
+        &self,
+        angle: impl Fn(usize) -> Option<f64>,
+        poses: &mut Vec<Iso>,
+    ) {
+        poses.clear();
         for body in &self.bodies {
             let pose = match (body.parent, body.joint) {
                 (Some(parent), Some(j)) => {
@@ -182,8 +194,7 @@ impl RobotModel {
                         .actuated
                         .iter()
                         .position(|&a| a == j)
-                        .and_then(|k| angles.get(k))
-                        .copied()
+                        .and_then(&angle)
                         .unwrap_or(0.0);
                     let joint = &self.joints[j];
                     poses[parent]
@@ -194,7 +205,6 @@ impl RobotModel {
             };
             poses.push(pose);
         }
-        poses
     }
 
     /// Lowest and highest collision points (z) with the root at the origin and the actuated

@@ -95,17 +95,21 @@ impl<'a> Body<'a> {
 struct MassModel {
     model: Arc<RobotModel>,
     total: f64,
+    /// Every body's pose, reused from step to step (no allocation per physics step).
+    poses: Vec<crate::robot::Iso>,
 }
 
 impl MassModel {
     /// The centre of mass in the base frame at joint angles `q`.
-    fn com(&self, q: &[f32]) -> Vec3 {
-        let angles: Vec<f64> = q.iter().map(|&v| f64::from(v)).collect();
-        let poses = self.model.forward_kinematics(&angles);
+    fn com(&mut self, q: &[f32]) -> Vec3 {
+        let mut poses = std::mem::take(&mut self.poses);
+        self.model
+            .forward_kinematics_into(|k| q.get(k).map(|&v| f64::from(v)), &mut poses);
         let mut sum = bevy::math::DVec3::ZERO;
         for (b, pose) in self.model.bodies.iter().zip(&poses) {
             sum += b.mass * (pose.rot * b.com + pose.pos);
         }
+        self.poses = poses;
         (sum / self.total).as_vec3()
     }
 }
@@ -198,6 +202,7 @@ impl Walker {
             shank,
             mass: MassModel {
                 total: model.total_mass(),
+                poses: Vec::with_capacity(model.bodies.len()),
                 model,
             },
             clock: None,
