@@ -636,3 +636,67 @@ fn train_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
     assert_eq!(pa.act(&obs, 8), pb.act(&obs, 8), "identical final policies");
     std::fs::remove_dir_all(&root).ok();
 }
+
+#[test]
+fn run_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
+    use rand::RngExt;
+    let root = std::env::temp_dir().join(format!("soccer_cli_run_kill_{}", std::process::id()));
+    let (whole, killed) = (root.join("whole"), root.join("killed"));
+    let curriculum = "tests/fixtures/curricula/tiny.ron";
+    let out = engine(&["run", curriculum, "--out", &display(&whole)]);
+    assert!(out.status.success(), "{}", stderr(&out));
+
+    let bin = env!("CARGO_BIN_EXE_engine");
+    let mut r = soccer_engine::rng::stream(6, "kill_moments");
+    let dir = display(&killed);
+    let mut kills = 0;
+    for attempt in 0..6 {
+        let args: Vec<&str> = if attempt == 0 {
+            vec!["run", curriculum, "--out", &dir]
+        } else {
+            vec!["run", curriculum, "--resume", &dir]
+        };
+        let mut child = std::process::Command::new(bin)
+            .args(&args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("engine starts");
+        // The first run must get as far as its hash file, or there is no run to resume.
+        while attempt == 0 && !killed.join("curriculum.sha256").exists() {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(r.random_range(0..1500)));
+        if child.try_wait().expect("status").is_some() {
+            break;
+        }
+        child.kill().expect("SIGKILL");
+        child.wait().expect("reaped");
+        kills += 1;
+    }
+    let last = engine(&["run", curriculum, "--resume", &dir]);
+    assert!(last.status.success(), "{}", stderr(&last));
+    assert!(kills >= 2, "killed {kills} times");
+    // Every stage's result as in the run never stopped.
+    for stage in ["first", "second", "weak"] {
+        assert_eq!(
+            log_rows_without_timing(&killed.join(stage)),
+            log_rows_without_timing(&whole.join(stage)),
+            "{stage} after {kills} kills"
+        );
+    }
+    for stage in [
+        "eval_first",
+        "eval_gait",
+        "first_vs_gait",
+        "diagnose",
+        "eval_rule",
+    ] {
+        let rows =
+            |d: &std::path::Path| std::fs::read(d.join(stage).join("rows.json")).expect("rows");
+        assert_eq!(rows(&killed), rows(&whole), "{stage} after {kills} kills");
+    }
+    assert!(killed.join("report.md").exists());
+    std::fs::remove_dir_all(&root).ok();
+}

@@ -23,7 +23,7 @@ mod mutate;
 /// Snapshots of the resolved scenarios, their first points and the resolved curricula.
 mod snapshots;
 
-/// The `engine` command: exit statuses, `sample` output, `--resolved` round trips.
+/// The `engine` command: exit statuses, `sample` output, `--resolved` round trips, kills and resumes.
 mod cli;
 
 /// The R1 robot file and URDF loading.
