@@ -114,6 +114,15 @@ pub fn config_hash(scenario: &Scenario, spec: &TrainSpec, envs: usize) -> String
     sha256_hex(&text)
 }
 
+/// The log's wall-clock columns: the only values that differ between identical runs.
+pub const WALL_CLOCK_COLUMNS: [&str; 5] = [
+    "steps_per_second",
+    "env_s",
+    "inference_s",
+    "learn_s",
+    "total_s",
+];
+
 /// The log's column names for a task with these reward terms.
 fn header(terms: &[String]) -> String {
     let mut cols: Vec<String> = [
@@ -138,14 +147,10 @@ fn header(terms: &[String]) -> String {
             "clip_fraction",
             "explained_variance",
             "learning_rate",
-            "steps_per_second",
-            "env_s",
-            "inference_s",
-            "learn_s",
-            "total_s",
-            "physics_resets",
         ]
         .iter()
+        .chain(&WALL_CLOCK_COLUMNS)
+        .chain(&["physics_resets"])
         .map(|s| (*s).to_owned()),
     );
     cols.join(",")
@@ -659,13 +664,7 @@ mod tests {
     /// The log without its wall-clock columns.
     fn log_without_timing(dir: &Path) -> Vec<String> {
         let text = std::fs::read_to_string(dir.join("log.csv")).unwrap();
-        let timing = [
-            "steps_per_second",
-            "env_s",
-            "inference_s",
-            "learn_s",
-            "total_s",
-        ];
+        let timing = WALL_CLOCK_COLUMNS;
         let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
         text.lines()
             .map(|l| {

@@ -532,13 +532,7 @@ fn protocol_misuse_is_bad_input_with_status_2() {
 /// identical runs).
 fn log_rows_without_timing(dir: &std::path::Path) -> Vec<String> {
     let text = std::fs::read_to_string(dir.join("log.csv")).expect("log");
-    let timing = [
-        "steps_per_second",
-        "env_s",
-        "inference_s",
-        "learn_s",
-        "total_s",
-    ];
+    let timing = soccer_engine::train::WALL_CLOCK_COLUMNS;
     let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
     text.lines()
         .map(|l| {
@@ -555,9 +549,46 @@ fn log_rows_without_timing(dir: &std::path::Path) -> Vec<String> {
         .collect()
 }
 
+/// Starts `engine` with `first`, kills it with SIGKILL at a seeded random moment (within
+/// `max_ms` of its start; the first run only once `ready` exists), and again with `resume` after
+/// each kill, up to six kills or until a run finishes first; `after_kill` sees each kill's number.
+/// Returns the number of kills.
+fn kill_repeatedly(
+    first: &[&str],
+    resume: &[&str],
+    ready: &std::path::Path,
+    seed: u64,
+    max_ms: u64,
+    mut after_kill: impl FnMut(usize),
+) -> usize {
+    use rand::RngExt;
+    let mut r = soccer_engine::rng::stream(seed, "kill_moments");
+    let mut kills = 0;
+    for attempt in 0..6 {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_engine"))
+            .args(if attempt == 0 { first } else { resume })
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("engine starts");
+        while attempt == 0 && !ready.exists() {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(r.random_range(0..max_ms)));
+        if child.try_wait().expect("status").is_some() {
+            break; // it finished before the kill
+        }
+        child.kill().expect("SIGKILL"); // kill -9
+        child.wait().expect("reaped");
+        kills += 1;
+        after_kill(kills);
+    }
+    kills
+}
+
 #[test]
 fn train_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
-    use rand::RngExt;
     let root = std::env::temp_dir().join(format!("soccer_cli_kill_{}", std::process::id()));
     let (whole, killed) = (root.join("whole"), root.join("killed"));
     let fixture = "tests/fixtures/train/tiny.ron";
@@ -572,45 +603,29 @@ fn train_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
 
-    let bin = env!("CARGO_BIN_EXE_engine");
-    let mut r = soccer_engine::rng::stream(5, "kill_moments");
     let dir = display(&killed);
-    let mut kills = 0;
-    for attempt in 0..6 {
-        let args: Vec<&str> = if attempt == 0 {
-            vec!["train", fixture, "--out", &dir, "--steps", steps]
-        } else {
-            vec!["train", fixture, "--resume", &dir, "--steps", steps]
-        };
-        let mut child = std::process::Command::new(bin)
-            .args(&args)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .expect("engine starts");
-        // Let the first run write its first checkpoint, then kill at a random moment.
-        while attempt == 0 && !killed.join("checkpoint.bin").exists() {
-            std::thread::sleep(std::time::Duration::from_millis(5));
-        }
-        std::thread::sleep(std::time::Duration::from_millis(r.random_range(0..400)));
-        if child.try_wait().expect("status").is_some() {
-            break; // it finished before the kill
-        }
-        child.kill().expect("SIGKILL"); // kill -9
-        child.wait().expect("reaped");
-        kills += 1;
-        // Nothing half-written: the checkpoint reads, every log row is whole, and the log holds
-        // at most one checkpoint interval (1 update) more than the checkpoint.
-        let stored = soccer_engine::rl::checkpoint::read(&killed.join("checkpoint.bin"))
-            .unwrap_or_else(|e| panic!("after kill {kills}: {e}"));
-        let rows = log_rows_without_timing(&killed).len() as u64 - 1;
-        let saved = stored.header.counters.updates;
-        assert!(
-            rows == saved || rows == saved + 1,
-            "after kill {kills}: {rows} log rows, checkpoint at update {saved}"
-        );
-    }
+    let first = ["train", fixture, "--out", &dir, "--steps", steps];
+    let resume = ["train", fixture, "--resume", &dir, "--steps", steps];
+    // The first run writes its first checkpoint before it may be killed.
+    let kills = kill_repeatedly(
+        &first,
+        &resume,
+        &killed.join("checkpoint.bin"),
+        5,
+        400,
+        |k| {
+            // Nothing half-written: the checkpoint reads, every log row is whole, and the log holds
+            // at most one checkpoint interval (1 update) more than the checkpoint.
+            let stored = soccer_engine::rl::checkpoint::read(&killed.join("checkpoint.bin"))
+                .unwrap_or_else(|e| panic!("after kill {k}: {e}"));
+            let rows = log_rows_without_timing(&killed).len() as u64 - 1;
+            let saved = stored.header.counters.updates;
+            assert!(
+                rows == saved || rows == saved + 1,
+                "after kill {k}: {rows} log rows, checkpoint at update {saved}"
+            );
+        },
+    );
     let last = engine(&["train", fixture, "--resume", &dir, "--steps", steps]);
     assert!(last.status.success(), "{}", stderr(&last));
     assert!(kills >= 2, "killed {kills} times");
@@ -639,42 +654,18 @@ fn train_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
 
 #[test]
 fn run_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
-    use rand::RngExt;
     let root = std::env::temp_dir().join(format!("soccer_cli_run_kill_{}", std::process::id()));
     let (whole, killed) = (root.join("whole"), root.join("killed"));
     let curriculum = "tests/fixtures/curricula/tiny.ron";
     let out = engine(&["run", curriculum, "--out", &display(&whole)]);
     assert!(out.status.success(), "{}", stderr(&out));
 
-    let bin = env!("CARGO_BIN_EXE_engine");
-    let mut r = soccer_engine::rng::stream(6, "kill_moments");
     let dir = display(&killed);
-    let mut kills = 0;
-    for attempt in 0..6 {
-        let args: Vec<&str> = if attempt == 0 {
-            vec!["run", curriculum, "--out", &dir]
-        } else {
-            vec!["run", curriculum, "--resume", &dir]
-        };
-        let mut child = std::process::Command::new(bin)
-            .args(&args)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .expect("engine starts");
-        // The first run must get as far as its hash file, or there is no run to resume.
-        while attempt == 0 && !killed.join("curriculum.sha256").exists() {
-            std::thread::sleep(std::time::Duration::from_millis(5));
-        }
-        std::thread::sleep(std::time::Duration::from_millis(r.random_range(0..1500)));
-        if child.try_wait().expect("status").is_some() {
-            break;
-        }
-        child.kill().expect("SIGKILL");
-        child.wait().expect("reaped");
-        kills += 1;
-    }
+    let first = ["run", curriculum, "--out", &dir];
+    let resume = ["run", curriculum, "--resume", &dir];
+    // The first run gets as far as its hash file, or there is no run to resume.
+    let ready = killed.join("curriculum.sha256");
+    let kills = kill_repeatedly(&first, &resume, &ready, 6, 1500, |_| ());
     let last = engine(&["run", curriculum, "--resume", &dir]);
     assert!(last.status.success(), "{}", stderr(&last));
     assert!(kills >= 2, "killed {kills} times");

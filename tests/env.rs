@@ -118,44 +118,16 @@ fn a_ball_just_ahead_walks_the_episode_through_the_phases() {
 /// around each physics step counts those apart).
 #[test]
 fn task_code_allocates_nothing_between_episode_ends() {
-    use std::sync::Arc;
-    use std::sync::atomic::{AtomicU64, Ordering};
     let (_, mut env, mut r) = full_region(4);
     for (i, x) in [2.2, 3.0, 4.0, 5.0].into_iter().enumerate() {
         env.reset_with(i, Point::new(x, 1.0));
     }
-    let in_physics = Arc::new(AtomicU64::new(0));
-    let entered = Arc::new(AtomicU64::new(0));
-    let (sum, mark) = (Arc::clone(&in_physics), Arc::clone(&entered));
-    env.set_physics_probe(Box::new(move |edge| {
-        let now = crate::alloc::allocations();
-        match edge {
-            PhysicsEdge::Enter => mark.store(now, Ordering::Relaxed),
-            PhysicsEdge::Leave => {
-                sum.fetch_add(now - mark.load(Ordering::Relaxed), Ordering::Relaxed);
-            }
-        }
-    }));
     let mut controller = GaitOnly;
     let mut actions = vec![[0.0; 12]; 4];
-    for _ in 0..10 {
+    let (all, physics) = allocations_in_window(&mut env, |env| {
         controller.act(&env.obs, &mut actions);
         env.step(&actions, &mut r).expect("steps");
-    }
-    let (before, physics_before) = (
-        crate::alloc::allocations(),
-        in_physics.load(Ordering::Relaxed),
-    );
-    for _ in 0..20 {
-        controller.act(&env.obs, &mut actions);
-        env.step(&actions, &mut r).expect("steps");
-        assert!(
-            env.dones.iter().all(|d| !d),
-            "no episode may end in the window"
-        );
-    }
-    let all = crate::alloc::allocations() - before;
-    let physics = in_physics.load(Ordering::Relaxed) - physics_before;
+    });
     assert!(
         (0..4).all(|i| env.phase(i) == Phase::MoveToKickPoint),
         "no phase change in the window"
@@ -169,6 +141,43 @@ fn task_code_allocates_nothing_between_episode_ends() {
         0,
         "task-code allocations in 20 steps of 4 environments"
     );
+}
+
+/// Allocations in 20 decisions (`decide` takes one) after 10 to warm up, all and inside the
+/// physics world's steps; no episode may end in the window.
+fn allocations_in_window(env: &mut VecEnv, mut decide: impl FnMut(&mut VecEnv)) -> (u64, u64) {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let in_physics = Arc::new(AtomicU64::new(0));
+    let entered = Arc::new(AtomicU64::new(0));
+    let (sum, mark) = (Arc::clone(&in_physics), Arc::clone(&entered));
+    env.set_physics_probe(Box::new(move |edge| {
+        let now = crate::alloc::allocations();
+        match edge {
+            PhysicsEdge::Enter => mark.store(now, Ordering::Relaxed),
+            PhysicsEdge::Leave => {
+                sum.fetch_add(now - mark.load(Ordering::Relaxed), Ordering::Relaxed);
+            }
+        }
+    }));
+    for _ in 0..10 {
+        decide(env);
+    }
+    let (before, physics_before) = (
+        crate::alloc::allocations(),
+        in_physics.load(Ordering::Relaxed),
+    );
+    for _ in 0..20 {
+        decide(env);
+        assert!(
+            env.dones.iter().all(|d| !d),
+            "no episode may end in the window"
+        );
+    }
+    (
+        crate::alloc::allocations() - before,
+        in_physics.load(Ordering::Relaxed) - physics_before,
+    )
 }
 
 #[test]
@@ -403,8 +412,6 @@ fn a_physics_blow_up_resets_its_environment_is_counted_and_hands_on_no_bad_numbe
 
 #[test]
 fn the_walking_prior_allocates_nothing_outside_the_physics_world_between_episode_ends() {
-    use std::sync::Arc;
-    use std::sync::atomic::{AtomicU64, Ordering};
     let scenario = Scenario::load("scenarios/walk_prior/full_region.ron".as_ref()).expect("loads");
     let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
     let mut r = rng::stream(7, rng::BALL_STREAM);
@@ -412,35 +419,10 @@ fn the_walking_prior_allocates_nothing_outside_the_physics_world_between_episode
     for (i, x) in [2.2, 3.0, 4.0, 5.0].into_iter().enumerate() {
         env.reset_with(i, Point::new(x, 1.0));
     }
-    let in_physics = Arc::new(AtomicU64::new(0));
-    let entered = Arc::new(AtomicU64::new(0));
-    let (sum, mark) = (Arc::clone(&in_physics), Arc::clone(&entered));
-    env.set_physics_probe(Box::new(move |edge| {
-        let now = crate::alloc::allocations();
-        match edge {
-            PhysicsEdge::Enter => mark.store(now, Ordering::Relaxed),
-            PhysicsEdge::Leave => {
-                sum.fetch_add(now - mark.load(Ordering::Relaxed), Ordering::Relaxed);
-            }
-        }
-    }));
     let actions = vec![vec![0.0f32; env.act_len()]; 4];
-    for _ in 0..10 {
+    let (all, physics) = allocations_in_window(&mut env, |env| {
         env.step(&actions, &mut r).expect("steps");
-    }
-    let (before, physics_before) = (
-        crate::alloc::allocations(),
-        in_physics.load(Ordering::Relaxed),
-    );
-    for _ in 0..20 {
-        env.step(&actions, &mut r).expect("steps");
-        assert!(
-            env.dones.iter().all(|d| !d),
-            "no episode may end in the window"
-        );
-    }
-    let all = crate::alloc::allocations() - before;
-    let physics = in_physics.load(Ordering::Relaxed) - physics_before;
+    });
     assert_eq!(
         all - physics,
         0,

@@ -12,7 +12,7 @@ use std::time::Duration;
 use proptest::prelude::*;
 use soccer_engine::config::ConfigFile;
 
-use crate::util::{display, engine, ron_files, stderr};
+use crate::util::{copy_tree, display, engine, ron_files, stderr};
 
 /// Longest a load may take before the test calls it a hang (`validate` must finish in seconds).
 const HANG: Duration = Duration::from_secs(20);
@@ -23,25 +23,12 @@ fn tree() -> (PathBuf, Vec<PathBuf>) {
     let root = std::env::temp_dir().join(format!("soccer_mutants_{}", std::process::id()));
     let mut files = Vec::new();
     for dir in ["scenarios", "curricula", "policies"] {
-        copy_dir(Path::new(dir), &root.join(dir));
+        copy_tree(Path::new(dir), &root.join(dir));
     }
     for dir in ["scenarios", "curricula"] {
         files.extend(ron_files(dir).into_iter().map(|p| root.join(p)));
     }
     (root, files)
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).expect("temp dir");
-    for entry in std::fs::read_dir(from).expect("shipped dir") {
-        let p = entry.expect("entry").path();
-        let dest = to.join(p.file_name().expect("name"));
-        if p.is_dir() {
-            copy_dir(&p, &dest);
-        } else {
-            std::fs::copy(&p, &dest).expect("copy");
-        }
-    }
 }
 
 /// A token of RON text and its byte range.

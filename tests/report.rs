@@ -5,25 +5,14 @@ use soccer_engine::pipeline::{self, RunError, RunOptions};
 use soccer_engine::report::{self, plot};
 use soccer_engine::train::{Progress, Silent};
 
+use crate::util::copy_tree;
+
 /// A fresh, empty folder under the system's temporary folder.
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("soccer_report_{name}_{}", std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
     std::fs::create_dir_all(&dir).expect("scratch folder");
     dir
-}
-
-fn copy_tree(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).expect("folder");
-    for entry in std::fs::read_dir(from).expect("fixture") {
-        let p = entry.expect("entry").path();
-        let target = to.join(p.file_name().expect("name"));
-        if p.is_dir() {
-            copy_tree(&p, &target);
-        } else {
-            std::fs::copy(&p, &target).expect("copy");
-        }
-    }
 }
 
 /// Every file the report wrote, with its bytes.
