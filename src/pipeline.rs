@@ -153,20 +153,11 @@ fn run_stages(
     progress: &mut dyn FnMut(&str) -> Box<dyn Progress>,
     done: &mut Vec<String>,
 ) -> Result<(), RunError> {
-    // Set once a finished Train stage trains on to a grown budget: every later stage's result
-    // came from the old policy, so it is moved aside and run again.
-    let mut stale_after: Option<String> = None;
-    for stage in curriculum.stages() {
+    for (index, stage) in curriculum.stages().iter().enumerate() {
         if opts.stop.requested() {
             return Err(RunError::Interrupted {
                 stage: stage.name().to_owned(),
             });
-        }
-        if let Some(grown) = &stale_after {
-            supersede(dir, stage.name(), grown).map_err(|message| RunError::Stage {
-                stage: stage.name().to_owned(),
-                message,
-            })?;
         }
         let (name, scenario, env_steps, init_from, init_checkpoint, ball) = match stage {
             Stage::Train {
@@ -235,7 +226,14 @@ fn run_stages(
                      stages after it run again",
                     h.spec.total_steps, spec.total_steps
                 );
-                stale_after.get_or_insert_with(|| name.clone());
+                // Every later result came from the old policy: moved aside before training on,
+                // so that a stop during the extension leaves no stale result behind.
+                for later in &curriculum.stages()[index + 1..] {
+                    supersede(dir, later.name(), name).map_err(|message| RunError::Stage {
+                        stage: later.name().to_owned(),
+                        message,
+                    })?;
+                }
             }
             Start::Resume
         } else {
