@@ -558,7 +558,19 @@ pub enum BenchKind {
         /// Substeps per physics step (default: the scenario's).
         #[arg(long)]
         substeps: Option<usize>,
+        /// The multibody's mass-matrix assembly (default: the scenario's).
+        #[arg(long, value_enum)]
+        mass_matrix: Option<MassMatrixArg>,
     },
+}
+
+/// Mass-matrix assembly of `engine bench physics`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MassMatrixArg {
+    /// Rapier's own: dense over every degree of freedom, LU factorisations.
+    Dense,
+    /// Per link on the degrees of freedom it depends on; a tree factorisation.
+    TreeSparse,
 }
 
 /// Hidden activation of `engine bench ppo`.
@@ -665,6 +677,7 @@ pub fn main(cli: Cli) -> ExitCode {
                     joints,
                     iterations,
                     substeps,
+                    mass_matrix,
                 },
         } => (|| {
             let scenario = Scenario::load(&scenario)?;
@@ -675,6 +688,11 @@ pub fn main(cli: Cli) -> ExitCode {
             };
             params.solver_iterations = iterations.unwrap_or(params.solver_iterations).max(1);
             params.substeps = substeps.unwrap_or(params.substeps).max(1);
+            params.mass_matrix = match mass_matrix {
+                None => params.mass_matrix,
+                Some(MassMatrixArg::Dense) => crate::sim::MassMatrix::Dense,
+                Some(MassMatrixArg::TreeSparse) => crate::sim::MassMatrix::TreeSparse,
+            };
             let goal = crate::sim::GoalGeometry::from_scenario(scenario.spec());
             bench_physics(envs, seconds, threads, &robot, params, goal)
         })(),
@@ -1313,8 +1331,12 @@ fn bench_physics(
     let mut out = io::stdout().lock();
     writeln!(
         out,
-        "physics: {:?} joints, dt {} s, {} substep(s), {} solver iterations, {seconds} s simulated per figure, {cores} cores",
-        params.joint_model, params.dt, params.substeps, params.solver_iterations
+        "physics: {:?} joints, {:?} mass matrix, dt {} s, {} substep(s), {} solver iterations, {seconds} s simulated per figure, {cores} cores",
+        params.joint_model,
+        params.mass_matrix,
+        params.dt,
+        params.substeps,
+        params.solver_iterations
     )?;
     writeln!(
         out,

@@ -1,6 +1,6 @@
 use bevy::math::Vec3;
 use soccer_engine::robot::Robot;
-use soccer_engine::sim::{GoalGeometry, SimParams, SimWorld};
+use soccer_engine::sim::{GoalGeometry, MassMatrix, SimParams, SimWorld};
 
 fn r1() -> Robot {
     Robot::load("assets/robots/r1/r1.ron".as_ref()).unwrap_or_else(|e| panic!("{e}"))
@@ -275,4 +275,87 @@ fn a_read_back_with_a_nan_or_an_absurd_value_is_not_a_sane_state() {
     assert_eq!(spoilt(&|s| s.base_angvel[0][1] = -500.0), (false, true));
     assert_eq!(spoilt(&|s| s.base_quat[0][3] = f32::NAN), (false, true));
     assert_eq!(spoilt(&|s| s.tilt[0] = f32::NAN), (false, true));
+}
+
+#[test]
+fn the_tree_sparse_multibody_dynamics_match_the_dense_reference_on_random_states() {
+    // Four robots driven to seeded random targets (they walk, stumble and fall); every 20 steps
+    // each one's mass matrices, one velocity update's joint accelerations and an M⁻¹ solve are
+    // compared with the dense assembly and LU factorisation the patched rapier replaced.
+    use rand::{RngExt, SeedableRng};
+    let robot = r1();
+    let params = SimParams {
+        mass_matrix: MassMatrix::TreeSparse,
+        ..SimParams::default()
+    };
+    let mut w = SimWorld::new(&robot, goal(), params, 4);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut worst = [0.0f32; 4];
+    let mut checks = 0;
+    for step in 0..400 {
+        if step % 10 == 0 {
+            for env in 0..4 {
+                let targets: Vec<f32> = robot
+                    .nominal
+                    .iter()
+                    .map(|&q| q as f32 + rng.random_range(-0.6..0.6))
+                    .collect();
+                w.set_targets(env, &targets);
+            }
+        }
+        w.step();
+        if step % 20 == 19 {
+            for env in 0..4 {
+                let c = w.dense_reference_check(env).expect("a multibody");
+                assert_eq!(c.dim, 18, "a free base and 12 leg joints");
+                for (m, e) in worst.iter_mut().zip([
+                    c.mass_matrix,
+                    c.velocity_update_matrix,
+                    c.accelerations,
+                    c.inverse_mass,
+                ]) {
+                    *m = m.max(e);
+                }
+                checks += 1;
+            }
+        }
+    }
+    assert_eq!(checks, 80);
+    eprintln!("largest relative errors (M, velocity update, accelerations, M⁻¹ b): {worst:?}");
+    let [mass, update, accelerations, inverse] = worst;
+    assert!(mass < 1e-6 && update < 1e-6, "matrices differ: {worst:?}");
+    assert!(
+        accelerations < 1e-4 && inverse < 1e-4,
+        "solves differ: {worst:?}"
+    );
+}
+
+#[test]
+fn the_tree_sparse_mass_matrix_is_used_when_asked_and_plays_like_the_dense_one() {
+    // Stiff ankles, so that the robot stands under both; 2 s held at the nominal pose.
+    let robot = r1().with_ankle_kp(300.0);
+    let trace = |mass_matrix| {
+        let params = SimParams {
+            mass_matrix,
+            ..SimParams::default()
+        };
+        let mut w = SimWorld::new(&robot, goal(), params, 1);
+        (0..200)
+            .map(|_| {
+                w.step();
+                w.states.base_pos[0]
+            })
+            .collect::<Vec<_>>()
+    };
+    let (dense, sparse) = (trace(MassMatrix::Dense), trace(MassMatrix::TreeSparse));
+    assert_ne!(
+        dense, sparse,
+        "the setting reaches the multibody: rounding differs"
+    );
+    let largest = dense
+        .iter()
+        .zip(&sparse)
+        .flat_map(|(a, b)| a.iter().zip(b).map(|(a, b)| (a - b).abs()))
+        .fold(0.0f32, f32::max);
+    assert!(largest < 1e-3, "the base moved {largest} m apart in 2 s");
 }

@@ -13,7 +13,7 @@ use serde::Serialize;
 use sha2::{Digest, Sha256};
 
 pub use curriculum::{Curriculum, CurriculumFile, Stage};
-pub use scenario::{Scenario, ScenarioFile, ScenarioSpec};
+pub use scenario::{MassMatrix, Scenario, ScenarioFile, ScenarioSpec};
 pub use source::Source;
 
 use crate::error::{ConfigError, ErrorKind};

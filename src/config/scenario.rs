@@ -217,8 +217,26 @@ pub struct PhysicsSpec {
     pub substeps: NonZeroUsize,
     /// Solver iterations per substep (1 measured fastest and stable; see the README).
     pub solver_iterations: NonZeroUsize,
+    /// How the robot's multibody assembles and factorises its mass matrix; default `Dense`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_matrix: Option<MassMatrix>,
     /// The ball.
     pub ball: BallSpec,
+}
+
+/// How the robot's multibody assembles and factorises its joint-space mass matrix each physics
+/// step (the patched rapier in `vendor/rapier3d`, see `vendor/README.md`). Both give the same
+/// dynamics up to rounding, but a trajectory is chaotic: the same policy plays a trial
+/// differently under each, so results are comparable only under one.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MassMatrix {
+    /// Rapier's own: one dense product per link over all 18 degrees of freedom, then dense LU
+    /// factorisations. The default: every shipped result was measured with it.
+    #[default]
+    Dense,
+    /// Each link's products on the degrees of freedom it depends on, and a factorisation along
+    /// the kinematic tree without fill-in: about 1.5× fewer instructions per physics step.
+    TreeSparse,
 }
 
 /// The ball's physical properties.

@@ -18,10 +18,12 @@ use bevy::app::App;
 use bevy::math::{DQuat, DVec3, Quat, Vec3};
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
-use bevy_rapier3d::rapier::dynamics::{ImpulseJointHandle, MultibodyJointHandle, RigidBodyHandle};
+use bevy_rapier3d::rapier::dynamics::{
+    ImpulseJointHandle, MassMatrixAssembly, MultibodyJointHandle, RigidBodyHandle,
+};
 use bevy_rapier3d::rapier::geometry::ColliderHandle;
 
-pub use params::{BallPhysics, JointModel, SimParams, Walls};
+pub use params::{BallPhysics, JointModel, MassMatrix, SimParams, Walls};
 
 /// A move of the robot's start on the ground: a shift and a turn about the vertical through the
 /// base (an evaluation trial's perturbed start).
@@ -633,9 +635,14 @@ impl SimWorld {
         }
     }
 
-    /// Sets every drive's gains and armature (once, at build time).
+    /// Sets every drive's gains and armature, and the multibody's mass-matrix assembly (once,
+    /// at build time).
     fn configure_drives(&mut self) {
         let robot = &self.robot;
+        let assembly = match self.params.mass_matrix {
+            MassMatrix::Dense => MassMatrixAssembly::Dense,
+            MassMatrix::TreeSparse => MassMatrixAssembly::TreeSparse,
+        };
         for env in &self.envs {
             let mut joints = self
                 .app
@@ -645,6 +652,7 @@ impl SimWorld {
             for (k, h) in env.joints.iter().enumerate() {
                 // Impulse joints carry their motors from the spawn; only multibodies get here.
                 let (mb, link) = joints.multibody_joints.get_mut(*h).expect("multibody link");
+                mb.set_mass_matrix_assembly(assembly);
                 let dof = mb.link(link).expect("link").assembly_id();
                 mb.damping_mut()[dof] = robot.kd[k] as f32;
                 mb.armature_mut()[dof] = robot.armature[k] as f32;
@@ -756,6 +764,27 @@ impl SimWorld {
             .expect("ball")
             .set_linvel(velocity, true);
         self.read_env(env);
+    }
+
+    /// Compares environment `env`'s multibody dynamics at its current state with the dense
+    /// reference the patched rapier keeps (`vendor/rapier3d`, see `vendor/README.md`): the mass
+    /// matrices, the joint-space accelerations of one velocity update and an `M⁻¹` solve, as
+    /// relative errors. `None` with impulse joints (no multibody). For tests; it allocates.
+    pub fn dense_reference_check(
+        &mut self,
+        env: usize,
+    ) -> Option<bevy_rapier3d::rapier::dynamics::DenseReferenceCheck> {
+        let h = &self.envs[env];
+        let first = *h.joints.first()?;
+        let mut query = self
+            .app
+            .world_mut()
+            .query::<(&RapierRigidBodySet, &mut RapierContextJoints)>();
+        let (bodies, mut joints) = query
+            .get_mut(self.app.world_mut(), h.context)
+            .expect("context");
+        let (mb, _) = joints.multibody_joints.get_mut(first).expect("multibody");
+        Some(mb.dense_reference_check(self.params.dt, &bodies.bodies))
     }
 
     /// Advances every environment by one physics step (`dt`).

@@ -1,5 +1,7 @@
 //! Physical settings of the simulated field.
 
+pub use crate::config::MassMatrix;
+
 /// The ball's physical properties.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BallPhysics {
@@ -63,6 +65,8 @@ pub struct SimParams {
     pub substeps: usize,
     /// How the robot's joints are simulated.
     pub joint_model: JointModel,
+    /// How the robot's multibody assembles and factorises its mass matrix.
+    pub mass_matrix: MassMatrix,
     /// Gravity along z, m/s² (DESIGN.md: -9.81).
     pub gravity_z: f32,
     /// Solver iterations per substep.
@@ -95,6 +99,7 @@ impl Default for SimParams {
             dt: 0.01,
             substeps: 1,
             joint_model: JointModel::Multibody,
+            mass_matrix: MassMatrix::Dense,
             gravity_z: -9.81,
             solver_iterations: 1,
             ground_friction: 1.0,
@@ -129,6 +134,7 @@ impl SimParams {
             dt: p.dt_s.get() as f32,
             substeps: p.substeps.get(),
             solver_iterations: p.solver_iterations.get(),
+            mass_matrix: p.mass_matrix.unwrap_or_default(),
             ball: BallPhysics {
                 radius_m: b.radius_m.get() as f32,
                 mass_kg: b.mass_kg.get() as f32,
