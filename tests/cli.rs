@@ -549,6 +549,13 @@ fn log_rows_without_timing(dir: &std::path::Path) -> Vec<String> {
         .collect()
 }
 
+/// The window of kill moments for a job whose uninterrupted run took `whole`: its first third.
+/// Two kills then leave at least a third of the work, so the first two land before the end, on
+/// a fast machine and on a slow one alike (a fixed window let an idle machine finish first).
+fn kill_window_ms(whole: std::time::Duration) -> u64 {
+    (whole.as_millis() as u64 / 3).clamp(50, 5_000)
+}
+
 /// Starts `engine` with `first`, kills it with SIGKILL at a seeded random moment (within
 /// `max_ms` of its start; the first run only once `ready` exists), and again with `resume` after
 /// each kill, up to six kills or until a run finishes first; `after_kill` sees each kill's number.
@@ -593,6 +600,7 @@ fn train_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
     let (whole, killed) = (root.join("whole"), root.join("killed"));
     let fixture = "tests/fixtures/train/tiny.ron";
     let steps = "4096"; // 64 updates, a checkpoint after each
+    let started = std::time::Instant::now();
     let out = engine(&[
         "train",
         fixture,
@@ -602,6 +610,7 @@ fn train_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
         steps,
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
+    let max_ms = kill_window_ms(started.elapsed());
 
     let dir = display(&killed);
     let first = ["train", fixture, "--out", &dir, "--steps", steps];
@@ -612,7 +621,7 @@ fn train_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
         &resume,
         &killed.join("checkpoint.bin"),
         5,
-        400,
+        max_ms,
         |k| {
             // Nothing half-written: the checkpoint reads, every log row is whole, and the log holds
             // at most one checkpoint interval (1 update) more than the checkpoint.
@@ -657,15 +666,17 @@ fn run_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
     let root = std::env::temp_dir().join(format!("soccer_cli_run_kill_{}", std::process::id()));
     let (whole, killed) = (root.join("whole"), root.join("killed"));
     let curriculum = "tests/fixtures/curricula/tiny.ron";
+    let started = std::time::Instant::now();
     let out = engine(&["run", curriculum, "--out", &display(&whole)]);
     assert!(out.status.success(), "{}", stderr(&out));
+    let max_ms = kill_window_ms(started.elapsed());
 
     let dir = display(&killed);
     let first = ["run", curriculum, "--out", &dir];
     let resume = ["run", curriculum, "--resume", &dir];
     // The first run gets as far as its hash file, or there is no run to resume.
     let ready = killed.join("curriculum.sha256");
-    let kills = kill_repeatedly(&first, &resume, &ready, 6, 1500, |_| ());
+    let kills = kill_repeatedly(&first, &resume, &ready, 6, max_ms, |_| ());
     let last = engine(&["run", curriculum, "--resume", &dir]);
     assert!(last.status.success(), "{}", stderr(&last));
     assert!(kills >= 2, "killed {kills} times");
