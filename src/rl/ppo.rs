@@ -610,37 +610,53 @@ impl<T: VecTask> Trainer<T> {
         let adv_t = vector(a, dev);
 
         let act = self.spec.net.activation;
-        let mean = self.model.mean(obs_t.clone(), act);
-        let log_std = self.model.log_std.val();
-        let new_lp = gaussian_log_prob(mean, log_std.clone(), act_t);
-        let (pg, ratio) = clipped_surrogate(new_lp.clone(), old_lp.clone(), adv_t, ppo.clip as f32);
-        let v = self.model.values(obs_t, act);
+        let model = &self.model;
         let clip_v = ppo.clip_value_loss.then_some(ppo.clip as f32);
-        let vl = value_loss(v, old_v, ret, clip_v);
-        let ent = gaussian_entropy(log_std);
-        let loss = pg.clone() + vl.clone().mul_scalar(ppo.value_coef as f32)
-            - ent.clone().mul_scalar(ppo.entropy_coef as f32);
-
-        let log_ratio = (new_lp - old_lp).detach();
-        let ratio = ratio.detach();
-        let kl = (ratio.clone().sub_scalar(1.0) - log_ratio).mean();
-        let clipped = ratio
-            .sub_scalar(1.0)
-            .abs()
-            .greater_elem(ppo.clip as f32)
-            .float()
-            .mean();
-
-        let grads = loss.backward();
-        let mut grads = GradientsParams::from_grads(grads, &self.model);
+        // The loss is Σ of a policy part (surrogate and entropy: policy layers and log std) and a
+        // value part (value layers) that share no parameter, so each gets its own graph and
+        // backward pass, the value's on a second thread: a step's elementwise work runs one op at
+        // a time on the calling thread (only the matrix products use both cores), and the two
+        // halves overlap. Every parameter's gradient is the same sum of the same products as
+        // through the summed loss (the sum's backward passes 1 to each part).
+        let ((pg, ent, kl, clipped, mut grads), (vl, value_grads)) = std::thread::scope(|s| {
+            let value = s.spawn(|| {
+                let v = model.values(obs_t.clone(), act);
+                let vl = value_loss(v, old_v, ret, clip_v);
+                let grads = vl.clone().mul_scalar(ppo.value_coef as f32).backward();
+                (vl.detach(), GradientsParams::from_grads(grads, model))
+            });
+            let mean = model.mean(obs_t.clone(), act);
+            let log_std = model.log_std.val();
+            let new_lp = gaussian_log_prob(mean, log_std.clone(), act_t);
+            let (pg, ratio) =
+                clipped_surrogate(new_lp.clone(), old_lp.clone(), adv_t, ppo.clip as f32);
+            let ent = gaussian_entropy(log_std);
+            let loss = pg.clone() - ent.clone().mul_scalar(ppo.entropy_coef as f32);
+            let log_ratio = (new_lp - old_lp).detach();
+            let ratio = ratio.detach();
+            let kl = (ratio.clone().sub_scalar(1.0) - log_ratio).mean();
+            let clipped = ratio
+                .sub_scalar(1.0)
+                .abs()
+                .greater_elem(ppo.clip as f32)
+                .float()
+                .mean();
+            let grads = GradientsParams::from_grads(loss.backward(), model);
+            let policy = (pg.detach(), ent.detach(), kl, clipped, grads);
+            (
+                policy,
+                value.join().expect("the value network's gradient thread"),
+            )
+        });
+        merge_gradients(&mut grads, value_grads, model);
         clip_global_norm(&mut grads, &self.model, ppo.max_grad_norm as f32);
         // The optimiser takes the model by value; the clone shares its tensors.
         self.model = self.optim.step(lr, self.model.clone(), grads);
         let scalar = |t: Tensor<1>| f64::from(values_of(t)[0]);
         [
-            scalar(pg.detach()),
-            scalar(vl.detach()),
-            scalar(ent.detach()),
+            scalar(pg),
+            scalar(vl),
+            scalar(ent),
             scalar(kl),
             scalar(clipped),
         ]
@@ -660,6 +676,24 @@ fn param_ids(model: &ActorCritic) -> Vec<(ParamId, usize)> {
     }
     out.push((model.log_std.id, 1));
     out
+}
+
+/// Moves every gradient of `from` into `into` (the two hold different parameters).
+fn merge_gradients(into: &mut GradientsParams, mut from: GradientsParams, model: &ActorCritic) {
+    for (id, rank) in param_ids(model) {
+        match rank {
+            2 => {
+                if let Some(g) = from.remove::<2>(id) {
+                    into.register(id, g);
+                }
+            }
+            _ => {
+                if let Some(g) = from.remove::<1>(id) {
+                    into.register(id, g);
+                }
+            }
+        }
+    }
 }
 
 /// Scales all gradients so that their joint L2 norm is at most `max` (PyTorch's
