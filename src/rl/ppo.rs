@@ -609,58 +609,90 @@ impl<T: VecTask> Trainer<T> {
         let ret = vector(gather(returns, 1), dev);
         let adv_t = vector(a, dev);
 
-        let act = self.spec.net.activation;
-        let model = &self.model;
-        let clip_v = ppo.clip_value_loss.then_some(ppo.clip as f32);
-        // The loss is Σ of a policy part (surrogate and entropy: policy layers and log std) and a
-        // value part (value layers) that share no parameter, so each gets its own graph and
-        // backward pass, the value's on a second thread: a step's elementwise work runs one op at
-        // a time on the calling thread (only the matrix products use both cores), and the two
-        // halves overlap. Every parameter's gradient is the same sum of the same products as
-        // through the summed loss (the sum's backward passes 1 to each part).
-        let ((pg, ent, kl, clipped, mut grads), (vl, value_grads)) = std::thread::scope(|s| {
-            let value = s.spawn(|| {
-                let v = model.values(obs_t.clone(), act);
-                let vl = value_loss(v, old_v, ret, clip_v);
-                let grads = vl.clone().mul_scalar(ppo.value_coef as f32).backward();
-                (vl.detach(), GradientsParams::from_grads(grads, model))
-            });
-            let mean = model.mean(obs_t.clone(), act);
-            let log_std = model.log_std.val();
-            let new_lp = gaussian_log_prob(mean, log_std.clone(), act_t);
-            let (pg, ratio) =
-                clipped_surrogate(new_lp.clone(), old_lp.clone(), adv_t, ppo.clip as f32);
-            let ent = gaussian_entropy(log_std);
-            let loss = pg.clone() - ent.clone().mul_scalar(ppo.entropy_coef as f32);
-            let log_ratio = (new_lp - old_lp).detach();
-            let ratio = ratio.detach();
-            let kl = (ratio.clone().sub_scalar(1.0) - log_ratio).mean();
-            let clipped = ratio
-                .sub_scalar(1.0)
-                .abs()
-                .greater_elem(ppo.clip as f32)
-                .float()
-                .mean();
-            let grads = GradientsParams::from_grads(loss.backward(), model);
-            let policy = (pg.detach(), ent.detach(), kl, clipped, grads);
-            (
-                policy,
-                value.join().expect("the value network's gradient thread"),
-            )
-        });
-        merge_gradients(&mut grads, value_grads, model);
+        let samples = Samples {
+            obs: obs_t,
+            actions: act_t,
+            old_log_probs: old_lp,
+            old_values: old_v,
+            returns: ret,
+            advantages: adv_t,
+        };
+        let (terms, mut grads) =
+            loss_gradients(&self.model, samples, ppo, self.spec.net.activation);
         clip_global_norm(&mut grads, &self.model, ppo.max_grad_norm as f32);
         // The optimiser takes the model by value; the clone shares its tensors.
         self.model = self.optim.step(lr, self.model.clone(), grads);
-        let scalar = |t: Tensor<1>| f64::from(values_of(t)[0]);
-        [
-            scalar(pg),
-            scalar(vl),
-            scalar(ent),
-            scalar(kl),
-            scalar(clipped),
-        ]
+        terms.map(|t| f64::from(values_of(t)[0]))
     }
+}
+
+/// A minibatch on the learner's device.
+struct Samples {
+    obs: Tensor<2>,
+    actions: Tensor<2>,
+    old_log_probs: Tensor<1>,
+    old_values: Tensor<1>,
+    returns: Tensor<1>,
+    advantages: Tensor<1>,
+}
+
+/// The gradients of the PPO loss, surrogate + c_v · value loss − c_e · entropy, and its terms
+/// (policy loss, value loss, entropy, approx KL, clip fraction), detached.
+///
+/// The loss is a policy part (surrogate and entropy: policy layers and log std) plus a value part
+/// (value layers), and the two share no parameter, so each gets its own graph and backward pass,
+/// the value's on a second thread. A flex step runs its elementwise work one op at a time on the
+/// calling thread (only the matrix products use both cores), so the two halves overlap. Every
+/// gradient is the same sum of the same products as through the summed loss: the sum's backward
+/// passes 1 to each part (a test compares the two exactly).
+fn loss_gradients(
+    model: &ActorCritic,
+    s: Samples,
+    ppo: &PpoConfig,
+    act: Activation,
+) -> ([Tensor<1>; 5], GradientsParams) {
+    let clip_v = ppo.clip_value_loss.then_some(ppo.clip as f32);
+    let Samples {
+        obs,
+        actions,
+        old_log_probs: old_lp,
+        old_values,
+        returns,
+        advantages,
+    } = s;
+    let ((pg, ent, kl, clipped, mut grads), (vl, value_grads)) = std::thread::scope(|scope| {
+        let value_obs = obs.clone();
+        let value = scope.spawn(move || {
+            let v = model.values(value_obs, act);
+            let vl = value_loss(v, old_values, returns, clip_v);
+            let grads = vl.clone().mul_scalar(ppo.value_coef as f32).backward();
+            (vl.detach(), GradientsParams::from_grads(grads, model))
+        });
+        let mean = model.mean(obs, act);
+        let log_std = model.log_std.val();
+        let new_lp = gaussian_log_prob(mean, log_std.clone(), actions);
+        let (pg, ratio) =
+            clipped_surrogate(new_lp.clone(), old_lp.clone(), advantages, ppo.clip as f32);
+        let ent = gaussian_entropy(log_std);
+        let loss = pg.clone() - ent.clone().mul_scalar(ppo.entropy_coef as f32);
+        let log_ratio = (new_lp - old_lp).detach();
+        let ratio = ratio.detach();
+        let kl = (ratio.clone().sub_scalar(1.0) - log_ratio).mean();
+        let clipped = ratio
+            .sub_scalar(1.0)
+            .abs()
+            .greater_elem(ppo.clip as f32)
+            .float()
+            .mean();
+        let grads = GradientsParams::from_grads(loss.backward(), model);
+        let policy = (pg.detach(), ent.detach(), kl, clipped, grads);
+        (
+            policy,
+            value.join().expect("the value network's gradient thread"),
+        )
+    });
+    merge_gradients(&mut grads, value_grads, model);
+    ([pg, vl, ent, kl, clipped], grads)
 }
 
 /// The ids and ranks of every parameter of the actor-critic.
@@ -848,6 +880,75 @@ pub struct Shape {
 mod tests {
     use super::*;
     use crate::rl::toy::PointReach;
+
+    /// The minibatch step's two graphs give every parameter exactly the gradient of the summed
+    /// loss in one graph.
+    #[test]
+    fn the_policy_and_value_graphs_give_the_summed_loss_gradients_exactly() {
+        let device = Device::flex().autodiff();
+        let net = NetConfig {
+            hidden: vec![32, 32],
+            activation: Activation::Tanh,
+            ..NetConfig::default()
+        };
+        let (b, d, a) = (64, 7, 3);
+        let mut r = rng::stream(5, "split gradients");
+        let model = ActorCritic::new(&net, d, a, &mut r, &device);
+        let mut col = |n: usize, lo: f32, hi: f32| -> Vec<f32> {
+            (0..n).map(|_| r.random_range(lo..hi)).collect()
+        };
+        let (o, act) = (col(b * d, -2.0, 2.0), col(b * a, -1.0, 1.0));
+        let (lp, v) = (col(b, -4.0, -2.0), col(b, -1.0, 1.0));
+        let (ret, adv) = (col(b, -1.0, 1.0), col(b, -1.0, 1.0));
+        let samples = || Samples {
+            obs: matrix(o.clone(), b, d, &device),
+            actions: matrix(act.clone(), b, a, &device),
+            old_log_probs: vector(lp.clone(), &device),
+            old_values: vector(v.clone(), &device),
+            returns: vector(ret.clone(), &device),
+            advantages: vector(adv.clone(), &device),
+        };
+        let ppo = PpoConfig {
+            clip_value_loss: true,
+            entropy_coef: 0.01,
+            ..PpoConfig::default()
+        };
+        let (_, split) = loss_gradients(&model, samples(), &ppo, net.activation);
+
+        let s = samples();
+        let clip = ppo.clip as f32;
+        let log_std = model.log_std.val();
+        let new_lp = gaussian_log_prob(
+            model.mean(s.obs.clone(), net.activation),
+            log_std.clone(),
+            s.actions,
+        );
+        let (pg, _) = clipped_surrogate(new_lp, s.old_log_probs, s.advantages, clip);
+        let values = model.values(s.obs, net.activation);
+        let vl = value_loss(values, s.old_values, s.returns, Some(clip));
+        let loss = pg + vl.mul_scalar(ppo.value_coef as f32)
+            - gaussian_entropy(log_std).mul_scalar(ppo.entropy_coef as f32);
+        let joint = GradientsParams::from_grads(loss.backward(), &model);
+
+        for (id, rank) in param_ids(&model) {
+            let (x, y) = match rank {
+                2 => (
+                    split.get::<2>(id).map(values_of),
+                    joint.get::<2>(id).map(values_of),
+                ),
+                _ => (
+                    split.get::<1>(id).map(values_of),
+                    joint.get::<1>(id).map(values_of),
+                ),
+            };
+            let (x, y) = (x.expect("a split gradient"), y.expect("a joint gradient"));
+            assert!(
+                y.iter().any(|g| *g != 0.0),
+                "parameter {id}: a zero gradient tests nothing"
+            );
+            assert_eq!(x, y, "parameter {id}");
+        }
+    }
 
     /// Small networks and buffers for the built-in task.
     pub(crate) fn toy_spec(total_steps: u64) -> TrainSpec {
