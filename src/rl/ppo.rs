@@ -660,7 +660,7 @@ fn loss_gradients(
         returns,
         advantages,
     } = s;
-    let ((pg, ent, kl, clipped, mut grads), (vl, value_grads)) = std::thread::scope(|scope| {
+    let ((pg, ent, kl, clipped, mut grads), (vl, mut value_grads)) = std::thread::scope(|scope| {
         let value_obs = obs.clone();
         let value = scope.spawn(move || {
             let v = model.values(value_obs, act);
@@ -691,7 +691,7 @@ fn loss_gradients(
             value.join().expect("the value network's gradient thread"),
         )
     });
-    merge_gradients(&mut grads, value_grads, model);
+    move_gradients(&mut value_grads, &mut grads, model, None);
     ([pg, vl, ent, kl, clipped], grads)
 }
 
@@ -710,18 +710,29 @@ fn param_ids(model: &ActorCritic) -> Vec<(ParamId, usize)> {
     out
 }
 
-/// Moves every gradient of `from` into `into` (the two hold different parameters).
-fn merge_gradients(into: &mut GradientsParams, mut from: GradientsParams, model: &ActorCritic) {
+/// Moves every gradient of `from` into `into`, multiplied by `scale` when one is given.
+fn move_gradients(
+    from: &mut GradientsParams,
+    into: &mut GradientsParams,
+    model: &ActorCritic,
+    scale: Option<f32>,
+) {
+    fn scaled<const D: usize>(g: Tensor<D>, scale: Option<f32>) -> Tensor<D> {
+        match scale {
+            Some(s) => g.mul_scalar(s),
+            None => g,
+        }
+    }
     for (id, rank) in param_ids(model) {
         match rank {
             2 => {
                 if let Some(g) = from.remove::<2>(id) {
-                    into.register(id, g);
+                    into.register(id, scaled(g, scale));
                 }
             }
             _ => {
                 if let Some(g) = from.remove::<1>(id) {
-                    into.register(id, g);
+                    into.register(id, scaled(g, scale));
                 }
             }
         }
@@ -744,21 +755,9 @@ fn clip_global_norm(grads: &mut GradientsParams, model: &ActorCritic, max: f32) 
     if norm <= max {
         return;
     }
-    let scale = max / (norm + 1e-6);
-    for &(id, rank) in &ids {
-        match rank {
-            2 => {
-                if let Some(g) = grads.remove::<2>(id) {
-                    grads.register(id, g.mul_scalar(scale));
-                }
-            }
-            _ => {
-                if let Some(g) = grads.remove::<1>(id) {
-                    grads.register(id, g.mul_scalar(scale));
-                }
-            }
-        }
-    }
+    let mut clipped = GradientsParams::new();
+    move_gradients(grads, &mut clipped, model, Some(max / (norm + 1e-6)));
+    *grads = clipped;
 }
 
 /// 1 − Var(R − V) / Var(R) (NaN when the returns do not vary).
