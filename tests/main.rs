@@ -52,3 +52,6 @@ mod replay;
 
 /// ONNX export checked in a real ONNX runtime, and its contract.
 mod export;
+
+/// `cargo build` and `cargo test` resolve the same dependency features.
+mod build;
