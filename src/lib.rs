@@ -3,9 +3,21 @@
 //! on the field, line up behind it and shoot it into the goal, and the training pipeline itself
 //! (which ball positions to train on, when, and how results are judged) is written in RON.
 //!
-//! This crate holds the foundation: the scenario and curriculum languages ([`config`]), the ball
-//! distribution algebra ([`sampling`]), spatial partitions ([`partition`]), the reward-term
-//! vocabulary ([`reward`]), seeded random streams ([`rng`]) and the `engine` command ([`cli`]).
+//! The modules, from the bottom up:
+//!
+//! - the languages: [`config`] (scenario and curriculum files, with errors in [`error`]),
+//!   [`sampling`] (the ball distribution algebra), [`partition`] (spatial partitions), [`rng`]
+//!   (seeded ChaCha streams), [`geometry`];
+//! - the world: [`robot`] (the R1 from its URDF), [`sim`] (the rapier physics world, one per
+//!   environment), [`walk`] (the hand-written walking skill), [`control`] (the action path's
+//!   settings and the paper's Eq. 1-2);
+//! - the task: [`task`] (the phase machine, observation, rewards, the action path from policy
+//!   output to joint targets, and the vectorised environment), [`baseline`] (the rule-driven
+//!   player);
+//! - learning and judging: [`rl`] (PPO over burn), [`train`], [`eval`], [`diagnose`],
+//!   [`stats`] (Wilson intervals, exact McNemar tests), [`pipeline`] (a curriculum run);
+//! - output: [`report`], [`replay`], [`export`] (ONNX and its contract);
+//! - the `engine` command: [`cli`], with [`bench`] and [`interrupt`].
 
 pub mod baseline;
 pub mod bench;
@@ -22,7 +34,6 @@ pub mod partition;
 pub mod pipeline;
 pub mod replay;
 pub mod report;
-pub mod reward;
 pub mod rl;
 pub mod rng;
 pub mod robot;

@@ -18,7 +18,7 @@ use super::source::Source;
 use crate::error::{ConfigError, ErrorKind, Problem};
 use crate::geometry::{Point, Rect};
 use crate::partition::{Partition, PartitionSpec, check_label, check_path_name};
-use crate::reward::RewardEntry;
+use crate::task::rewards::RewardEntry;
 use crate::sampling::{BallSampler, Distribution, SamplingContext};
 
 /// A scenario file as written: `Scenario(name: .., base: .., field: .., ..)`.
