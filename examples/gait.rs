@@ -43,10 +43,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let params = SimParams::from_scenario(spec);
         let mut w = SimWorld::new(robot, GoalGeometry::from_scenario(spec), params, 1);
         let nominal: [f32; 12] = std::array::from_fn(|k| robot.nominal[k] as f32);
-        let limits: [(f32, f32); 12] = std::array::from_fn(|k| {
-            let (lo, hi) = robot.model.joints[robot.model.actuated[k]].limits;
-            (lo as f32, hi as f32)
-        });
         println!("\ngait alone in the physics world, {label}:");
         println!(
             "{:>6} {:>9} {:>9} {:>8} {:>8}",
@@ -54,7 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         for step in 0..1000u64 {
             let offsets = gait_offsets(step, &gait, c_g);
-            let targets = joint_targets(&nominal, &offsets, &[0.0; 12], &limits);
+            let targets = joint_targets(&nominal, &offsets, &[0.0; 12]);
             w.set_targets(0, &targets);
             w.step();
             let s = &w.states;

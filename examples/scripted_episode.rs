@@ -13,7 +13,7 @@ use soccer_engine::config::Scenario;
 use soccer_engine::geometry::Point;
 use soccer_engine::rng;
 use soccer_engine::robot::Robot;
-use soccer_engine::task::env::{Controller, GaitOnly, VecEnv};
+use soccer_engine::task::env::VecEnv;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<f64> = std::env::args()
@@ -47,11 +47,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         print!(" {:>9}", shorten(n));
     }
     println!();
-    let mut controller = GaitOnly;
-    let mut actions = vec![[0.0; 12]; 1];
+    // The gait prior alone: zero residuals.
+    let actions = vec![vec![0.0; env.act_len()]; 1];
     let mut last_phase = env.phase(0);
     for k in 1..=1500u32 {
-        controller.act(&env.obs, &mut actions);
         env.step(&actions, &mut r)?;
         let t = f64::from(k) * dt;
         if let Some(info) = env.infos[0].take() {

@@ -149,18 +149,17 @@ pub fn measure_env(
     envs: usize,
     seconds: f32,
 ) -> Result<EnvFigure, crate::sampling::SampleError> {
-    use crate::task::env::{Controller, GaitOnly, VecEnv};
+    use crate::task::env::VecEnv;
     let spec = scenario.spec();
     let params = SimParams::from_scenario(spec);
     let period = spec.task.actions.decision_period.get();
     let decisions = (seconds / (params.dt * period as f32)).round().max(1.0) as usize;
     let mut r = rng::stream(1, rng::BALL_STREAM);
     let mut env = VecEnv::new(scenario, robot, envs, &mut r)?;
-    let mut actions = vec![[0.0; 12]; envs];
-    let mut controller = GaitOnly;
+    // The prior alone: zero actions of the scenario's layout.
+    let actions = vec![vec![0.0; env.act_len()]; envs];
     let start = Instant::now();
     for _ in 0..decisions {
-        controller.act(&env.obs, &mut actions);
         env.step(&actions, &mut r)?;
     }
     let env_wall = start.elapsed().as_secs_f64();

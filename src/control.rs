@@ -189,12 +189,12 @@ pub struct GaitSpec {
     pub ramp_s: Option<Positive>,
 }
 
-/// Exponential smoothing of the actions, paper Eq. (1): u_t = α u_{t-1} + (1 - α) a_t, with each
-/// action clipped to [-1, 1] first.
+/// Exponential smoothing of the actions, paper Eq. (1): u_t = α u_{t-1} + (1 - α) a_t. The
+/// actions come from the policy edge ([`crate::rl::policy::policy_edge`]), already in [-1, 1].
 pub fn smooth_actions(u: &mut [f32], a: &[f32], alpha: f32) {
     debug_assert_eq!(u.len(), a.len());
     for (u, a) in u.iter_mut().zip(a) {
-        *u = alpha * *u + (1.0 - alpha) * a.clamp(-1.0, 1.0);
+        *u = alpha * *u + (1.0 - alpha) * a;
     }
 }
 
@@ -271,14 +271,14 @@ impl From<&GaitSpec> for GaitRad {
     }
 }
 
-/// Joint targets: nominal pose + gait offsets + residuals, each clamped to its joint's limits.
+/// Joint targets: nominal pose + gait offsets + residuals (paper section III-C). The physics
+/// clamps each to its joint's limits ([`crate::sim::SimWorld::set_targets`]).
 pub fn joint_targets(
     nominal: &[f32; LEG_JOINTS],
     gait: &[f32; LEG_JOINTS],
     residual: &[f32; LEG_JOINTS],
-    limits: &[(f32, f32); LEG_JOINTS],
 ) -> [f32; LEG_JOINTS] {
-    std::array::from_fn(|i| (nominal[i] + gait[i] + residual[i]).clamp(limits[i].0, limits[i].1))
+    std::array::from_fn(|i| nominal[i] + gait[i] + residual[i])
 }
 
 #[cfg(test)]
@@ -300,7 +300,7 @@ mod tests {
         let mut u = [0.0; 12];
         let mut a = [0.0; 12];
         a[0] = 1.0;
-        a[1] = -3.0; // clipped to -1
+        a[1] = -1.0;
         smooth_actions(&mut u, &a, 0.8);
         assert!(close(u[0], 0.2) && close(u[1], -0.2) && u[2] == 0.0);
         smooth_actions(&mut u, &a, 0.8);
@@ -384,14 +384,13 @@ mod tests {
     }
 
     #[test]
-    fn targets_add_up_and_respect_limits() {
+    fn targets_add_nominal_gait_and_residual() {
         let nominal = [0.3; 12];
         let gait = [0.2; 12];
-        let residual = [0.1; 12];
-        let mut limits = [(-1.0, 1.0); 12];
-        limits[3] = (-0.1, 0.5);
-        let t = joint_targets(&nominal, &gait, &residual, &limits);
+        let mut residual = [0.1; 12];
+        residual[3] = 0.4;
+        let t = joint_targets(&nominal, &gait, &residual);
         assert!(close(t[0], 0.6));
-        assert_eq!(t[3], 0.5, "clamped to the knee's upper limit");
+        assert!(close(t[3], 0.9), "no clamp here: the physics clamps");
     }
 }

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::Scenario;
 use crate::config::scenario::StartOffsets;
 use crate::geometry::Point;
-use crate::rl::ppo::Policy;
+use crate::rl::policy::Policy;
 use crate::robot::Robot;
 use crate::task::env::VecEnv;
 use crate::task::layout::PolicyLayout;

@@ -4,7 +4,7 @@ use soccer_engine::config::Scenario;
 use soccer_engine::geometry::Point;
 use soccer_engine::rng;
 use soccer_engine::robot::Robot;
-use soccer_engine::task::env::{Controller, GaitOnly, PhysicsEdge, VecEnv};
+use soccer_engine::task::env::{PhysicsEdge, VecEnv};
 use soccer_engine::task::phases::Phase;
 use soccer_engine::task::rewards::End;
 
@@ -21,11 +21,10 @@ fn full_region(n: usize) -> (Scenario, VecEnv, rng::ChaCha8Rng) {
 fn the_gait_prior_alone_from_p1_falls_and_its_episode_is_recorded() {
     let (scenario, mut env, mut r) = full_region(1);
     env.reset_with(0, Point::new(2.2, 0.0));
-    let mut controller = GaitOnly;
-    let mut actions = vec![[0.0; 12]; 1];
+    // The gait prior alone: zero residuals.
+    let actions = vec![vec![0.0; env.act_len()]; 1];
     let mut info = None;
     for _ in 0..1500 {
-        controller.act(&env.obs, &mut actions);
         env.step(&actions, &mut r).expect("steps");
         assert_eq!(env.obs[0].len(), 59);
         if let Some(i) = env.infos[0].take() {
@@ -66,11 +65,10 @@ fn a_ball_just_ahead_walks_the_episode_through_the_phases() {
     let (_, mut env, mut r) = full_region(1);
     env.reset_with(0, Point::new(-0.55, 0.0));
     let mut text = String::new();
-    let mut controller = GaitOnly;
-    let mut actions = vec![[0.0; 12]; 1];
+    // The gait prior alone: zero residuals.
+    let actions = vec![vec![0.0; env.act_len()]; 1];
     let mut info = None;
     for k in 1..=1500 {
-        controller.act(&env.obs, &mut actions);
         env.step(&actions, &mut r).expect("steps");
         if let Some(i) = env.infos[0].take() {
             info = Some(i);
@@ -122,10 +120,9 @@ fn task_code_allocates_nothing_between_episode_ends() {
     for (i, x) in [2.2, 3.0, 4.0, 5.0].into_iter().enumerate() {
         env.reset_with(i, Point::new(x, 1.0));
     }
-    let mut controller = GaitOnly;
-    let mut actions = vec![[0.0; 12]; 4];
+    // The gait prior alone: zero residuals.
+    let actions = vec![vec![0.0; env.act_len()]; 4];
     let (all, physics) = allocations_in_window(&mut env, |env| {
-        controller.act(&env.obs, &mut actions);
         env.step(&actions, &mut r).expect("steps");
     });
     assert!(

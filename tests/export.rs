@@ -6,7 +6,7 @@ use tract_onnx::prelude::*;
 
 /// Observations the shipped policy meets: 16 environments of its training scenario, stepped
 /// with its own actions for 63 decisions (1,008 rows, falls and resets included).
-fn recorded_observations(policy: &soccer_engine::rl::ppo::Policy) -> (Vec<f32>, usize) {
+fn recorded_observations(policy: &soccer_engine::rl::policy::Policy) -> (Vec<f32>, usize) {
     let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
     let scenario = Scenario::load("scenarios/walk_prior/full_region.ron".as_ref()).expect("loads");
     let mut rng = soccer_engine::rng::stream(5, "export_test");

@@ -18,8 +18,9 @@ use onnx::{DataType, Initializer, Io, Model, Node};
 
 use crate::config::Scenario;
 use crate::rl::config::Activation;
+use crate::rl::policy::ACTION_LIMIT;
 use crate::rl::normalizer::CLIP;
-use crate::rl::ppo::Policy;
+use crate::rl::policy::Policy;
 use crate::robot::Robot;
 use crate::task::layout::{PolicyLayout, observation_ranges};
 
@@ -104,8 +105,9 @@ pub fn policy_model(policy: &Policy, doc: &str, metadata: Vec<(String, String)>)
             x = out;
         }
     }
-    inits.push(Initializer::f32("action_lo", &[], &[-1.0]));
-    inits.push(Initializer::f32("action_hi", &[], &[1.0]));
+    // The policy edge (crate::rl::policy::policy_edge): the mean action clipped to the action box.
+    inits.push(Initializer::f32("action_lo", &[], &[-ACTION_LIMIT]));
+    inits.push(Initializer::f32("action_hi", &[], &[ACTION_LIMIT]));
     nodes.push(node("Clip", &[&x, "action_lo", "action_hi"], OUTPUT));
     Model {
         name: "policy".into(),
@@ -183,15 +185,13 @@ pub fn contract(
         "observation": observation,
         "action_len": layout.action_len(),
         "action": action,
-        "action_range": [-1.0, 1.0],
+        "action_range": [-ACTION_LIMIT, ACTION_LIMIT],
         "physics_dt_s": dt,
         "decision_period_steps": period,
         "decision_period_s": (dt * period as f64 * 1e9).round() / 1e9,
         "smoothing": {"alpha": a.smoothing_alpha.get(),
                       "rule": "u_t = alpha * u_(t-1) + (1 - alpha) * a_t (paper Eq. 1), u_0 = 0"},
-        "residual_targets": "q_target = nominal + prior + scale_rad * c_t * u (c_t: the phase's \
-                             approach_scale or kick_scale), clamped to the joint limits; under the \
-                             Walk prior the residual is added inside the walking skill",
+        "residual_targets": crate::task::action::TARGET_RULE,
         "action_spec": serde_json::to_value(a).expect("serialises"),
         "observation_extras": serde_json::to_value(&layout.observation_extras).expect("serialises"),
         "robot": {

@@ -15,7 +15,8 @@ use serde::{Deserialize, Serialize};
 
 use super::net::ActorCritic;
 use super::normalizer::Normalizer;
-use super::ppo::{Counters, Policy, Shape, TrainSpec, Trainer};
+use super::policy::Policy;
+use super::ppo::{Counters, Shape, TrainSpec, Trainer};
 use super::task::VecTask;
 use crate::rng::{self, RngState};
 use crate::task::layout::PolicyLayout;

@@ -6,6 +6,8 @@
 //! - [`normalizer`], [`gae`], [`loss`]: the pieces the update is made of;
 //! - [`task`]: the interface the learner trains on, and the shooting task behind it;
 //! - [`toy`]: a small built-in task with a known solvable return;
+//! - [`policy`]: a trained policy for acting, and the policy edge where its output becomes the
+//!   applied action;
 //! - [`ppo`]: rollouts and updates; [`checkpoint`]: saving and resuming.
 
 pub mod bench;
@@ -15,6 +17,8 @@ pub mod gae;
 pub mod loss;
 pub mod net;
 pub mod normalizer;
+pub mod policy;
 pub mod ppo;
 pub mod task;
 pub mod toy;
+

@@ -19,6 +19,7 @@ use super::gae::{StepEnd, advantages};
 use super::loss::{clipped_surrogate, value_loss};
 use super::net::{ActorCritic, gaussian_entropy, gaussian_log_prob, matrix, values_of, vector};
 use super::normalizer::Normalizer;
+use super::policy::{Policy, policy_edge};
 use super::task::VecTask;
 use crate::rng::{self, ChaCha8Rng};
 
@@ -320,166 +321,246 @@ impl<T: VecTask> Trainer<T> {
         Policy::from_parts(self.model.valid(), self.norm.clone(), self.act_fn())
     }
 
+    /// The learning rate of the next update: linearly decayed to 0 over the run when asked.
+    fn learning_rate(&self) -> f64 {
+        let ppo = &self.spec.ppo;
+        if ppo.linear_decay {
+            ppo.learning_rate * (1.0 - self.updates as f64 / self.total_updates() as f64)
+        } else {
+            ppo.learning_rate
+        }
+    }
+
     /// One PPO update: a rollout of `buffer_size / envs` steps of every environment, GAE, then
     /// `epochs` passes of shuffled minibatches. At a checkpoint boundary (every
     /// `checkpoint_every` updates) the environments start new episodes afterwards.
     pub fn update(&mut self) -> Result<UpdateRow, String> {
         let started = std::time::Instant::now();
         let ppo = self.spec.ppo.clone();
+        let lr = self.learning_rate();
+        let policy = self.policy();
+        let mut r = self.rollout(&policy)?;
+        self.bootstrap(&policy, &mut r);
+        self.steps += r.rewards.len() as u64;
+        self.episodes += r.tally.count;
+        if ppo.normalize_observations {
+            self.norm.update(&r.raw_obs);
+        }
+        if ppo.normalize_returns {
+            self.ret_norm.update(&r.disc_returns);
+            let scale = (1.0 / (self.ret_norm.variance(0) + 1e-8).sqrt()) as f32;
+            r.rewards.iter_mut().for_each(|x| *x *= scale);
+        }
+
+        let learn_clock = std::time::Instant::now();
+        let adv = self.gae(&r);
+        let returns: Vec<f32> = adv.iter().zip(&r.values).map(|(a, v)| a + v).collect();
+        let explained_variance = explained_variance(&r.values, &returns);
+        let losses = self.learn(&r, &adv, &returns, lr);
+        r.timing.learn_s = learn_clock.elapsed().as_secs_f64();
+        self.updates += 1;
+        if self
+            .updates
+            .is_multiple_of(self.spec.checkpoint_every.max(1))
+        {
+            self.boundary()?;
+        }
+        let t = &r.tally;
+        let per_ep = |x: f64| {
+            if t.count > 0 {
+                x / t.count as f64
+            } else {
+                f64::NAN
+            }
+        };
+        Ok(UpdateRow {
+            update: self.updates,
+            env_steps: self.steps,
+            episodes: self.episodes,
+            rollout_episodes: t.count,
+            mean_return: per_ep(t.return_sum),
+            physics_resets: t.physics_resets,
+            success_rate: per_ep(t.wins as f64),
+            episode: EpisodeMeans::of(&t.stats.iter().collect::<Vec<_>>()),
+            mean_terms: t.terms.iter().copied().map(per_ep).collect(),
+            policy_loss: losses.policy_loss,
+            value_loss: losses.value_loss,
+            entropy: losses.entropy,
+            approx_kl: losses.approx_kl,
+            clip_fraction: losses.clip_fraction,
+            explained_variance,
+            learning_rate: lr,
+            steps_per_second: returns.len() as f64 / started.elapsed().as_secs_f64(),
+            timing: Timing {
+                total_s: started.elapsed().as_secs_f64(),
+                ..r.timing
+            },
+        })
+    }
+
+    /// Steps every environment `buffer_size / envs` times with actions sampled from `policy`
+    /// (the sample is stored; the task gets it at the policy edge), and records what came back.
+    /// Values are filled in afterwards ([`Trainer::bootstrap`]).
+    fn rollout(&mut self, policy: &Policy) -> Result<Rollout, String> {
+        let ppo = self.spec.ppo.clone();
         let (n, d, a_dim) = (self.task.envs(), self.task.obs_dim(), self.task.act_dim());
         let t_len = ppo.rollout_len(n);
-        let total_updates = self.total_updates();
-        let lr = if ppo.linear_decay {
-            ppo.learning_rate * (1.0 - self.updates as f64 / total_updates as f64)
-        } else {
-            ppo.learning_rate
-        };
-        let policy = self.policy();
         let std: Vec<f32> = values_of(policy.model.log_std.val().exp());
-
-        // Rollout, time-major: index t * n + i.
-        let mut obs = vec![0.0f32; t_len * n * d];
-        let mut raw_obs = Vec::with_capacity(t_len * n * d);
-        let mut actions = vec![0.0f32; t_len * n * a_dim];
-        let mut log_probs = vec![0.0f32; t_len * n];
-        let mut values = vec![0.0f32; t_len * n];
-        let mut rewards = vec![0.0f32; t_len * n];
-        let mut ends = vec![StepEnd::Continues; t_len * n];
+        let mut r = Rollout {
+            obs: vec![0.0f32; t_len * n * d],
+            raw_obs: Vec::with_capacity(t_len * n * d),
+            actions: vec![0.0f32; t_len * n * a_dim],
+            log_probs: vec![0.0f32; t_len * n],
+            values: vec![0.0f32; t_len * n],
+            rewards: vec![0.0f32; t_len * n],
+            ends: vec![StepEnd::Continues; t_len * n],
+            final_rows: Vec::new(),
+            final_at: Vec::new(),
+            disc_returns: Vec::new(),
+            tally: Tally {
+                terms: vec![0.0f64; self.task.term_names().len()],
+                ..Tally::default()
+            },
+            timing: Timing::default(),
+        };
         let mut applied = vec![0.0f32; n * a_dim];
-        let (mut ep_count, mut ep_return, mut ep_wins) = (0u64, 0.0f64, 0u64);
-        let mut physics_resets = 0u64;
-        let mut ep_terms = vec![0.0f64; self.task.term_names().len()];
-        let mut ep_stats = Vec::new();
-        let (mut final_rows, mut final_at): (Vec<f32>, Vec<usize>) = (Vec::new(), Vec::new());
         self.seg_len.iter_mut().for_each(|s| *s = 0);
-        let mut timing = Timing::default();
-        let mut disc_returns: Vec<f32> = Vec::new();
         let ln_std: f32 = std.iter().map(|s| s.ln()).sum();
         for t in 0..t_len {
             let raw = self.task.observations();
-            raw_obs.extend_from_slice(raw);
-            let rows = &mut obs[t * n * d..(t + 1) * n * d];
+            r.raw_obs.extend_from_slice(raw);
+            let rows = &mut r.obs[t * n * d..(t + 1) * n * d];
             rows.copy_from_slice(raw);
-            rows.chunks_exact_mut(d).for_each(|r| policy.normalize(r));
+            rows.chunks_exact_mut(d).for_each(|row| policy.normalize(row));
             let clock = std::time::Instant::now();
             let mean = policy.means(rows, n);
-            timing.inference_s += clock.elapsed().as_secs_f64();
+            r.timing.inference_s += clock.elapsed().as_secs_f64();
             for i in 0..n {
                 let mut lp = 0.0f32;
                 for k in 0..a_dim {
                     let z = standard_normal(&mut self.rng);
                     let a = mean[i * a_dim + k] + std[k] * z;
-                    actions[(t * n + i) * a_dim + k] = a;
-                    applied[i * a_dim + k] = a.clamp(-1.0, 1.0);
+                    r.actions[(t * n + i) * a_dim + k] = a;
+                    applied[i * a_dim + k] = policy_edge(a);
                     lp += -0.5 * z * z;
                 }
-                log_probs[t * n + i] = lp - ln_std - 0.5 * a_dim as f32 * 1.837_877_1;
+                r.log_probs[t * n + i] = lp - ln_std - 0.5 * a_dim as f32 * 1.837_877_1;
             }
             let clock = std::time::Instant::now();
             self.task.step(&applied, &mut self.env_rngs)?;
-            timing.env_s += clock.elapsed().as_secs_f64();
-            let mut timeouts = Vec::new();
-            for i in 0..n {
-                let r = self.task.rewards()[i];
-                rewards[t * n + i] = r;
-                if ppo.normalize_returns {
-                    let acc = &mut self.ret_acc[i];
-                    *acc = ppo.gamma * *acc + f64::from(r);
-                    disc_returns.push(*acc as f32);
-                    if self.task.ends()[i].is_some() {
-                        *acc = 0.0;
-                    }
+            r.timing.env_s += clock.elapsed().as_secs_f64();
+            self.record_step(t, &mut r, policy);
+        }
+        Ok(r)
+    }
+
+    /// Records the rewards and episode ends of rollout step `t`: finished episodes into the
+    /// tally, and how each step's return is cut (a terminal, or a bootstrap whose value comes
+    /// later).
+    fn record_step(&mut self, t: usize, r: &mut Rollout, policy: &Policy) {
+        let ppo = &self.spec.ppo;
+        let n = self.task.envs();
+        let t_len = ppo.rollout_len(n);
+        let mut timeouts = Vec::new();
+        for i in 0..n {
+            let reward = self.task.rewards()[i];
+            r.rewards[t * n + i] = reward;
+            if ppo.normalize_returns {
+                let acc = &mut self.ret_acc[i];
+                *acc = ppo.gamma * *acc + f64::from(reward);
+                r.disc_returns.push(*acc as f32);
+                if self.task.ends()[i].is_some() {
+                    *acc = 0.0;
                 }
-                self.ep_return[i] += f64::from(r);
-                self.seg_len[i] += 1;
-                let k = t * n + i;
-                match &self.task.ends()[i] {
-                    Some(end) if end.stats.physics_reset => {
-                        physics_resets += 1;
-                        self.ep_return[i] = 0.0;
-                        self.seg_len[i] = 0;
-                        // Bootstrapped from the final (last sane) observation, like a timeout.
-                        ends[k] = StepEnd::Bootstrap(0.0);
+            }
+            self.ep_return[i] += f64::from(reward);
+            self.seg_len[i] += 1;
+            let k = t * n + i;
+            match &self.task.ends()[i] {
+                Some(end) if end.stats.physics_reset => {
+                    r.tally.physics_resets += 1;
+                    self.ep_return[i] = 0.0;
+                    self.seg_len[i] = 0;
+                    // Bootstrapped from the final (last sane) observation, like a timeout.
+                    r.ends[k] = StepEnd::Bootstrap(0.0);
+                    timeouts.push(i);
+                }
+                Some(end) => {
+                    let tally = &mut r.tally;
+                    tally.count += 1;
+                    tally.return_sum += self.ep_return[i];
+                    tally.wins += u64::from(end.success);
+                    tally.stats.push(end.stats.clone());
+                    for (s, v) in tally.terms.iter_mut().zip(&end.term_sums) {
+                        *s += v;
+                    }
+                    self.ep_return[i] = 0.0;
+                    self.seg_len[i] = 0;
+                    if end.terminal {
+                        r.ends[k] = StepEnd::Terminal;
+                    } else {
+                        // Filled in with the final observation's value after the rollout.
+                        r.ends[k] = StepEnd::Bootstrap(0.0);
                         timeouts.push(i);
                     }
-                    Some(end) => {
-                        ep_count += 1;
-                        ep_return += self.ep_return[i];
-                        ep_wins += u64::from(end.success);
-                        ep_stats.push(end.stats.clone());
-                        for (s, v) in ep_terms.iter_mut().zip(&end.term_sums) {
-                            *s += v;
-                        }
-                        self.ep_return[i] = 0.0;
-                        self.seg_len[i] = 0;
-                        if end.terminal {
-                            ends[k] = StepEnd::Terminal;
-                        } else {
-                            // Filled in with the final observation's value after the rollout.
-                            ends[k] = StepEnd::Bootstrap(0.0);
-                            timeouts.push(i);
-                        }
-                    }
-                    None if t + 1 == t_len => ends[k] = StepEnd::Bootstrap(f32::NAN),
-                    None if self.seg_len[i] >= ppo.time_horizon => {
-                        self.seg_len[i] = 0;
-                        ends[k] = StepEnd::Bootstrap(f32::NAN);
-                    }
-                    None => {}
                 }
-            }
-            for i in timeouts {
-                let start = final_rows.len();
-                final_rows.extend_from_slice(self.task.final_observation(i));
-                policy.normalize(&mut final_rows[start..]);
-                final_at.push(t * n + i);
+                None if t + 1 == t_len => r.ends[k] = StepEnd::Bootstrap(f32::NAN),
+                None if self.seg_len[i] >= ppo.time_horizon => {
+                    self.seg_len[i] = 0;
+                    r.ends[k] = StepEnd::Bootstrap(f32::NAN);
+                }
+                None => {}
             }
         }
-        // Values in large batches after the rollout: every observation's, the final observations'
-        // of timed-out episodes, and the observations after the rollout (for its last cut).
+        for i in timeouts {
+            let start = r.final_rows.len();
+            r.final_rows.extend_from_slice(self.task.final_observation(i));
+            policy.normalize(&mut r.final_rows[start..]);
+            r.final_at.push(t * n + i);
+        }
+    }
+
+    /// Values in large batches after the rollout: every observation's, the final observations'
+    /// of timed-out episodes, and the observations after the rollout (for its last cut). Each
+    /// cut bootstraps from the value of the next observation: the next step's, or after the
+    /// rollout the last batch's.
+    fn bootstrap(&self, policy: &Policy, r: &mut Rollout) {
+        let (n, d) = (self.task.envs(), self.task.obs_dim());
+        let t_len = r.rewards.len() / n;
         let clock = std::time::Instant::now();
-        policy.values_into(&obs, d, &mut values);
-        let mut final_values = vec![0.0f32; final_at.len()];
-        policy.values_into(&final_rows, d, &mut final_values);
-        for (&k, v) in final_at.iter().zip(final_values) {
-            ends[k] = StepEnd::Bootstrap(v);
+        policy.values_into(&r.obs, d, &mut r.values);
+        let mut final_values = vec![0.0f32; r.final_at.len()];
+        policy.values_into(&r.final_rows, d, &mut final_values);
+        for (&k, v) in r.final_at.iter().zip(final_values) {
+            r.ends[k] = StepEnd::Bootstrap(v);
         }
         let mut next_rows = self.task.observations().to_vec();
         next_rows
             .chunks_exact_mut(d)
-            .for_each(|r| policy.normalize(r));
+            .for_each(|row| policy.normalize(row));
         let mut last_values = vec![0.0f32; n];
         policy.values_into(&next_rows, d, &mut last_values);
-        timing.inference_s += clock.elapsed().as_secs_f64();
-        // Cuts bootstrap from the value of the next observation: the next step's, or after the
-        // rollout the last batch's.
+        r.timing.inference_s += clock.elapsed().as_secs_f64();
         for t in 0..t_len {
             for i in 0..n {
-                if let StepEnd::Bootstrap(v) = &mut ends[t * n + i]
+                if let StepEnd::Bootstrap(v) = &mut r.ends[t * n + i]
                     && v.is_nan()
                 {
                     *v = if t + 1 == t_len {
                         last_values[i]
                     } else {
-                        values[(t + 1) * n + i]
+                        r.values[(t + 1) * n + i]
                     };
                 }
             }
         }
-        self.steps += (t_len * n) as u64;
-        self.episodes += ep_count;
-        if ppo.normalize_observations {
-            self.norm.update(&raw_obs);
-        }
+    }
 
-        if ppo.normalize_returns {
-            self.ret_norm.update(&disc_returns);
-            let scale = (1.0 / (self.ret_norm.variance(0) + 1e-8).sqrt()) as f32;
-            rewards.iter_mut().for_each(|r| *r *= scale);
-        }
-
-        let learn_clock = std::time::Instant::now();
-        // GAE per environment (env-major scratch).
+    /// GAE per environment (env-major scratch), time-major out.
+    fn gae(&self, r: &Rollout) -> Vec<f32> {
+        let ppo = &self.spec.ppo;
+        let n = self.task.envs();
+        let t_len = r.rewards.len() / n;
         let mut adv = vec![0.0f32; t_len * n];
         let (mut r_e, mut v_e, mut e_e, mut a_e) = (
             vec![0.0; t_len],
@@ -489,9 +570,9 @@ impl<T: VecTask> Trainer<T> {
         );
         for i in 0..n {
             for t in 0..t_len {
-                r_e[t] = rewards[t * n + i];
-                v_e[t] = values[t * n + i];
-                e_e[t] = ends[t * n + i];
+                r_e[t] = r.rewards[t * n + i];
+                v_e[t] = r.values[t * n + i];
+                e_e[t] = r.ends[t * n + i];
             }
             let (g, l) = (ppo.gamma as f32, ppo.gae_lambda as f32);
             advantages(&r_e, &v_e, &e_e, g, l, &mut a_e);
@@ -499,14 +580,17 @@ impl<T: VecTask> Trainer<T> {
                 adv[t * n + i] = a_e[t];
             }
         }
-        let returns: Vec<f32> = adv.iter().zip(&values).map(|(a, v)| a + v).collect();
-        let explained_variance = explained_variance(&values, &returns);
+        adv
+    }
 
-        // Minibatch updates.
-        let total = t_len * n;
+    /// `epochs` passes of shuffled minibatches over the rollout; the mean loss terms.
+    fn learn(&mut self, r: &Rollout, adv: &[f32], returns: &[f32], lr: f64) -> LossStats {
+        let ppo = self.spec.ppo.clone();
+        let (d, a_dim) = (self.task.obs_dim(), self.task.act_dim());
+        let total = returns.len();
         let batches = (total / ppo.batch_size).max(1);
         let mut order: Vec<usize> = (0..total).collect();
-        let mut sums = [0.0f64; 5];
+        let mut sums = LossStats::default();
         let mut count = 0.0;
         for _ in 0..ppo.epochs {
             for k in (1..total).rev() {
@@ -516,56 +600,25 @@ impl<T: VecTask> Trainer<T> {
             for b in 0..batches {
                 let idx = &order[b * ppo.batch_size..((b + 1) * ppo.batch_size).min(total)];
                 let m = self.minibatch(
-                    idx, &obs, &actions, &log_probs, &values, &adv, &returns, d, a_dim, lr,
+                    idx,
+                    &r.obs,
+                    &r.actions,
+                    &r.log_probs,
+                    &r.values,
+                    adv,
+                    returns,
+                    d,
+                    a_dim,
+                    lr,
                 );
-                for (s, x) in sums.iter_mut().zip(m) {
-                    *s += x;
-                }
+                sums.add(&m);
                 count += 1.0;
             }
         }
-        timing.learn_s = learn_clock.elapsed().as_secs_f64();
-        self.updates += 1;
-        if self
-            .updates
-            .is_multiple_of(self.spec.checkpoint_every.max(1))
-        {
-            self.boundary()?;
-        }
-        let per_ep = |x: f64| {
-            if ep_count > 0 {
-                x / ep_count as f64
-            } else {
-                f64::NAN
-            }
-        };
-        Ok(UpdateRow {
-            update: self.updates,
-            env_steps: self.steps,
-            episodes: self.episodes,
-            rollout_episodes: ep_count,
-            mean_return: per_ep(ep_return),
-            physics_resets,
-            success_rate: per_ep(ep_wins as f64),
-            episode: EpisodeMeans::of(&ep_stats.iter().collect::<Vec<_>>()),
-            mean_terms: ep_terms.into_iter().map(per_ep).collect(),
-            policy_loss: sums[0] / count,
-            value_loss: sums[1] / count,
-            entropy: sums[2] / count,
-            approx_kl: sums[3] / count,
-            clip_fraction: sums[4] / count,
-            explained_variance,
-            learning_rate: lr,
-            steps_per_second: total as f64 / started.elapsed().as_secs_f64(),
-            timing: Timing {
-                total_s: started.elapsed().as_secs_f64(),
-                ..timing
-            },
-        })
+        sums.mean(count)
     }
 
-    /// One gradient step on the samples `idx`; returns (policy loss, value loss, entropy,
-    /// approx KL, clip fraction).
+    /// One gradient step on the samples `idx`; returns its loss terms.
     #[allow(clippy::too_many_arguments, reason = "the rollout's columns")]
     pub fn minibatch(
         &mut self,
@@ -579,7 +632,7 @@ impl<T: VecTask> Trainer<T> {
         d: usize,
         a_dim: usize,
         lr: f64,
-    ) -> [f64; 5] {
+    ) -> LossStats {
         let ppo = &self.spec.ppo;
         let b = idx.len();
         let gather = |src: &[f32], w: usize| -> Vec<f32> {
@@ -602,27 +655,98 @@ impl<T: VecTask> Trainer<T> {
                 .for_each(|x| *x = ((f64::from(*x) - mean) / sd) as f32);
         }
         let dev = &self.device;
-        let obs_t = matrix(gather(obs, d), b, d, dev);
-        let act_t = matrix(gather(actions, a_dim), b, a_dim, dev);
-        let old_lp = vector(gather(log_probs, 1), dev);
-        let old_v = vector(gather(values, 1), dev);
-        let ret = vector(gather(returns, 1), dev);
-        let adv_t = vector(a, dev);
-
         let samples = Samples {
-            obs: obs_t,
-            actions: act_t,
-            old_log_probs: old_lp,
-            old_values: old_v,
-            returns: ret,
-            advantages: adv_t,
+            obs: matrix(gather(obs, d), b, d, dev),
+            actions: matrix(gather(actions, a_dim), b, a_dim, dev),
+            old_log_probs: vector(gather(log_probs, 1), dev),
+            old_values: vector(gather(values, 1), dev),
+            returns: vector(gather(returns, 1), dev),
+            advantages: vector(a, dev),
         };
         let (terms, mut grads) =
             loss_gradients(&self.model, samples, ppo, self.spec.net.activation);
         clip_global_norm(&mut grads, &self.model, ppo.max_grad_norm as f32);
         // The optimiser takes the model by value; the clone shares its tensors.
         self.model = self.optim.step(lr, self.model.clone(), grads);
-        terms.map(|t| f64::from(values_of(t)[0]))
+        LossStats::from_terms(terms.map(|t| f64::from(values_of(t)[0])))
+    }
+}
+
+/// One rollout, time-major: index t * n + i.
+struct Rollout {
+    /// Normalised observations.
+    obs: Vec<f32>,
+    /// The same observations before normalisation (for the normaliser's update).
+    raw_obs: Vec<f32>,
+    /// The sampled actions, before the policy edge.
+    actions: Vec<f32>,
+    log_probs: Vec<f32>,
+    values: Vec<f32>,
+    rewards: Vec<f32>,
+    ends: Vec<StepEnd>,
+    /// Normalised final observations of episodes that were cut, and their indices.
+    final_rows: Vec<f32>,
+    final_at: Vec<usize>,
+    /// Each step's discounted return so far (for return normalisation).
+    disc_returns: Vec<f32>,
+    tally: Tally,
+    timing: Timing,
+}
+
+/// The episodes that ended in a rollout.
+#[derive(Default)]
+struct Tally {
+    count: u64,
+    return_sum: f64,
+    wins: u64,
+    physics_resets: u64,
+    terms: Vec<f64>,
+    stats: Vec<super::task::EpisodeStats>,
+}
+
+/// The loss terms of a gradient step, or their means over an update's minibatches.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LossStats {
+    /// The clipped surrogate.
+    pub policy_loss: f64,
+    /// The value loss.
+    pub value_loss: f64,
+    /// The policy's entropy.
+    pub entropy: f64,
+    /// Approximate KL divergence, mean((ρ − 1) − log ρ).
+    pub approx_kl: f64,
+    /// Share of samples whose ratio left [1 − ε, 1 + ε].
+    pub clip_fraction: f64,
+}
+
+impl LossStats {
+    /// From the values in [`loss_gradients`]' order.
+    fn from_terms([policy_loss, value_loss, entropy, approx_kl, clip_fraction]: [f64; 5]) -> Self {
+        LossStats {
+            policy_loss,
+            value_loss,
+            entropy,
+            approx_kl,
+            clip_fraction,
+        }
+    }
+
+    fn add(&mut self, o: &LossStats) {
+        self.policy_loss += o.policy_loss;
+        self.value_loss += o.value_loss;
+        self.entropy += o.entropy;
+        self.approx_kl += o.approx_kl;
+        self.clip_fraction += o.clip_fraction;
+    }
+
+    fn mean(self, count: f64) -> LossStats {
+        LossStats {
+            policy_loss: self.policy_loss / count,
+            value_loss: self.value_loss / count,
+            entropy: self.entropy / count,
+            approx_kl: self.approx_kl / count,
+            clip_fraction: self.clip_fraction / count,
+        }
     }
 }
 
@@ -773,86 +897,6 @@ pub fn explained_variance(values: &[f32], returns: &[f32]) -> f64 {
     if vr > 0.0 { 1.0 - vd / vr } else { f64::NAN }
 }
 
-/// A policy for acting: the networks without gradients and the normaliser they were trained with.
-#[derive(Clone, Debug)]
-pub struct Policy {
-    /// The networks.
-    pub model: ActorCritic,
-    /// Observation normalisation, applied before the networks.
-    pub norm: Normalizer,
-    /// Hidden activation.
-    pub activation: Activation,
-    device: Device,
-}
-
-impl Policy {
-    /// Builds a policy from its parts.
-    pub fn from_parts(model: ActorCritic, norm: Normalizer, activation: Activation) -> Policy {
-        let device = model.log_std.device();
-        Policy {
-            model,
-            norm,
-            activation,
-            device,
-        }
-    }
-
-    /// Observation values per row.
-    pub fn obs_dim(&self) -> usize {
-        self.norm.dim()
-    }
-
-    /// Action values per row.
-    pub fn act_dim(&self) -> usize {
-        self.model.log_std.val().dims()[0]
-    }
-
-    /// Normalises one observation row in place.
-    pub fn normalize(&self, row: &mut [f32]) {
-        self.norm.apply(row);
-    }
-
-    /// Action means for `n` normalised rows.
-    pub fn means(&self, rows: &[f32], n: usize) -> Vec<f32> {
-        let d = rows.len() / n.max(1);
-        values_of(
-            self.model
-                .mean(matrix(rows.to_vec(), n, d, &self.device), self.activation),
-        )
-    }
-
-    /// Values of normalised rows of `d` values, into `out` (one per row), in batches of 4096.
-    pub fn values_into(&self, rows: &[f32], d: usize, out: &mut [f32]) {
-        const CHUNK: usize = 4096;
-        for (src, dst) in rows.chunks(CHUNK * d).zip(out.chunks_mut(CHUNK)) {
-            let n = src.len() / d;
-            let x = matrix(src.to_vec(), n, d, &self.device);
-            dst.copy_from_slice(&values_of(self.model.values(x, self.activation)));
-        }
-    }
-
-    /// Means and values for `n` normalised rows.
-    pub fn forward(&self, rows: &[f32], n: usize) -> (Vec<f32>, Vec<f32>) {
-        let d = rows.len() / n.max(1);
-        let x = matrix(rows.to_vec(), n, d, &self.device);
-        let mean = self.model.mean(x.clone(), self.activation);
-        let value = self.model.values(x, self.activation);
-        (values_of(mean), values_of(value))
-    }
-
-    /// The deterministic actions (the Gaussian's means, clipped to [-1, 1]) for `n` raw
-    /// observation rows.
-    pub fn act(&self, raw: &[f32], n: usize) -> Vec<f32> {
-        let mut rows = raw.to_vec();
-        let d = rows.len() / n.max(1);
-        rows.chunks_exact_mut(d).for_each(|r| self.normalize(r));
-        let x = matrix(rows, n, d, &self.device);
-        let mut a = values_of(self.model.mean(x, self.activation));
-        a.iter_mut().for_each(|v| *v = v.clamp(-1.0, 1.0));
-        a
-    }
-}
-
 /// The learner state that is not tensors, as a checkpoint stores it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Counters {
@@ -876,334 +920,4 @@ pub struct Shape {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::rl::toy::PointReach;
-
-    /// The minibatch step's two graphs give every parameter exactly the gradient of the summed
-    /// loss in one graph.
-    #[test]
-    fn the_policy_and_value_graphs_give_the_summed_loss_gradients_exactly() {
-        let device = Device::flex().autodiff();
-        let net = NetConfig {
-            hidden: vec![32, 32],
-            activation: Activation::Tanh,
-            ..NetConfig::default()
-        };
-        let (b, d, a) = (64, 7, 3);
-        let mut r = rng::stream(5, "split gradients");
-        let model = ActorCritic::new(&net, d, a, &mut r, &device);
-        let mut col = |n: usize, lo: f32, hi: f32| -> Vec<f32> {
-            (0..n).map(|_| r.random_range(lo..hi)).collect()
-        };
-        let (o, act) = (col(b * d, -2.0, 2.0), col(b * a, -1.0, 1.0));
-        let (lp, v) = (col(b, -4.0, -2.0), col(b, -1.0, 1.0));
-        let (ret, adv) = (col(b, -1.0, 1.0), col(b, -1.0, 1.0));
-        let samples = || Samples {
-            obs: matrix(o.clone(), b, d, &device),
-            actions: matrix(act.clone(), b, a, &device),
-            old_log_probs: vector(lp.clone(), &device),
-            old_values: vector(v.clone(), &device),
-            returns: vector(ret.clone(), &device),
-            advantages: vector(adv.clone(), &device),
-        };
-        let ppo = PpoConfig {
-            clip_value_loss: true,
-            entropy_coef: 0.01,
-            ..PpoConfig::default()
-        };
-        let (_, split) = loss_gradients(&model, samples(), &ppo, net.activation);
-
-        let s = samples();
-        let clip = ppo.clip as f32;
-        let log_std = model.log_std.val();
-        let new_lp = gaussian_log_prob(
-            model.mean(s.obs.clone(), net.activation),
-            log_std.clone(),
-            s.actions,
-        );
-        let (pg, _) = clipped_surrogate(new_lp, s.old_log_probs, s.advantages, clip);
-        let values = model.values(s.obs, net.activation);
-        let vl = value_loss(values, s.old_values, s.returns, Some(clip));
-        let loss = pg + vl.mul_scalar(ppo.value_coef as f32)
-            - gaussian_entropy(log_std).mul_scalar(ppo.entropy_coef as f32);
-        let joint = GradientsParams::from_grads(loss.backward(), &model);
-
-        for (id, rank) in param_ids(&model) {
-            let (x, y) = match rank {
-                2 => (
-                    split.get::<2>(id).map(values_of),
-                    joint.get::<2>(id).map(values_of),
-                ),
-                _ => (
-                    split.get::<1>(id).map(values_of),
-                    joint.get::<1>(id).map(values_of),
-                ),
-            };
-            let (x, y) = (x.expect("a split gradient"), y.expect("a joint gradient"));
-            assert!(
-                y.iter().any(|g| *g != 0.0),
-                "parameter {id}: a zero gradient tests nothing"
-            );
-            assert_eq!(x, y, "parameter {id}");
-        }
-    }
-
-    /// Small networks and buffers for the built-in task.
-    pub(crate) fn toy_spec(total_steps: u64) -> TrainSpec {
-        TrainSpec {
-            ppo: PpoConfig {
-                buffer_size: 2048,
-                batch_size: 256,
-                epochs: 4,
-                learning_rate: 1e-3,
-                gamma: 0.99,
-                ..PpoConfig::default()
-            },
-            net: NetConfig {
-                hidden: vec![64, 64],
-                activation: Activation::Tanh,
-                ..NetConfig::default()
-            },
-            seed: 11,
-            total_steps,
-            checkpoint_every: 4,
-        }
-    }
-
-    pub(crate) fn toy(n: usize) -> PointReach {
-        let mut rngs = env_rngs(0, n);
-        PointReach::new(n, &mut rngs)
-    }
-
-    /// The rows without the wall-clock column.
-    fn comparable(rows: &[UpdateRow]) -> Vec<UpdateRow> {
-        rows.iter()
-            .map(|r| UpdateRow {
-                steps_per_second: 0.0,
-                timing: Timing::default(),
-                ..r.clone()
-            })
-            .collect()
-    }
-
-    fn run(t: &mut Trainer<PointReach>) -> Vec<UpdateRow> {
-        let mut rows = Vec::new();
-        while !t.finished() {
-            rows.push(t.update().expect("update"));
-        }
-        rows
-    }
-
-    #[test]
-    fn ppo_solves_the_point_task_within_24k_steps() {
-        let mut t = Trainer::new(toy_spec(24_000), toy(16), &Device::flex()).expect("trainer");
-        let rows = run(&mut t);
-        let first = &rows[0];
-        let end = rows.last().unwrap();
-        assert!(
-            first.success_rate < 0.3,
-            "the untrained policy fails: {first:?}"
-        );
-        assert!(end.success_rate > 0.95, "success {}", end.success_rate);
-        assert!(
-            end.mean_return > 1.3,
-            "return {} (the oracle earns ~1.5)",
-            end.mean_return
-        );
-        assert!(end.explained_variance > 0.5, "{}", end.explained_variance);
-    }
-
-    /// The point task with a made-up physics reset cutting environment 0 every 7th step (where
-    /// its episode does not end anyway).
-    struct Blowing {
-        inner: PointReach,
-        steps: u64,
-        ends: Vec<Option<crate::rl::task::EpisodeEnd>>,
-        injected: u64,
-        episodes: u64,
-    }
-
-    impl VecTask for Blowing {
-        fn envs(&self) -> usize {
-            self.inner.envs()
-        }
-        fn obs_dim(&self) -> usize {
-            self.inner.obs_dim()
-        }
-        fn act_dim(&self) -> usize {
-            self.inner.act_dim()
-        }
-        fn term_names(&self) -> Vec<String> {
-            self.inner.term_names()
-        }
-        fn observations(&self) -> &[f32] {
-            self.inner.observations()
-        }
-        fn reset_all(&mut self, rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
-            self.inner.reset_all(rngs)
-        }
-        fn step(&mut self, actions: &[f32], rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
-            self.inner.step(actions, rngs)?;
-            self.steps += 1;
-            self.ends = self.inner.ends().to_vec();
-            if self.steps.is_multiple_of(7) && self.ends[0].is_none() {
-                self.ends[0] = Some(crate::rl::task::EpisodeEnd {
-                    terminal: false,
-                    success: false,
-                    term_sums: vec![0.0; self.term_names().len()],
-                    stats: crate::rl::task::EpisodeStats {
-                        physics_reset: true,
-                        ..Default::default()
-                    },
-                });
-                self.injected += 1;
-            }
-            let cut = self.ends.iter().filter(|e| e.is_some()).count() as u64;
-            self.episodes +=
-                cut - u64::from(self.ends[0].as_ref().is_some_and(|e| e.stats.physics_reset));
-            Ok(())
-        }
-        fn rewards(&self) -> &[f32] {
-            self.inner.rewards()
-        }
-        fn ends(&self) -> &[Option<crate::rl::task::EpisodeEnd>] {
-            &self.ends
-        }
-        fn final_observation(&self, i: usize) -> &[f32] {
-            if self.inner.ends()[i].is_some() {
-                self.inner.final_observation(i)
-            } else {
-                let d = self.obs_dim();
-                &self.inner.observations()[i * d..(i + 1) * d]
-            }
-        }
-    }
-
-    #[test]
-    fn physics_resets_are_counted_apart_and_left_out_of_the_episode_figures() {
-        let task = Blowing {
-            inner: toy(16),
-            steps: 0,
-            ends: Vec::new(),
-            injected: 0,
-            episodes: 0,
-        };
-        let mut t = Trainer::new(toy_spec(4 * 2048), task, &Device::flex()).expect("trainer");
-        let mut rows = Vec::new();
-        while !t.finished() {
-            rows.push(t.update().expect("update"));
-        }
-        let resets: u64 = rows.iter().map(|r| r.physics_resets).sum();
-        let episodes: u64 = rows.iter().map(|r| r.rollout_episodes).sum();
-        assert!(t.task.injected > 10, "{}", t.task.injected);
-        assert_eq!(resets, t.task.injected);
-        assert_eq!(episodes, t.task.episodes, "only the task's own episodes");
-        for r in &rows {
-            for v in [
-                r.policy_loss,
-                r.value_loss,
-                r.entropy,
-                r.explained_variance,
-                r.mean_return,
-            ] {
-                assert!(v.is_finite(), "{r:?}");
-            }
-        }
-    }
-
-    #[test]
-    fn stopping_at_a_checkpoint_and_resuming_equals_the_uninterrupted_run() {
-        resume_equals_whole(toy_spec(10 * 2048), "plain");
-    }
-
-    #[test]
-    fn with_normalised_returns_ppo_still_solves_the_point_task_and_resumes_exactly() {
-        let mut spec = toy_spec(24_000);
-        spec.ppo.normalize_returns = true;
-        let mut t = Trainer::new(spec.clone(), toy(16), &Device::flex()).expect("trainer");
-        let rows = run(&mut t);
-        let end = rows.last().unwrap();
-        assert!(end.success_rate > 0.95, "success {}", end.success_rate);
-        // Logged returns stay in reward units (the oracle earns ~1.5).
-        assert!(end.mean_return > 1.3, "return {}", end.mean_return);
-        let var = t.ret_norm.variance(0);
-        assert!(
-            t.ret_norm.count > 0.0 && var.is_finite() && var > 0.0,
-            "{var}"
-        );
-        let mut spec = toy_spec(10 * 2048);
-        spec.ppo.normalize_returns = true;
-        resume_equals_whole(spec, "returns");
-    }
-
-    /// A run stopped at a checkpoint and resumed gives the rows and policy of the whole run.
-    fn resume_equals_whole(spec: TrainSpec, tag: &str) {
-        let dir = std::env::temp_dir().join(format!("soccer_resume_{tag}_{}", std::process::id()));
-        let path = dir.join("ckpt.bin");
-        let mut whole = Trainer::new(spec.clone(), toy(16), &Device::flex()).unwrap();
-        let all = run(&mut whole);
-
-        let mut first = Trainer::new(spec.clone(), toy(16), &Device::flex()).unwrap();
-        let mut rows = Vec::new();
-        for _ in 0..spec.checkpoint_every {
-            rows.push(first.update().unwrap());
-        }
-        crate::rl::checkpoint::save(&first, &path, "hash").unwrap();
-        // Updates past the checkpoint are lost with the stop.
-        first.update().unwrap();
-        drop(first);
-        let mut second =
-            crate::rl::checkpoint::resume(&path, toy(16), &Device::flex(), "hash").unwrap();
-        rows.extend(run(&mut second));
-        assert_eq!(comparable(&rows), comparable(&all));
-        let (a, b) = (whole.policy(), second.policy());
-        let obs: Vec<f32> = (0..30).map(|k| (k as f32 * 0.37).sin()).collect();
-        assert_eq!(a.act(&obs, 10), b.act(&obs, 10), "identical final policies");
-        assert_eq!(a.norm, b.norm);
-        assert_eq!(whole.ret_norm, second.ret_norm);
-
-        let refused = crate::rl::checkpoint::resume(&path, toy(16), &Device::flex(), "other");
-        let message = refused.err().expect("a changed config is refused");
-        assert!(message.contains("refusing to resume"), "{message}");
-        std::fs::remove_dir_all(&dir).ok();
-    }
-
-    #[test]
-    fn a_checkpoint_written_and_reread_gives_identical_actions() {
-        let dir = std::env::temp_dir().join(format!("soccer_reread_{}", std::process::id()));
-        let path = dir.join("ckpt.bin");
-        let mut t = Trainer::new(toy_spec(4096), toy(16), &Device::flex()).unwrap();
-        run(&mut t);
-        crate::rl::checkpoint::save(&t, &path, "hash").unwrap();
-        let stored = crate::rl::checkpoint::read(&path).unwrap();
-        let back = stored.policy(&Device::flex()).unwrap();
-        let obs: Vec<f32> = (0..48).map(|k| (k as f32 * 0.71).cos() * 2.0).collect();
-        assert_eq!(t.policy().act(&obs, 16), back.act(&obs, 16));
-        assert_eq!(stored.header.counters.updates, 2);
-        // The policy alone plays the same, is smaller, and cannot be resumed.
-        let alone = dir.join("policy.bin");
-        stored.write_policy(&alone).unwrap();
-        let policy = crate::rl::checkpoint::read(&alone).unwrap();
-        assert!(policy.policy_only() && !stored.policy_only());
-        assert_eq!(
-            t.policy().act(&obs, 16),
-            policy.policy(&Device::flex()).unwrap().act(&obs, 16)
-        );
-        assert!(std::fs::metadata(&alone).unwrap().len() < std::fs::metadata(&path).unwrap().len());
-        let refused = crate::rl::checkpoint::resume(&alone, toy(16), &Device::flex(), "hash");
-        assert!(refused.err().is_some_and(|e| e.contains("policy alone")));
-        let from =
-            crate::rl::checkpoint::init_from(&alone, toy_spec(4096), toy(16), &Device::flex());
-        assert!(from.is_ok(), "a run starts from it");
-        // A damaged file is refused with its name.
-        let bytes = std::fs::read(&path).unwrap();
-        std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
-        let err = crate::rl::checkpoint::read(&path).err().expect("truncated");
-        assert!(
-            err.contains("ckpt.bin") && err.contains("truncated"),
-            "{err}"
-        );
-        std::fs::remove_dir_all(&dir).ok();
-    }
-}
+mod tests;

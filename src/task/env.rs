@@ -6,16 +6,18 @@
 use bevy::math::{Quat, Vec3};
 use rand::Rng;
 
+use super::action::{Drive, phase_scales};
+use super::episode::{EndRules, episode_end};
 use super::layout::{OBSERVATION_LEN, PolicyLayout};
 use super::observe::{ObsInput, heading, observe};
 use super::phases::{Aim, Phase, PhaseChange, PhaseInput, PhaseMachine};
 use super::rewards::{End, StepView, reward};
 use crate::config::Scenario;
-use crate::control::{self, GaitRad, LEG_JOINTS, ObsExtra};
+use crate::control::{self, LEG_JOINTS, ObsExtra};
 use crate::geometry::Point;
 use crate::robot::Robot;
 use crate::sampling::{BallSampler, SampleError};
-use crate::sim::{GoalGeometry, RobotOffset, SimParams, SimWorld};
+use crate::sim::{GoalGeometry, RobotOffset, SimParams, SimWorld, States};
 
 /// How an episode went.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -86,60 +88,6 @@ pub struct Snapshot {
     pub command: Option<[f32; 3]>,
 }
 
-/// A controller: observations in, 12 actions in [-1, 1] out, per environment.
-pub trait Controller {
-    /// Fills `actions[i]` for every environment `i` from `obs[i]`.
-    fn act(&mut self, obs: &[Vec<f32>], actions: &mut [[f32; LEG_JOINTS]]);
-}
-
-/// The gait prior alone: zero residuals.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct GaitOnly;
-
-impl Controller for GaitOnly {
-    fn act(&mut self, _: &[Vec<f32>], actions: &mut [[f32; LEG_JOINTS]]) {
-        actions.iter_mut().for_each(|a| *a = [0.0; LEG_JOINTS]);
-    }
-}
-
-/// A fixed action sequence, the same for every environment: the `k`-th call applies
-/// `sequence[k % len]` (an empty sequence applies zeros). For scripted tests and examples.
-#[derive(Clone, Debug, Default)]
-pub struct FixedSequence {
-    /// The actions, one per decision step.
-    pub sequence: Vec<[f32; LEG_JOINTS]>,
-    step: usize,
-}
-
-impl FixedSequence {
-    /// A controller that plays `sequence` in a loop.
-    pub fn new(sequence: Vec<[f32; LEG_JOINTS]>) -> FixedSequence {
-        FixedSequence { sequence, step: 0 }
-    }
-}
-
-impl Controller for FixedSequence {
-    fn act(&mut self, _: &[Vec<f32>], actions: &mut [[f32; LEG_JOINTS]]) {
-        let a = if self.sequence.is_empty() {
-            [0.0; LEG_JOINTS]
-        } else {
-            self.sequence[self.step % self.sequence.len()]
-        };
-        actions.iter_mut().for_each(|x| *x = a);
-        self.step += 1;
-    }
-}
-
-/// The residual scale c_t and the gait scale c_g in `phase` (paper section III-C).
-fn phase_scales(a: &control::ActionSpec, phase: Phase) -> (f64, f64) {
-    match phase {
-        Phase::MoveToKickPoint => (a.approach_scale.get(), a.gait.approach_scale.get()),
-        Phase::FaceGoal => (a.approach_scale.get(), a.gait.align_scale.get()),
-        Phase::KickTrain => (a.kick_scale.get(), a.gait.kick_scale.get()),
-        Phase::PostKick => (a.approach_scale.get(), a.gait.align_scale.get()),
-    }
-}
-
 /// Where a physics step begins or ends, for [`VecEnv::set_physics_probe`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PhysicsEdge {
@@ -172,10 +120,9 @@ pub struct VecEnv {
     scenario: std::sync::Arc<Scenario>,
     sampler: BallSampler,
     aim: Aim,
-    gait: GaitRad,
-    k_rad: [f32; 6],
+    /// What turns the smoothed actions into joint targets: the scenario's prior, or the rules.
+    drive: Drive,
     nominal: [f32; LEG_JOINTS],
-    limits: [(f32, f32); LEG_JOINTS],
     envs: Vec<EnvState>,
     /// The observation and action layout.
     layout: PolicyLayout,
@@ -196,19 +143,13 @@ pub struct VecEnv {
     /// The base height of the robot standing at the nominal pose (for the fall rule), metres.
     standing_height: f32,
     /// Distances before the current step (kept to avoid allocating per step).
-    before: Vec<(f64, f64, f64, f64)>,
+    before: Vec<Distances>,
     /// Wall-clock seconds spent inside the physics world's steps (for `engine bench env`).
     physics_wall_s: f64,
     /// Called around every physics step, when set.
     probe: Option<PhysicsProbe>,
     /// Episode time limit, seconds (the scenario's unless set).
     episode_s: f64,
-    /// The walking skill and chase rules, one agent per environment: the closed-loop prior
-    /// (`Prior::Walk`), or the rule-driven baseline playing alone.
-    baseline: Option<Vec<crate::baseline::Agent>>,
-    /// The closed-loop prior's command gains (vx, vy, yaw rate), when the policy drives the
-    /// walking skill; `None` while the baseline plays alone (the actions are ignored).
-    walk_prior: Option<[f64; 3]>,
     /// When set, each environment's state at the end of its episode, taken before the reset
     /// (see [`VecEnv::keep_end_snapshots`]).
     end_snapshots: Option<Vec<Option<Snapshot>>>,
@@ -235,20 +176,14 @@ impl VecEnv {
             behind_ball_m: spec.task.behind_ball_m.get(),
         };
         let nominal: [f32; LEG_JOINTS] = std::array::from_fn(|k| robot.nominal[k] as f32);
-        let limits = std::array::from_fn(|k| {
-            let (lo, hi) = robot.model.joints[robot.model.actuated[k]].limits;
-            (lo as f32, hi as f32)
-        });
         let layout = spec.task.policy_layout();
         let mut env = VecEnv {
             world: SimWorld::new(robot, goal, params, n),
             scenario: std::sync::Arc::new(scenario.clone()),
             sampler: scenario.sampler(),
             aim,
-            gait: GaitRad::from(&spec.task.actions.gait),
-            k_rad: spec.task.actions.residual_scale_deg.radians(),
+            drive: Drive::new(&spec.task.actions, robot, n, f64::from(params.dt)),
             nominal,
-            limits,
             envs: Vec::with_capacity(n),
             obs: vec![vec![0.0; layout.observation_len()]; n],
             rewards: vec![0.0; n],
@@ -262,18 +197,10 @@ impl VecEnv {
             physics_wall_s: 0.0,
             probe: None,
             episode_s: spec.limits.episode_s.get(),
-            baseline: None,
-            walk_prior: None,
             end_snapshots: None,
             physics_resets: 0,
             layout,
         };
-        if let crate::control::Prior::Walk(w) = &spec.task.actions.prior {
-            let agent =
-                crate::baseline::Agent::new(&crate::baseline::Baseline::shipped(), robot, env.dt);
-            env.baseline = Some(vec![agent; n]);
-            env.walk_prior = Some([w.vx_gain.get(), w.vy_gain.get(), w.yaw_rate_gain.get()]);
-        }
         for i in 0..n {
             let ball = env.draw(rng)?;
             env.envs.push(env.fresh_state(ball));
@@ -323,9 +250,7 @@ impl VecEnv {
     /// [`VecEnv::step`] are ignored, and the joint targets come from the baseline's walking skill
     /// and rules at every physics step.
     pub fn use_baseline(&mut self, baseline: &crate::baseline::Baseline, robot: &Robot) {
-        let agent = crate::baseline::Agent::new(baseline, robot, self.dt);
-        self.baseline = Some(vec![agent; self.envs.len()]);
-        self.walk_prior = None;
+        self.drive = Drive::rules(baseline, robot, self.envs.len(), self.dt);
     }
 
     /// Observation values per environment.
@@ -345,61 +270,63 @@ impl VecEnv {
 
     /// The baseline's agent in environment `i`, when the baseline plays.
     pub fn baseline_agent(&self, i: usize) -> Option<&crate::baseline::Agent> {
-        self.baseline.as_ref().map(|a| &a[i])
+        self.drive.agents_now().map(|a| &a[i])
     }
 
-    /// The walking skill's joint targets for this physics step, from what each environment's
-    /// phase machine and body show now, with the policy's residuals and command outputs unless
-    /// the baseline plays alone.
-    fn baseline_targets(&mut self) {
-        let a = &self.scenario.spec().task.actions;
-        for i in 0..self.envs.len() {
-            let input = self.phase_input(i);
-            let env = &self.envs[i];
-            let machine = &env.machine;
-            let view = crate::baseline::View {
-                phase: machine.phase,
-                kick_point: machine.kick_point,
-                base: input.base,
-                yaw: input.yaw,
-                ball: input.ball,
-            };
-            let (scale, residual) = match self.walk_prior {
-                Some(gains) => {
-                    let (c_t, _) = phase_scales(a, machine.phase);
-                    let u = &env.u;
-                    let scale =
-                        std::array::from_fn(|k| 1.0 + gains[k] * f64::from(u[LEG_JOINTS + k]));
-                    let r = control::residual_targets(&u[..LEG_JOINTS], &self.k_rad, c_t as f32);
-                    (scale, r)
+    /// Every environment's joint targets for this physics step, from its smoothed action through
+    /// the prior ([`Drive`]); the walking skill reads what each environment's phase machine and
+    /// body show now.
+    fn prior_targets(&mut self) {
+        let dt = self.dt as f32;
+        match &mut self.drive {
+            Drive::CosineGait(prior) => {
+                for (env, t) in self.envs.iter_mut().zip(&mut self.targets) {
+                    *t = prior.targets(&env.u, env.machine.phase, env.gait_t, &mut env.c_g, dt);
                 }
-                _ => ([1.0; 3], [0.0; LEG_JOINTS]),
-            };
-            let agents = self.baseline.as_mut().expect("the walking skill plays");
-            let body = crate::walk::Body::of(&self.world.states, i);
-            self.targets[i] = agents[i].targets_with(&body, &view, &self.aim, scale, &residual);
+            }
+            Drive::Walking { agents, policy } => {
+                for (i, (env, agent)) in self.envs.iter().zip(agents.iter_mut()).enumerate() {
+                    let input = phase_input(&self.world.states, i);
+                    let machine = &env.machine;
+                    let view = crate::baseline::View {
+                        phase: machine.phase,
+                        kick_point: machine.kick_point,
+                        base: input.base,
+                        yaw: input.yaw,
+                        ball: input.ball,
+                    };
+                    let (scale, residual) = match policy {
+                        Some(p) => p.inputs(&env.u, machine.phase),
+                        None => ([1.0; 3], [0.0; LEG_JOINTS]),
+                    };
+                    let body = crate::walk::Body::of(&self.world.states, i);
+                    self.targets[i] = agent.targets_with(&body, &view, &self.aim, scale, &residual);
+                }
+            }
         }
     }
 
     fn place(&mut self, i: usize, ball: Point, robot: RobotOffset) {
-        if let Some(agents) = &mut self.baseline {
+        if let Drive::Walking { agents, .. } = &mut self.drive {
             agents[i].reset();
         }
         self.world
             .reset_moved(i, (ball.x as f32, ball.y as f32), Vec3::ZERO, robot);
         self.envs[i] = self.fresh_state(ball);
-        self.observe_row(i, false);
+        let input = phase_input(&self.world.states, i);
+        self.observe_row(i, &input, false);
     }
 
-    /// Writes environment `i`'s observation into its row of `obs` (or of `final_obs`).
-    fn observe_row(&mut self, i: usize, fin: bool) {
+    /// Writes environment `i`'s observation, from the world it reads as `input`, into its row of
+    /// `obs` (or of `final_obs`).
+    fn observe_row(&mut self, i: usize, input: &PhaseInput, fin: bool) {
         let rows = if fin {
             &mut self.final_obs
         } else {
             &mut self.obs
         };
         let mut row = std::mem::take(&mut rows[i]);
-        self.observation(i, &mut row);
+        self.observation(i, input, &mut row);
         let rows = if fin {
             &mut self.final_obs
         } else {
@@ -491,27 +418,10 @@ impl VecEnv {
         &self.world
     }
 
-    fn phase_input(&self, i: usize) -> PhaseInput {
-        let s = &self.world.states;
-        let p = s.base_pos[i];
-        let q = s.base_quat[i];
-        let b = s.ball_pos[i];
-        let v = s.ball_vel[i];
-        PhaseInput {
-            base: Point::new(f64::from(p[0]), f64::from(p[1])),
-            yaw: f64::from(heading(Quat::from_xyzw(q[0], q[1], q[2], q[3]))),
-            tilt: f64::from(s.tilt[i]),
-            ball: Point::new(f64::from(b[0]), f64::from(b[1])),
-            ball_speed: f64::from(v[0].hypot(v[1])),
-            touching: s.foot_contact[i][0] || s.foot_contact[i][1],
-        }
-    }
-
-    fn observation(&self, i: usize, out: &mut [f32]) {
+    fn observation(&self, i: usize, input: &PhaseInput, out: &mut [f32]) {
         let s = &self.world.states;
         let n = LEG_JOINTS;
         let q = s.base_quat[i];
-        let input = self.phase_input(i);
         let machine = &self.envs[i].machine;
         let spec = &self.scenario.spec().task.phases;
         let obs_in = ObsInput {
@@ -522,7 +432,7 @@ impl VecEnv {
             q: &s.q[i * n..(i + 1) * n],
             nominal: &self.nominal,
             qd: &s.qd[i * n..(i + 1) * n],
-            yaw_rate_command: machine.steering(&input, &self.aim, spec) as f32,
+            yaw_rate_command: machine.steering(input, &self.aim, spec) as f32,
             ball: Vec3::from_array(s.ball_pos[i]),
             ball_vel: Vec3::from_array(s.ball_vel[i]),
             goal: self.aim.goal,
@@ -536,16 +446,16 @@ impl VecEnv {
         let (paper, mut extras) = out.split_at_mut(OBSERVATION_LEN);
         observe(&obs_in, paper.try_into().expect("59 values"));
         let env = &self.envs[i];
-        let agent = self.baseline.as_ref().map(|a| &a[i]);
+        let agent = self.baseline_agent(i);
         for extra in &self.layout.observation_extras {
             let values: &mut [f32];
             (values, extras) = std::mem::take(&mut extras).split_at_mut(extra.len(env.u.len()));
             match extra {
                 ObsExtra::GaitClock => {
-                    let angle = match agent {
-                        Some(a) => a.walker().cycle_angle(),
-                        None => Some(
-                            std::f32::consts::PI * (env.gait_t as f32 / self.gait.period_steps),
+                    let angle = match &self.drive {
+                        Drive::Walking { agents, .. } => agents[i].walker().cycle_angle(),
+                        Drive::CosineGait(prior) => Some(
+                            std::f32::consts::PI * (env.gait_t as f32 / prior.gait().period_steps),
                         ),
                     };
                     let (s, c) = angle.map_or((0.0, 0.0), f32::sin_cos);
@@ -560,10 +470,10 @@ impl VecEnv {
         }
     }
 
-    /// Distances the progress terms compare before and after a step.
-    fn distances(&self, i: usize) -> (f64, f64, f64, f64) {
+    /// Distances the progress terms compare before and after a step, of environment `i` whose
+    /// world reads as `input`.
+    fn distances(&self, i: usize, input: &PhaseInput) -> Distances {
         let s = &self.world.states;
-        let input = self.phase_input(i);
         let machine = &self.envs[i].machine;
         let foot = |f: usize| {
             let p = s.feet_pos[i][f];
@@ -601,19 +511,135 @@ impl VecEnv {
 
     /// As [`VecEnv::step`], environment `i` drawing from `rngs[i % rngs.len()]`: with one stream
     /// per environment the draws do not depend on which environments end first. Each action has
-    /// [`VecEnv::act_len`] values.
+    /// [`VecEnv::act_len`] values, in the action box (the policy edge, [`crate::rl::policy::policy_edge`]).
     pub fn step_each<A: AsRef<[f32]>, R: Rng>(
         &mut self,
         actions: &[A],
         rngs: &mut [R],
     ) -> Result<(), SampleError> {
+        let mut before = std::mem::take(&mut self.before);
+        for (i, b) in before.iter_mut().enumerate() {
+            let input = phase_input(&self.world.states, i);
+            *b = self.distances(i, &input);
+        }
+        self.smooth(actions);
+        let period = self.scenario.spec().task.actions.decision_period.get();
+        for _ in 0..period {
+            self.physics_step();
+        }
+        for (i, &b) in before.iter().enumerate() {
+            if let Err(e) = self.finish(i, b, rngs) {
+                // Only this error path allocates: the buffer is rebuilt.
+                self.before = vec![(0.0, 0.0, 0.0, 0.0); self.envs.len()];
+                return Err(e);
+            }
+        }
+        self.before = before;
+        Ok(())
+    }
+
+    /// Eq. 1 for every environment, once per decision.
+    fn smooth<A: AsRef<[f32]>>(&mut self, actions: &[A]) {
+        let alpha = self.scenario.spec().task.actions.smoothing_alpha.get() as f32;
+        for (env, action) in self.envs.iter_mut().zip(actions) {
+            let action = action.as_ref();
+            assert_eq!(action.len(), env.u.len(), "one value per action");
+            control::smooth_actions(&mut env.u, action, alpha);
+            env.decisions += 1;
+            env.phase_decisions[env.machine.phase.index()] += 1;
+        }
+    }
+
+    /// One physics step of every environment: the prior's targets, then the world steps.
+    fn physics_step(&mut self) {
+        self.prior_targets();
+        for env in &mut self.envs {
+            env.gait_t += 1;
+            env.steps += 1;
+        }
+        for (i, t) in self.targets.iter().enumerate() {
+            self.world.set_targets(i, t);
+        }
+        if let Some(probe) = &mut self.probe {
+            probe(PhysicsEdge::Enter);
+        }
+        let start = std::time::Instant::now();
+        self.world.step();
+        self.physics_wall_s += start.elapsed().as_secs_f64();
+        if let Some(probe) = &mut self.probe {
+            probe(PhysicsEdge::Leave);
+        }
+    }
+
+    /// The end of a decision in environment `i`, whose distances before it were `before`: the
+    /// phase machine, the episode's end, the reward and the next observation, read from one
+    /// [`PhaseInput`]; an episode that ended starts afresh.
+    fn finish<R: Rng>(
+        &mut self,
+        i: usize,
+        before: Distances,
+        rngs: &mut [R],
+    ) -> Result<(), SampleError> {
         let scenario = std::sync::Arc::clone(&self.scenario);
         let spec = scenario.spec();
-        let a = &spec.task.actions;
-        let alpha = a.smoothing_alpha.get() as f32;
         let dt = self.dt;
-        let period = a.decision_period.get();
-        let ramp_s = a.gait.ramp_s.map(|r| r.get() as f32);
+        let period = spec.task.actions.decision_period.get();
+        let t = self.envs[i].steps as f64 * dt;
+        if !self.world.states.is_sane(i, self.world.joints()) {
+            return self.blow_up(i, t, rngs);
+        }
+        let input = phase_input(&self.world.states, i);
+        let phase = self.envs[i].machine.phase;
+        let touched_before = self.envs[i].machine.touches;
+        if let Some(change) =
+            self.envs[i]
+                .machine
+                .update(&input, &self.aim, &spec.task.phases, t, dt * period as f64)
+        {
+            self.envs[i].phases.push(change);
+        }
+        let first_touch = self.envs[i].machine.touches > touched_before;
+        let end = episode_end(&self.world.states, i, &self.end_rules(spec), t);
+        let after = self.distances(i, &input);
+        let s = &self.world.states;
+        let v = s.ball_vel[i];
+        let (gx, gy) = (
+            self.aim.goal.x - input.ball.x,
+            self.aim.goal.y - input.ball.y,
+        );
+        let glen = gx.hypot(gy).max(1e-9);
+        let view = StepView {
+            phase,
+            kick_point_distance: (before.0, after.0),
+            foot_ball_distance: (before.1, after.1),
+            ball_goal_distance: (before.2, after.2),
+            heading_error: (before.3, after.3),
+            ball_velocity: Point::new(f64::from(v[0]), f64::from(v[1])),
+            ball_to_goal: Point::new(gx / glen, gy / glen),
+            tilt: f64::from(s.tilt[i]),
+            first_touch,
+            touched: self.envs[i].machine.touched || first_touch,
+            end,
+        };
+        self.rewards[i] = reward(&spec.rewards, &view, &mut self.envs[i].sums) as f32;
+        self.dones[i] = end.is_some();
+        self.infos[i] = end.map(|outcome| self.episode_info(i, outcome, t, false));
+        if end.is_none() {
+            self.observe_row(i, &input, false);
+            return Ok(());
+        }
+        self.observe_row(i, &input, true);
+        if self.end_snapshots.is_some() {
+            let last = self.snapshot(i);
+            if let Some(ends) = &mut self.end_snapshots {
+                ends[i] = Some(last);
+            }
+        }
+        self.restart(i, rngs)
+    }
+
+    /// The rules an episode ends by: training's own fall rule where a training scenario sets one.
+    fn end_rules<'a>(&self, spec: &'a crate::config::scenario::ScenarioSpec) -> EndRules<'a> {
         let training = matches!(
             spec.protocol,
             crate::config::scenario::Protocol::Training { .. }
@@ -622,143 +648,28 @@ impl VecEnv {
             Some(f) if training => f,
             _ => &spec.task.fall,
         };
-        let mut before = std::mem::take(&mut self.before);
-        for (i, b) in before.iter_mut().enumerate() {
-            *b = self.distances(i);
+        EndRules {
+            fall,
+            standing_height: self.standing_height,
+            ball_out_of: spec.task.ball_out_of.as_ref(),
+            episode_s: self.episode_s,
         }
-        for (env, action) in self.envs.iter_mut().zip(actions) {
-            let action = action.as_ref();
-            assert_eq!(action.len(), env.u.len(), "one value per action");
-            control::smooth_actions(&mut env.u, action, alpha);
-            env.decisions += 1;
-            env.phase_decisions[env.machine.phase.index()] += 1;
+    }
+
+    /// A blow-up in environment `i` at `t` seconds: nothing of this step is trusted. The episode
+    /// ends with no reward for the step, its final observation the last sane one, and the
+    /// environment starts afresh.
+    fn blow_up<R: Rng>(&mut self, i: usize, t: f64, rngs: &mut [R]) -> Result<(), SampleError> {
+        self.physics_resets += 1;
+        self.rewards[i] = 0.0;
+        self.dones[i] = true;
+        let (obs, fin) = (&self.obs[i], &mut self.final_obs[i]);
+        fin.clone_from(obs);
+        self.infos[i] = Some(self.episode_info(i, End::Failure, t, true));
+        if let Some(ends) = &mut self.end_snapshots {
+            ends[i] = None; // no picture of a state that is not one
         }
-        for _ in 0..period {
-            if self.baseline.is_some() {
-                self.baseline_targets();
-            }
-            for (i, env) in self.envs.iter_mut().enumerate() {
-                if self.baseline.is_none() {
-                    let (c_t, c_g) = phase_scales(a, env.machine.phase);
-                    env.c_g = control::ramp_gait_scale(env.c_g, c_g as f32, dt as f32, ramp_s);
-                    let residual = control::residual_targets(&env.u, &self.k_rad, c_t as f32);
-                    let gait = control::gait_offsets(env.gait_t, &self.gait, env.c_g);
-                    self.targets[i] =
-                        control::joint_targets(&self.nominal, &gait, &residual, &self.limits);
-                }
-                env.gait_t += 1;
-                env.steps += 1;
-            }
-            for (i, t) in self.targets.iter().enumerate() {
-                self.world.set_targets(i, t);
-            }
-            if let Some(probe) = &mut self.probe {
-                probe(PhysicsEdge::Enter);
-            }
-            let start = std::time::Instant::now();
-            self.world.step();
-            self.physics_wall_s += start.elapsed().as_secs_f64();
-            if let Some(probe) = &mut self.probe {
-                probe(PhysicsEdge::Leave);
-            }
-        }
-        let phases = &spec.task.phases;
-        let episode_s = self.episode_s;
-        let joints = self.world.joints();
-        for (i, &b) in before.iter().enumerate() {
-            let t = self.envs[i].steps as f64 * dt;
-            if !self.world.states.is_sane(i, joints) {
-                // A blow-up: nothing of this step is trusted. The episode ends with no reward for
-                // the step, its final observation the last sane one, and the environment starts
-                // afresh.
-                self.physics_resets += 1;
-                self.rewards[i] = 0.0;
-                self.dones[i] = true;
-                let (obs, fin) = (&self.obs[i], &mut self.final_obs[i]);
-                fin.clone_from(obs);
-                self.infos[i] = Some(self.episode_info(i, End::Failure, t, true));
-                if let Some(ends) = &mut self.end_snapshots {
-                    ends[i] = None; // no picture of a state that is not one
-                }
-                if let Err(e) = self.restart(i, rngs) {
-                    self.before = vec![(0.0, 0.0, 0.0, 0.0); self.envs.len()];
-                    return Err(e);
-                }
-                continue;
-            }
-            let input = self.phase_input(i);
-            let phase = self.envs[i].machine.phase;
-            let touched_before = self.envs[i].machine.touches;
-            if let Some(change) =
-                self.envs[i]
-                    .machine
-                    .update(&input, &self.aim, phases, t, dt * period as f64)
-            {
-                self.envs[i].phases.push(change);
-            }
-            let first_touch = self.envs[i].machine.touches > touched_before;
-            let s = &self.world.states;
-            let standing = self.standing_height;
-            let fell = s.base_height[i] < fall.height_share.get() as f32 * standing
-                || s.tilt[i] > fall.tilt_deg.get().to_radians() as f32;
-            let out = spec.task.ball_out_of.as_ref().is_some_and(|a| {
-                let b = s.ball_pos[i];
-                !(a.x_m.interval().contains_closed(f64::from(b[0]))
-                    && a.y_m.interval().contains_closed(f64::from(b[1])))
-            });
-            let end = if s.goal[i] {
-                Some(End::Goal)
-            } else if out {
-                Some(End::Failure)
-            } else if fell {
-                Some(End::Fall)
-            } else if t >= episode_s {
-                Some(End::Timeout)
-            } else {
-                None
-            };
-            let after = self.distances(i);
-            let v = s.ball_vel[i];
-            let (gx, gy) = (
-                self.aim.goal.x - input.ball.x,
-                self.aim.goal.y - input.ball.y,
-            );
-            let glen = gx.hypot(gy).max(1e-9);
-            let view = StepView {
-                phase,
-                kick_point_distance: (b.0, after.0),
-                foot_ball_distance: (b.1, after.1),
-                ball_goal_distance: (b.2, after.2),
-                heading_error: (b.3, after.3),
-                ball_velocity: Point::new(f64::from(v[0]), f64::from(v[1])),
-                ball_to_goal: Point::new(gx / glen, gy / glen),
-                tilt: f64::from(s.tilt[i]),
-                first_touch,
-                touched: self.envs[i].machine.touched || first_touch,
-                end,
-            };
-            self.rewards[i] = reward(&spec.rewards, &view, &mut self.envs[i].sums) as f32;
-            self.dones[i] = end.is_some();
-            self.infos[i] = end.map(|outcome| self.episode_info(i, outcome, t, false));
-            if end.is_some() {
-                self.observe_row(i, true);
-                if self.end_snapshots.is_some() {
-                    let last = self.snapshot(i);
-                    if let Some(ends) = &mut self.end_snapshots {
-                        ends[i] = Some(last);
-                    }
-                }
-                if let Err(e) = self.restart(i, rngs) {
-                    // Only this error path allocates: the buffer is rebuilt.
-                    self.before = vec![(0.0, 0.0, 0.0, 0.0); self.envs.len()];
-                    return Err(e);
-                }
-            } else {
-                self.observe_row(i, false);
-            }
-        }
-        self.before = before;
-        Ok(())
+        self.restart(i, rngs)
     }
 
     /// The outcome of environment `i`'s episode, ending now at `t` seconds.
@@ -805,5 +716,24 @@ impl VecEnv {
     /// Wall-clock seconds spent in physics steps so far (measurement only).
     pub fn physics_wall_seconds(&self) -> f64 {
         self.physics_wall_s
+    }
+}
+
+/// The distances the progress terms compare (to p_k, foot to ball, ball to goal, heading error).
+type Distances = (f64, f64, f64, f64);
+
+/// What the phase machine, the observation and the rewards read of environment `i`'s world.
+fn phase_input(s: &States, i: usize) -> PhaseInput {
+    let p = s.base_pos[i];
+    let q = s.base_quat[i];
+    let b = s.ball_pos[i];
+    let v = s.ball_vel[i];
+    PhaseInput {
+        base: Point::new(f64::from(p[0]), f64::from(p[1])),
+        yaw: f64::from(heading(Quat::from_xyzw(q[0], q[1], q[2], q[3]))),
+        tilt: f64::from(s.tilt[i]),
+        ball: Point::new(f64::from(b[0]), f64::from(b[1])),
+        ball_speed: f64::from(v[0].hypot(v[1])),
+        touching: s.foot_contact[i][0] || s.foot_contact[i][1],
     }
 }

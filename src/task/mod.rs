@@ -2,7 +2,9 @@
 //! layout (Table I). The phase machine, the observation values and the reward terms build on
 //! these.
 
+pub mod action;
 pub mod env;
+pub mod episode;
 pub mod layout;
 pub mod observe;
 pub mod phases;

@@ -23,6 +23,14 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// The four phases, in the order of [`Phase::index`].
+    pub const ALL: [Phase; 4] = [
+        Phase::MoveToKickPoint,
+        Phase::FaceGoal,
+        Phase::KickTrain,
+        Phase::PostKick,
+    ];
+
     /// Index of the phase's flag among the 4 indicators.
     pub fn index(self) -> usize {
         self as usize
