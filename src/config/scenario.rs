@@ -6,7 +6,6 @@
 //! replaces the base's whole section). [`Scenario::load`] follows the `base` chain, fills the
 //! sections, checks every reference and number, and builds the partitions and the ball sampler.
 
-use std::collections::HashSet;
 use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -17,9 +16,11 @@ use super::num::{Bounds, Finite, NonNegative, Positive, Share};
 use super::source::Source;
 use crate::error::{ConfigError, ErrorKind, Problem};
 use crate::geometry::{Point, Rect};
-use crate::partition::{Partition, PartitionSpec, check_label, check_path_name};
+use crate::partition::{Partition, PartitionSpec};
 use crate::reward::RewardEntry;
 use crate::sampling::{BallSampler, Distribution, SamplingContext};
+
+mod checks;
 
 /// A scenario file as written: `Scenario(name: .., base: .., field: .., ..)`.
 #[derive(Clone, Debug, Deserialize)]
@@ -552,233 +553,6 @@ impl Scenario {
         )
     }
 
-    fn check(
-        spec: ScenarioSpec,
-        o: &Origins<'_>,
-        files: Vec<PathBuf>,
-    ) -> Result<Scenario, ConfigError> {
-        let at = |i: usize| &o.sources[i];
-        check_path_name(&spec.name, "scenario name", &[]).map_err(|p| p.locate(at(0)))?;
-
-        // -- rewards: unique, well-formed labels
-        let mut labels = HashSet::new();
-        for entry in &spec.rewards {
-            check_label(&entry.name, "reward term label").map_err(|p| p.locate(at(o.rewards)))?;
-            if !labels.insert(entry.name.as_str()) {
-                return Err(Problem::at_nth(
-                    &entry.name,
-                    1,
-                    ErrorKind::Duplicate {
-                        what: "reward term label".into(),
-                        name: entry.name.clone(),
-                    },
-                )
-                .locate(at(o.rewards)));
-            }
-        }
-
-        // -- impossible tasks: the goal outside the ball region, every start in play
-        let (bx, by) = (
-            spec.field.ball_x_m.interval(),
-            spec.field.ball_y_m.interval(),
-        );
-        let g = &spec.field.goal;
-        if bx.contains_closed(g.x_m.get()) && by.contains_closed(g.y_m.get()) {
-            return Err(Problem::new(ErrorKind::Invalid(format!(
-                "the goal mouth's centre ({}, {}) lies inside the ball region x ∈ [{}, {}], y ∈ \
-                 [{}, {}]: a ball could start in the goal",
-                g.x_m.get(),
-                g.y_m.get(),
-                bx.lo,
-                bx.hi,
-                by.lo,
-                by.hi
-            )))
-            .or_near("goal:")
-            .locate(at(o.field)));
-        }
-        if let Some(a) = &spec.task.ball_out_of {
-            let (ax, ay) = (a.x_m.interval(), a.y_m.interval());
-            if !(ax.lo <= bx.lo && bx.hi <= ax.hi && ay.lo <= by.lo && by.hi <= ay.hi) {
-                return Err(Problem::new(ErrorKind::Invalid(format!(
-                    "task: ball_out_of x ∈ [{}, {}], y ∈ [{}, {}] does not hold the ball region \
-                     x ∈ [{}, {}], y ∈ [{}, {}]: balls could start out of play",
-                    ax.lo, ax.hi, ay.lo, ay.hi, bx.lo, bx.hi, by.lo, by.hi
-                )))
-                .or_near("ball_out_of")
-                .locate(at(o.task)));
-            }
-        }
-
-        // -- walls: around the ball region, the robot's start and the goal
-        if let Some(w) = &spec.field.walls {
-            let (x, y) = (w.x_m.interval(), w.y_m.interval());
-            let g = &spec.field.goal;
-            let inside = [
-                (
-                    "the ball region's corner",
-                    spec.field.ball_x_m.lo(),
-                    spec.field.ball_y_m.lo(),
-                ),
-                (
-                    "the ball region's corner",
-                    spec.field.ball_x_m.hi(),
-                    spec.field.ball_y_m.hi(),
-                ),
-                (
-                    "the robot's start",
-                    spec.robot.x_m.get(),
-                    spec.robot.y_m.get(),
-                ),
-                ("the goal's centre", g.x_m.get(), g.y_m.get()),
-            ];
-            for (what, px, py) in inside {
-                if !(x.contains_closed(px) && y.contains_closed(py)) {
-                    return Err(Problem::new(ErrorKind::Invalid(format!(
-                        "the walls x ∈ [{}, {}], y ∈ [{}, {}] must enclose the field: {what} \
-                         ({px}, {py}) lies outside",
-                        x.lo, x.hi, y.lo, y.hi
-                    )))
-                    .or_near("walls:")
-                    .locate(at(o.field)));
-                }
-            }
-        }
-
-        // -- limits against the action path: an episode holds at least one decision, and a
-        // decision is at most a second of physics (beyond that it is not control).
-        let decision_s = spec.physics.dt_s.get() * spec.task.actions.decision_period.get() as f64;
-        if decision_s > 1.0 {
-            return Err(Problem::new(ErrorKind::Invalid(format!(
-                "task: a decision period of {} physics steps of {} s is {decision_s} s; expected \
-                 at most 1 s per decision",
-                spec.task.actions.decision_period.get(),
-                spec.physics.dt_s.get()
-            )))
-            .or_near("decision_period")
-            .locate(at(o.task)));
-        }
-        if spec.limits.episode_s.get() < decision_s {
-            return Err(Problem::new(ErrorKind::Invalid(format!(
-                "limits: an episode of {} s is shorter than one decision ({decision_s} s)",
-                spec.limits.episode_s.get()
-            )))
-            .or_near("episode_s")
-            .locate(at(o.limits)));
-        }
-
-        // -- training
-        let t = &spec.training;
-        if t.threads == 0 || t.checkpoint_every == 0 || t.steps == 0 {
-            return Err(Problem::new(ErrorKind::Invalid(
-                "training needs at least 1 step, 1 thread and checkpoint_every of at least 1"
-                    .into(),
-            ))
-            .or_near("training:")
-            .locate(at(o.training)));
-        }
-        t.net.check().map_err(|why| {
-            Problem::new(ErrorKind::Invalid(format!("training: net: {why}")))
-                .or_near("net:")
-                .or_near("training:")
-                .locate(at(o.training))
-        })?;
-        t.ppo.check(t.envs).map_err(|why| {
-            Problem::new(ErrorKind::Invalid(format!("training: {why}")))
-                .or_near("training:")
-                .locate(at(o.training))
-        })?;
-        if let Some(e) = &t.evaluate {
-            let file = super::relative_to(&at(o.training).path, &e.scenario);
-            if !file.is_file() {
-                return Err(Problem::at(
-                    &e.scenario,
-                    ErrorKind::Invalid(format!(
-                        "the evaluation scenario `{}` is not a file",
-                        file.display()
-                    )),
-                )
-                .locate(at(o.training)));
-            }
-        }
-
-        // -- partitions
-        let field = Rect::new(
-            spec.field.ball_x_m.interval(),
-            spec.field.ball_y_m.interval(),
-        );
-        let mut partitions: Vec<Arc<Partition>> = Vec::new();
-        for p in &spec.partitions {
-            if partitions.iter().any(|q| q.name() == p.name) {
-                return Err(Problem::at_nth(
-                    &p.name,
-                    1,
-                    ErrorKind::Duplicate {
-                        what: "partition name".into(),
-                        name: p.name.clone(),
-                    },
-                )
-                .locate(at(o.partitions)));
-            }
-            partitions.push(Arc::new(
-                Partition::resolve(p, &field).map_err(|e| e.locate(at(o.partitions)))?,
-            ));
-        }
-
-        // -- ball
-        let ctx = SamplingContext {
-            field,
-            robot: Point::new(spec.robot.x_m.get(), spec.robot.y_m.get()),
-            robot_yaw_rad: spec.robot.yaw_deg.get().to_radians(),
-            goal: Point::new(spec.field.goal.x_m.get(), spec.field.goal.y_m.get()),
-            goal_facing_rad: spec.field.goal.facing_deg.get().to_radians(),
-            partitions: &partitions,
-        };
-        let sampler = spec
-            .ball
-            .resolve(&ctx)
-            .map_err(|e| e.or_near("ball:").locate(at(o.ball)))?;
-
-        // -- protocol
-        if let Some(n) = Self::trials(&spec).filter(|&n| n > MAX_TRIALS) {
-            return Err(Problem::new(ErrorKind::Invalid(format!(
-                "an evaluation runs at most {MAX_TRIALS} trials, found {n}"
-            )))
-            .or_near("trials:")
-            .locate(at(o.protocol)));
-        }
-        if let Protocol::Evaluation {
-            perturb: Some(p), ..
-        } = &spec.protocol
-            && (p.robot_xy_m.get() > 0.5 || p.ball_xy_m.get() > 0.5 || p.robot_yaw_deg.get() > 30.0)
-        {
-            return Err(Problem::new(ErrorKind::Invalid(
-                "a start perturbation is small: at most 0.5 m for `robot_xy_m` and `ball_xy_m`, 30° for `robot_yaw_deg`".into(),
-            ))
-            .or_near("perturb")
-            .locate(at(o.protocol)));
-        }
-        if let Protocol::Evaluation {
-            trials: Trials::Rounds(_),
-            ..
-        } = &spec.protocol
-            && spec.ball.finite_set_len().is_none()
-        {
-            return Err(Problem::new(ErrorKind::Invalid(
-                    "`Rounds` repeats a finite ordered set of positions: the ball must be `Points` in order or `Frozen`; use `Count(n)` for other distributions".into(),
-                ))
-                .or_near("Rounds")
-                .locate(at(o.protocol)));
-        }
-        Ok(Scenario {
-            spec,
-            partitions,
-            sampler,
-            files,
-            training_file: at(o.training).path.clone(),
-        })
-    }
-
     /// The scenario with every section filled in.
     pub fn spec(&self) -> &ScenarioSpec {
         &self.spec
@@ -874,15 +648,7 @@ impl Scenario {
 
     /// The sampling context of this scenario (to resolve another distribution against it).
     pub fn sampling_context(&self) -> SamplingContext<'_> {
-        let s = &self.spec;
-        SamplingContext {
-            field: self.field_bounds(),
-            robot: Point::new(s.robot.x_m.get(), s.robot.y_m.get()),
-            robot_yaw_rad: s.robot.yaw_deg.get().to_radians(),
-            goal: Point::new(s.field.goal.x_m.get(), s.field.goal.y_m.get()),
-            goal_facing_rad: s.field.goal.facing_deg.get().to_radians(),
-            partitions: &self.partitions,
-        }
+        sampling_context(&self.spec, self.field_bounds(), &self.partitions)
     }
 
     /// The number of evaluation trials, or `None` for a training scenario.
@@ -955,6 +721,23 @@ impl Scenario {
     /// run changes.
     pub fn hash(&self) -> String {
         super::sha256_hex(&self.to_ron())
+    }
+}
+
+/// What a distribution of `spec` is resolved against: `field`, the robot's start, the goal and
+/// `partitions`.
+fn sampling_context<'a>(
+    spec: &ScenarioSpec,
+    field: Rect,
+    partitions: &'a [Arc<Partition>],
+) -> SamplingContext<'a> {
+    SamplingContext {
+        field,
+        robot: Point::new(spec.robot.x_m.get(), spec.robot.y_m.get()),
+        robot_yaw_rad: spec.robot.yaw_deg.get().to_radians(),
+        goal: Point::new(spec.field.goal.x_m.get(), spec.field.goal.y_m.get()),
+        goal_facing_rad: spec.field.goal.facing_deg.get().to_radians(),
+        partitions,
     }
 }
 

@@ -1,0 +1,403 @@
+//! The checks of a resolved scenario, one function per section, run in the order written here:
+//! the first mistake found is the one reported.
+
+use std::collections::HashSet;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use super::{MAX_TRIALS, Origins, Protocol, Scenario, ScenarioSpec, Trials};
+use crate::config::source::Source;
+use crate::error::{ConfigError, ErrorKind, Problem};
+use crate::geometry::Rect;
+use crate::partition::{Partition, check_label, check_path_name};
+use crate::sampling::BallSampler;
+
+impl Origins<'_> {
+    /// The file of the chain that gave section `i`.
+    fn at(&self, i: usize) -> &Source {
+        &self.sources[i]
+    }
+}
+
+impl Scenario {
+    /// Checks every section of `spec` and builds its partitions and ball sampler.
+    pub(super) fn check(
+        spec: ScenarioSpec,
+        o: &Origins<'_>,
+        files: Vec<PathBuf>,
+    ) -> Result<Scenario, ConfigError> {
+        check_path_name(&spec.name, "scenario name", &[]).map_err(|p| p.locate(o.at(0)))?;
+        rewards(&spec, o)?;
+        possible(&spec, o)?;
+        walls(&spec, o)?;
+        limits(&spec, o)?;
+        training(&spec, o)?;
+        let field = Rect::new(
+            spec.field.ball_x_m.interval(),
+            spec.field.ball_y_m.interval(),
+        );
+        let partitions = partitions(&spec, o, &field)?;
+        let sampler = ball(&spec, o, field, &partitions)?;
+        protocol(&spec, o)?;
+        Ok(Scenario {
+            spec,
+            partitions,
+            sampler,
+            files,
+            training_file: o.at(o.training).path.clone(),
+        })
+    }
+}
+
+/// Rewards: unique, well-formed labels.
+fn rewards(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
+    let mut labels = HashSet::new();
+    for entry in &spec.rewards {
+        check_label(&entry.name, "reward term label").map_err(|p| p.locate(o.at(o.rewards)))?;
+        if !labels.insert(entry.name.as_str()) {
+            return Err(Problem::at_nth(
+                &entry.name,
+                1,
+                ErrorKind::Duplicate {
+                    what: "reward term label".into(),
+                    name: entry.name.clone(),
+                },
+            )
+            .locate(o.at(o.rewards)));
+        }
+    }
+    Ok(())
+}
+
+/// Impossible tasks: the goal outside the ball region, every start in play.
+fn possible(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
+    let (bx, by) = (
+        spec.field.ball_x_m.interval(),
+        spec.field.ball_y_m.interval(),
+    );
+    let g = &spec.field.goal;
+    if bx.contains_closed(g.x_m.get()) && by.contains_closed(g.y_m.get()) {
+        return Err(Problem::new(ErrorKind::Invalid(format!(
+            "the goal mouth's centre ({}, {}) lies inside the ball region x ∈ [{}, {}], y ∈ \
+             [{}, {}]: a ball could start in the goal",
+            g.x_m.get(),
+            g.y_m.get(),
+            bx.lo,
+            bx.hi,
+            by.lo,
+            by.hi
+        )))
+        .or_near("goal:")
+        .locate(o.at(o.field)));
+    }
+    if let Some(a) = &spec.task.ball_out_of {
+        let (ax, ay) = (a.x_m.interval(), a.y_m.interval());
+        if !(ax.lo <= bx.lo && bx.hi <= ax.hi && ay.lo <= by.lo && by.hi <= ay.hi) {
+            return Err(Problem::new(ErrorKind::Invalid(format!(
+                "task: ball_out_of x ∈ [{}, {}], y ∈ [{}, {}] does not hold the ball region \
+                 x ∈ [{}, {}], y ∈ [{}, {}]: balls could start out of play",
+                ax.lo, ax.hi, ay.lo, ay.hi, bx.lo, bx.hi, by.lo, by.hi
+            )))
+            .or_near("ball_out_of")
+            .locate(o.at(o.task)));
+        }
+    }
+    Ok(())
+}
+
+/// Walls: around the ball region, the robot's start and the goal.
+fn walls(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
+    if let Some(w) = &spec.field.walls {
+        let (x, y) = (w.x_m.interval(), w.y_m.interval());
+        let g = &spec.field.goal;
+        let inside = [
+            (
+                "the ball region's corner",
+                spec.field.ball_x_m.lo(),
+                spec.field.ball_y_m.lo(),
+            ),
+            (
+                "the ball region's corner",
+                spec.field.ball_x_m.hi(),
+                spec.field.ball_y_m.hi(),
+            ),
+            (
+                "the robot's start",
+                spec.robot.x_m.get(),
+                spec.robot.y_m.get(),
+            ),
+            ("the goal's centre", g.x_m.get(), g.y_m.get()),
+        ];
+        for (what, px, py) in inside {
+            if !(x.contains_closed(px) && y.contains_closed(py)) {
+                return Err(Problem::new(ErrorKind::Invalid(format!(
+                    "the walls x ∈ [{}, {}], y ∈ [{}, {}] must enclose the field: {what} \
+                     ({px}, {py}) lies outside",
+                    x.lo, x.hi, y.lo, y.hi
+                )))
+                .or_near("walls:")
+                .locate(o.at(o.field)));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Limits against the action path: an episode holds at least one decision, and a decision is
+/// at most a second of physics (beyond that it is not control).
+fn limits(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
+    let decision_s = spec.physics.dt_s.get() * spec.task.actions.decision_period.get() as f64;
+    if decision_s > 1.0 {
+        return Err(Problem::new(ErrorKind::Invalid(format!(
+            "task: a decision period of {} physics steps of {} s is {decision_s} s; expected \
+             at most 1 s per decision",
+            spec.task.actions.decision_period.get(),
+            spec.physics.dt_s.get()
+        )))
+        .or_near("decision_period")
+        .locate(o.at(o.task)));
+    }
+    if spec.limits.episode_s.get() < decision_s {
+        return Err(Problem::new(ErrorKind::Invalid(format!(
+            "limits: an episode of {} s is shorter than one decision ({decision_s} s)",
+            spec.limits.episode_s.get()
+        )))
+        .or_near("episode_s")
+        .locate(o.at(o.limits)));
+    }
+    Ok(())
+}
+
+/// Training: its budget, threads, checkpoints, networks and PPO settings, and the periodic
+/// evaluation's file.
+fn training(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
+    let t = &spec.training;
+    if t.threads == 0 || t.checkpoint_every == 0 || t.steps == 0 {
+        return Err(Problem::new(ErrorKind::Invalid(
+            "training needs at least 1 step, 1 thread and checkpoint_every of at least 1".into(),
+        ))
+        .or_near("training:")
+        .locate(o.at(o.training)));
+    }
+    t.net.check().map_err(|why| {
+        Problem::new(ErrorKind::Invalid(format!("training: net: {why}")))
+            .or_near("net:")
+            .or_near("training:")
+            .locate(o.at(o.training))
+    })?;
+    t.ppo.check(t.envs).map_err(|why| {
+        Problem::new(ErrorKind::Invalid(format!("training: {why}")))
+            .or_near("training:")
+            .locate(o.at(o.training))
+    })?;
+    if let Some(e) = &t.evaluate {
+        let file = crate::config::relative_to(&o.at(o.training).path, &e.scenario);
+        if !file.is_file() {
+            return Err(Problem::at(
+                &e.scenario,
+                ErrorKind::Invalid(format!(
+                    "the evaluation scenario `{}` is not a file",
+                    file.display()
+                )),
+            )
+            .locate(o.at(o.training)));
+        }
+    }
+    Ok(())
+}
+
+/// Partitions: unique names, each resolved against the field.
+fn partitions(
+    spec: &ScenarioSpec,
+    o: &Origins<'_>,
+    field: &Rect,
+) -> Result<Vec<Arc<Partition>>, ConfigError> {
+    let mut partitions: Vec<Arc<Partition>> = Vec::new();
+    for p in &spec.partitions {
+        if partitions.iter().any(|q| q.name() == p.name) {
+            return Err(Problem::at_nth(
+                &p.name,
+                1,
+                ErrorKind::Duplicate {
+                    what: "partition name".into(),
+                    name: p.name.clone(),
+                },
+            )
+            .locate(o.at(o.partitions)));
+        }
+        partitions.push(Arc::new(
+            Partition::resolve(p, field).map_err(|e| e.locate(o.at(o.partitions)))?,
+        ));
+    }
+    Ok(partitions)
+}
+
+/// Ball: the distribution resolved against the field, the start, the goal and the partitions.
+fn ball(
+    spec: &ScenarioSpec,
+    o: &Origins<'_>,
+    field: Rect,
+    partitions: &[Arc<Partition>],
+) -> Result<BallSampler, ConfigError> {
+    spec.ball
+        .resolve(&super::sampling_context(spec, field, partitions))
+        .map_err(|e| e.or_near("ball:").locate(o.at(o.ball)))
+}
+
+/// Protocol: the number of trials, the start perturbation, and `Rounds` over a finite set.
+fn protocol(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
+    if let Some(n) = Scenario::trials(spec).filter(|&n| n > MAX_TRIALS) {
+        return Err(Problem::new(ErrorKind::Invalid(format!(
+            "an evaluation runs at most {MAX_TRIALS} trials, found {n}"
+        )))
+        .or_near("trials:")
+        .locate(o.at(o.protocol)));
+    }
+    if let Protocol::Evaluation {
+        perturb: Some(p), ..
+    } = &spec.protocol
+        && (p.robot_xy_m.get() > 0.5 || p.ball_xy_m.get() > 0.5 || p.robot_yaw_deg.get() > 30.0)
+    {
+        return Err(Problem::new(ErrorKind::Invalid(
+            "a start perturbation is small: at most 0.5 m for `robot_xy_m` and `ball_xy_m`, 30° for `robot_yaw_deg`".into(),
+        ))
+        .or_near("perturb")
+        .locate(o.at(o.protocol)));
+    }
+    if let Protocol::Evaluation {
+        trials: Trials::Rounds(_),
+        ..
+    } = &spec.protocol
+        && spec.ball.finite_set_len().is_none()
+    {
+        return Err(Problem::new(ErrorKind::Invalid(
+                "`Rounds` repeats a finite ordered set of positions: the ball must be `Points` in order or `Frozen`; use `Count(n)` for other distributions".into(),
+            ))
+            .or_near("Rounds")
+            .locate(o.at(o.protocol)));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use std::num::NonZeroUsize;
+    use std::path::Path;
+
+    use super::*;
+    use crate::config::num::{Bounds, Finite, NonNegative, Positive, Share};
+    use crate::config::scenario::{Perturbation, Walls};
+
+    /// The shipped full-region scenario, every section filled in.
+    fn spec() -> ScenarioSpec {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/full_region.ron");
+        Scenario::load(&path).unwrap().spec().clone()
+    }
+
+    /// A chain of two files: `top.ron` gives every section but the field, which `base.ron` gives.
+    fn sources() -> [Source; 2] {
+        [
+            Source::from_text("top.ron", "Scenario(\n  name: \"t\",\n  base: \"base.ron\",\n)\n"),
+            Source::from_text(
+                "base.ron",
+                "Scenario(\n  name: \"b\",\n  field: (\n    walls: Some(()),\n  ),\n)\n",
+            ),
+        ]
+    }
+
+    fn origins(sources: &[Source]) -> Origins<'_> {
+        Origins {
+            sources,
+            field: 1,
+            training: 0,
+            ball: 0,
+            partitions: 0,
+            protocol: 0,
+            rewards: 0,
+            limits: 0,
+            task: 0,
+        }
+    }
+
+    fn walls(half: f64) -> Walls {
+        Walls {
+            x_m: Bounds::new(-half, half).unwrap(),
+            y_m: Bounds::new(-half, half).unwrap(),
+            height_m: Positive::new(0.5).unwrap(),
+            restitution: Share::new(0.5).unwrap(),
+        }
+    }
+
+    #[test]
+    fn walls_must_hold_the_start_and_the_mistake_is_shown_in_the_file_of_the_field() {
+        let sources = sources();
+        let o = origins(&sources);
+        let mut s = spec();
+        s.field.walls = Some(walls(20.0));
+        assert!(super::walls(&s, &o).is_ok());
+        s.robot.x_m = Finite::new(25.0).unwrap();
+        let e = super::walls(&s, &o).unwrap_err();
+        assert_eq!(e.path, Path::new("base.ron"));
+        assert_eq!(e.position.map(|p| (p.line, p.col)), Some((4, 5)), "at `walls:`");
+        let text = e.kind.to_string();
+        assert!(text.contains("the robot's start (25, 0) lies outside"), "{text}");
+    }
+
+    #[test]
+    fn a_decision_is_at_most_a_second_and_an_episode_at_least_one_decision() {
+        let sources = sources();
+        let o = origins(&sources);
+        let mut s = spec();
+        // 0.01 s steps: 100 steps are a second, 101 are more.
+        s.task.actions.decision_period = NonZeroUsize::new(100).unwrap();
+        assert!(limits(&s, &o).is_ok());
+        s.task.actions.decision_period = NonZeroUsize::new(101).unwrap();
+        let text = limits(&s, &o).unwrap_err().kind.to_string();
+        assert!(text.contains("expected at most 1 s per decision"), "{text}");
+        s.task.actions.decision_period = NonZeroUsize::new(50).unwrap();
+        s.limits.episode_s = Positive::new(0.4).unwrap();
+        let text = limits(&s, &o).unwrap_err().kind.to_string();
+        assert!(text.contains("shorter than one decision (0.5 s)"), "{text}");
+    }
+
+    #[test]
+    fn a_start_perturbation_may_reach_its_bounds_but_not_pass_them() {
+        let sources = sources();
+        let o = origins(&sources);
+        let mut s = spec();
+        let perturb = |robot_xy_m: f64, robot_yaw_deg: f64| Protocol::Evaluation {
+            seed: 1,
+            trials: Trials::Count(NonZeroUsize::new(8).unwrap()),
+            perturb: Some(Perturbation {
+                robot_xy_m: NonNegative::new(robot_xy_m).unwrap(),
+                robot_yaw_deg: NonNegative::new(robot_yaw_deg).unwrap(),
+                ball_xy_m: NonNegative::new(0.5).unwrap(),
+            }),
+        };
+        s.protocol = perturb(0.5, 30.0);
+        assert!(protocol(&s, &o).is_ok());
+        for (xy, yaw) in [(0.51, 30.0), (0.5, 30.5)] {
+            s.protocol = perturb(xy, yaw);
+            let text = protocol(&s, &o).unwrap_err().kind.to_string();
+            assert!(text.contains("a start perturbation is small"), "{xy} {yaw}: {text}");
+        }
+    }
+
+    #[test]
+    fn the_sections_are_checked_in_order_and_the_first_mistake_is_reported() {
+        let sources = sources();
+        let o = origins(&sources);
+        let mut s = spec();
+        s.field.walls = Some(walls(0.5)); // the walls leave out the ball region
+        s.training.threads = 0; // and training has no thread
+        let e = Scenario::check(s.clone(), &o, Vec::new()).unwrap_err();
+        assert!(e.kind.to_string().contains("must enclose the field"), "{e}");
+        s.field.walls = None;
+        let e = Scenario::check(s.clone(), &o, Vec::new()).unwrap_err();
+        assert!(e.kind.to_string().contains("at least 1 step, 1 thread"), "{e}");
+        s.training.threads = 2;
+        let checked = Scenario::check(s.clone(), &o, vec!["top.ron".into()]).unwrap();
+        assert_eq!(checked.spec(), &s);
+        assert_eq!(checked.files(), [Path::new("top.ron")]);
+    }
+}
