@@ -382,114 +382,136 @@ impl Checker<'_> {
                 partition,
                 rule,
                 ..
-            } => {
-                let Stage::Evaluate {
-                    scenario,
-                    controller: ec,
-                    ..
-                } = refer(evaluation, "Evaluate")?
-                else {
-                    unreachable!("find_stage checks the kind")
-                };
-                let scenario = &self.scenarios[scenario.as_str()];
-                let Some(part) = scenario.partition(partition) else {
-                    return Err(Problem::in_owner(
-                        &owner,
-                        partition,
-                        ErrorKind::UnknownName {
-                            what: format!("partition of scenario `{}`", scenario.name()),
-                            found: partition.clone(),
-                            known: scenario
-                                .partitions()
-                                .iter()
-                                .map(|p| p.name().to_owned())
-                                .collect(),
-                        },
-                    )
-                    .locate(src));
-                };
-                if let SelectionRule::ConfirmedOnHoldout { holdout, .. } = rule {
-                    let Stage::Evaluate {
-                        scenario: hs,
-                        controller: hc,
-                        ..
-                    } = refer(holdout, "Evaluate")?
-                    else {
-                        unreachable!("find_stage checks the kind")
-                    };
-                    let held = &self.scenarios[hs.as_str()];
-                    let why = if hc != ec {
-                        Some(format!(
-                            "the holdout `{holdout}` must evaluate the same controller as `{evaluation}`"
-                        ))
-                    } else if held.evaluation_positions().and_then(Result::ok)
-                        == scenario.evaluation_positions().and_then(Result::ok)
-                    {
-                        Some(format!(
-                            "the holdout `{holdout}` evaluates the same positions as `{evaluation}`: draw it with another seed"
-                        ))
-                    } else if held.partition(partition).map(|p| p.cell_names())
-                        != Some(part.cell_names())
-                    {
-                        Some(format!(
-                            "the holdout's scenario `{}` must define partition `{partition}` with the same cells",
-                            held.name()
-                        ))
-                    } else {
-                        None
-                    };
-                    if let Some(why) = why {
-                        return Err(
-                            Problem::in_owner(&owner, holdout, ErrorKind::Invalid(why)).locate(src)
-                        );
-                    }
-                }
-                if let SelectionRule::Named(cell) = rule
-                    && part.cell_index(cell).is_none()
-                {
-                    return Err(Problem::in_owner(
-                        &owner,
-                        cell,
-                        ErrorKind::UnknownName {
-                            what: format!("cell of partition `{partition}`"),
-                            found: cell.clone(),
-                            known: part.cell_names(),
-                        },
-                    )
-                    .locate(src));
-                }
+            } => self.check_diagnose(&refer, &owner, evaluation, partition, rule)?,
+            Stage::Compare { a, b, .. } => self.check_compare(&refer, &owner, a, b)?,
+        }
+        Ok(())
+    }
+
+    /// Diagnose stage `owner` (`refer` finds the earlier stages it names): the evaluation it
+    /// diagnoses, the partition (its scenario must define it) and the rule: a holdout of the same
+    /// controller on other positions with the same cells, or a cell of the partition.
+    fn check_diagnose<'s>(
+        &self,
+        refer: impl Fn(&str, &str) -> Result<&'s Stage, ConfigError>,
+        owner: &str,
+        evaluation: &str,
+        partition: &str,
+        rule: &SelectionRule,
+    ) -> Result<(), ConfigError> {
+        let src = self.source;
+        let Stage::Evaluate {
+            scenario,
+            controller: ec,
+            ..
+        } = refer(evaluation, "Evaluate")?
+        else {
+            unreachable!("find_stage checks the kind")
+        };
+        let scenario = &self.scenarios[scenario.as_str()];
+        let Some(part) = scenario.partition(partition) else {
+            return Err(Problem::in_owner(
+                owner,
+                partition,
+                ErrorKind::UnknownName {
+                    what: format!("partition of scenario `{}`", scenario.name()),
+                    found: partition.to_owned(),
+                    known: scenario
+                        .partitions()
+                        .iter()
+                        .map(|p| p.name().to_owned())
+                        .collect(),
+                },
+            )
+            .locate(src));
+        };
+        if let SelectionRule::ConfirmedOnHoldout { holdout, .. } = rule {
+            let Stage::Evaluate {
+                scenario: hs,
+                controller: hc,
+                ..
+            } = refer(holdout, "Evaluate")?
+            else {
+                unreachable!("find_stage checks the kind")
+            };
+            let held = &self.scenarios[hs.as_str()];
+            let why = if hc != ec {
+                Some(format!(
+                    "the holdout `{holdout}` must evaluate the same controller as `{evaluation}`"
+                ))
+            } else if held.evaluation_positions().and_then(Result::ok)
+                == scenario.evaluation_positions().and_then(Result::ok)
+            {
+                Some(format!(
+                    "the holdout `{holdout}` evaluates the same positions as `{evaluation}`: draw it with another seed"
+                ))
+            } else if held.partition(partition).map(|p| p.cell_names()) != Some(part.cell_names()) {
+                Some(format!(
+                    "the holdout's scenario `{}` must define partition `{partition}` with the same cells",
+                    held.name()
+                ))
+            } else {
+                None
+            };
+            if let Some(why) = why {
+                return Err(Problem::in_owner(owner, holdout, ErrorKind::Invalid(why)).locate(src));
             }
-            Stage::Compare { a, b, .. } => {
-                let Stage::Evaluate { scenario: sa, .. } = refer(a, "Evaluate")? else {
-                    unreachable!()
-                };
-                let Stage::Evaluate { scenario: sb, .. } = refer(b, "Evaluate")? else {
-                    unreachable!()
-                };
-                if a == b {
-                    return Err(Problem::in_owner(
-                        &owner,
-                        b,
-                        ErrorKind::Invalid(format!("Compare `{owner}` compares `{a}` with itself")),
-                    )
-                    .locate(src));
-                }
-                let positions = |s: &str| {
-                    self.scenarios[s]
-                        .evaluation_positions()
-                        .and_then(Result::ok)
-                };
-                if positions(sa) != positions(sb) {
-                    return Err(Problem::in_owner(
-                        &owner,
-                        b,
-                        ErrorKind::Invalid(format!(
-                            "Compare `{owner}` needs paired outcomes, but `{a}` (scenario `{sa}`) and `{b}` (scenario `{sb}`) do not evaluate the same positions in the same order"
-                        )),
-                    )
-                    .locate(src));
-                }
-            }
+        }
+        if let SelectionRule::Named(cell) = rule
+            && part.cell_index(cell).is_none()
+        {
+            return Err(Problem::in_owner(
+                owner,
+                cell,
+                ErrorKind::UnknownName {
+                    what: format!("cell of partition `{partition}`"),
+                    found: cell.clone(),
+                    known: part.cell_names(),
+                },
+            )
+            .locate(src));
+        }
+        Ok(())
+    }
+
+    /// Compare stage `owner` (`refer` finds the earlier stages it names): two different
+    /// evaluations of the same positions in the same order.
+    fn check_compare<'s>(
+        &self,
+        refer: impl Fn(&str, &str) -> Result<&'s Stage, ConfigError>,
+        owner: &str,
+        a: &str,
+        b: &str,
+    ) -> Result<(), ConfigError> {
+        let src = self.source;
+        let Stage::Evaluate { scenario: sa, .. } = refer(a, "Evaluate")? else {
+            unreachable!()
+        };
+        let Stage::Evaluate { scenario: sb, .. } = refer(b, "Evaluate")? else {
+            unreachable!()
+        };
+        if a == b {
+            return Err(Problem::in_owner(
+                owner,
+                b,
+                ErrorKind::Invalid(format!("Compare `{owner}` compares `{a}` with itself")),
+            )
+            .locate(src));
+        }
+        let positions = |s: &str| {
+            self.scenarios[s]
+                .evaluation_positions()
+                .and_then(Result::ok)
+        };
+        if positions(sa) != positions(sb) {
+            return Err(Problem::in_owner(
+                owner,
+                b,
+                ErrorKind::Invalid(format!(
+                    "Compare `{owner}` needs paired outcomes, but `{a}` (scenario `{sa}`) and `{b}` (scenario `{sb}`) do not evaluate the same positions in the same order"
+                )),
+            )
+            .locate(src));
         }
         Ok(())
     }
