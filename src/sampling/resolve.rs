@@ -1,10 +1,12 @@
 //! Checking a [`Distribution`] against its scenario and building its [`BallSampler`].
 
 use std::f64::consts::TAU;
+use std::num::NonZeroUsize;
 use std::sync::Arc;
 
 use super::sampler::{BallSampler, Node, Ring, Shape};
-use super::{Anchor, Distribution, Region};
+use super::{Anchor, Component, Distribution, NamedPoint, PointOrder, Region};
+use crate::config::num::{Bounds, Positive, XY};
 use crate::error::{ErrorKind, Problem};
 use crate::geometry::{Point, Rect};
 use crate::partition::{CellRegion, Partition};
@@ -153,172 +155,11 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>, spent: &Spent) -> Result<Bu
                 cost,
             })
         }
-        Distribution::Points { points, order } => {
-            if points.is_empty() {
-                return Err(Problem::new(ErrorKind::Invalid(
-                    "`Points` lists no points".into(),
-                )));
-            }
-            let mut out = Vec::with_capacity(points.len());
-            let mut names = std::collections::HashSet::new();
-            for (i, p) in points.iter().enumerate() {
-                if let Some(name) = &p.name {
-                    crate::partition::check_label(name, "point name")?;
-                    if !names.insert(name.as_str()) {
-                        return Err(Problem::at_nth(
-                            name,
-                            1,
-                            ErrorKind::Duplicate {
-                                what: "point name".into(),
-                                name: name.clone(),
-                            },
-                        ));
-                    }
-                }
-                let pt = Point::new(p.x_m.get(), p.y_m.get());
-                if !ctx.field.contains_closed(pt) {
-                    let label = p.name.clone().unwrap_or_else(|| format!("#{}", i + 1));
-                    let kind = ErrorKind::Invalid(format!(
-                        "point {label} ({}, {}) lies outside the field's ball bounds x ∈ [{}, {}], y ∈ [{}, {}]",
-                        pt.x, pt.y, ctx.field.x.lo, ctx.field.x.hi, ctx.field.y.lo, ctx.field.y.hi
-                    ));
-                    return Err(match &p.name {
-                        Some(name) => Problem::at(name, kind),
-                        None => Problem::new(kind),
-                    });
-                }
-                out.push(pt);
-            }
-            Ok(Built::exact(Node::Points {
-                points: out,
-                random: *order == super::PointOrder::Random,
-                next: 0,
-            }))
-        }
-        Distribution::Gaussian { mean_m, std_m } => {
-            let (m, s) = (mean_m.point(), (std_m.0.get(), std_m.1.get()));
-            let mass_on = |lo: f64, hi: f64, mu: f64, sigma: f64| {
-                super::normal_cdf((hi - mu) / sigma) - super::normal_cdf((lo - mu) / sigma)
-            };
-            let mass = mass_on(ctx.field.x.lo, ctx.field.x.hi, m.x, s.0)
-                * mass_on(ctx.field.y.lo, ctx.field.y.hi, m.y, s.1);
-            let cost = 1.0 / mass;
-            check_cost(
-                &format!("the gaussian around ({}, {}), cut to the field,", m.x, m.y),
-                mass,
-                cost,
-                "its probability that lies inside the field",
-            )
-            .map_err(|p| p.or_near("Gaussian"))?;
-            Ok(Built {
-                node: Node::Gaussian { mean: m, std: s },
-                cost,
-            })
-        }
-        Distribution::Mixture(parts) => {
-            if parts.is_empty() {
-                return Err(Problem::new(ErrorKind::Invalid(
-                    "`Mixture` has no components".into(),
-                )));
-            }
-            let mut total = 0.0;
-            let mut weighted_cost = 0.0;
-            let mut cumulative = Vec::with_capacity(parts.len());
-            let mut nodes = Vec::with_capacity(parts.len());
-            for part in parts {
-                let built = node(&part.of, ctx, spent)?;
-                total += part.weight.get();
-                weighted_cost += part.weight.get() * built.cost;
-                cumulative.push(total);
-                nodes.push(built.node);
-            }
-            if !total.is_finite() {
-                return Err(Problem::new(ErrorKind::Invalid(format!(
-                    "the `Mixture` weights sum to {total}: expected weights whose sum is a finite \
-                     number (they are relative, so 1, 2, 3 will do)"
-                )))
-                .or_near("Mixture"));
-            }
-            Ok(Built {
-                node: Node::Mixture {
-                    cumulative,
-                    parts: nodes,
-                },
-                cost: weighted_cost / total,
-            })
-        }
-        Distribution::Difference { from, minus } => {
-            let Built { node: from, cost } = node(from, ctx, spent)?;
-            let (minus, _) = shape(minus, ctx, false, spent)?;
-            let trials = ((MAX_TRIAL_COST / cost) as usize).clamp(4_000, SUPPORT_TRIALS);
-            spent.book(cost * trials as f64, "Difference")?;
-            let mut trial = from.clone();
-            let mut r = rng::stream(0, rng::SUPPORT_CHECK_STREAM);
-            let mut kept = 0;
-            for _ in 0..trials {
-                let p = trial
-                    .sample(&mut r, &ctx.field)
-                    .map_err(|e| Problem::new(ErrorKind::Invalid(e.to_string())))?;
-                if !minus.contains(p) {
-                    kept += 1;
-                }
-            }
-            if kept == 0 {
-                return Err(Problem::new(ErrorKind::Invalid(format!(
-                    "`Difference` removes everything: none of {trials} trial draws of `from` lies outside `minus`"
-                )))
-                .or_near("Difference"));
-            }
-            let share = kept as f64 / trials as f64;
-            let cost = cost / share;
-            check_cost(
-                "`Difference`",
-                share,
-                cost,
-                &format!("{kept} of {trials} trial draws of `from` lie outside `minus`"),
-            )
-            .map_err(|p| p.or_near("Difference"))?;
-            Ok(Built {
-                node: Node::Difference {
-                    from: Box::new(from),
-                    minus,
-                },
-                cost,
-            })
-        }
-        Distribution::Frozen { n, seed, from } => {
-            if n.get() > MAX_FROZEN_POINTS {
-                return Err(Problem::new(ErrorKind::Invalid(format!(
-                    "`Frozen` holds at most {MAX_FROZEN_POINTS} points, found n: {n}"
-                ))));
-            }
-            let Built { node: root, cost } = node(from, ctx, spent)?;
-            let total = cost * n.get() as f64;
-            if total > MAX_FROZEN_DRAWS {
-                return Err(Problem::new(ErrorKind::Invalid(format!(
-                    "`Frozen` of n: {n} points would cost about {} draws at load ({} per point): \
-                     at most {MAX_FROZEN_DRAWS:e} are allowed; use fewer points or a `from` that \
-                     rejects fewer draws",
-                    draws(total),
-                    draws(cost),
-                )))
-                .or_near("Frozen"));
-            }
-            spent.book(total, "Frozen")?;
-            let mut sampler = BallSampler {
-                root,
-                field: ctx.field,
-            };
-            let mut r = rng::stream(*seed, rng::FROZEN_STREAM);
-            let points = sampler
-                .draw(n.get(), &mut r)
-                .map_err(|e| Problem::new(ErrorKind::Invalid(e.to_string())))?;
-            Ok(Built::exact(Node::Points {
-                points,
-                random: false,
-                next: 0,
-            }))
-        }
+        Distribution::Points { points, order } => points_node(points, *order, ctx),
+        Distribution::Gaussian { mean_m, std_m } => gaussian_node(mean_m, std_m, ctx),
+        Distribution::Mixture(parts) => mixture_node(parts, ctx, spent),
+        Distribution::Difference { from, minus } => difference_node(from, minus, ctx, spent),
+        Distribution::Frozen { n, seed, from } => frozen_node(*n, *seed, from, ctx, spent),
         Distribution::Chosen { diagnosis, .. } => Err(Problem::at(
             diagnosis,
             ErrorKind::Invalid(format!(
@@ -326,6 +167,206 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>, spent: &Spent) -> Result<Bu
             )),
         )),
     }
+}
+
+/// A `Points` list: names unique, every point inside the field.
+fn points_node(
+    points: &[NamedPoint],
+    order: PointOrder,
+    ctx: &SamplingContext<'_>,
+) -> Result<Built, Problem> {
+    if points.is_empty() {
+        return Err(Problem::new(ErrorKind::Invalid(
+            "`Points` lists no points".into(),
+        )));
+    }
+    let mut out = Vec::with_capacity(points.len());
+    let mut names = std::collections::HashSet::new();
+    for (i, p) in points.iter().enumerate() {
+        if let Some(name) = &p.name {
+            crate::partition::check_label(name, "point name")?;
+            if !names.insert(name.as_str()) {
+                return Err(Problem::at_nth(
+                    name,
+                    1,
+                    ErrorKind::Duplicate {
+                        what: "point name".into(),
+                        name: name.clone(),
+                    },
+                ));
+            }
+        }
+        let pt = Point::new(p.x_m.get(), p.y_m.get());
+        if !ctx.field.contains_closed(pt) {
+            let label = p.name.clone().unwrap_or_else(|| format!("#{}", i + 1));
+            let kind = ErrorKind::Invalid(format!(
+                "point {label} ({}, {}) lies outside the field's ball bounds x ∈ [{}, {}], y ∈ [{}, {}]",
+                pt.x, pt.y, ctx.field.x.lo, ctx.field.x.hi, ctx.field.y.lo, ctx.field.y.hi
+            ));
+            return Err(match &p.name {
+                Some(name) => Problem::at(name, kind),
+                None => Problem::new(kind),
+            });
+        }
+        out.push(pt);
+    }
+    Ok(Built::exact(Node::Points {
+        points: out,
+        random: order == PointOrder::Random,
+        next: 0,
+    }))
+}
+
+/// A `Gaussian`, cut to the field: it costs one over its probability inside the field.
+fn gaussian_node(
+    mean_m: &XY,
+    std_m: &(Positive, Positive),
+    ctx: &SamplingContext<'_>,
+) -> Result<Built, Problem> {
+    let (m, s) = (mean_m.point(), (std_m.0.get(), std_m.1.get()));
+    let mass_on = |lo: f64, hi: f64, mu: f64, sigma: f64| {
+        super::normal_cdf((hi - mu) / sigma) - super::normal_cdf((lo - mu) / sigma)
+    };
+    let mass = mass_on(ctx.field.x.lo, ctx.field.x.hi, m.x, s.0)
+        * mass_on(ctx.field.y.lo, ctx.field.y.hi, m.y, s.1);
+    let cost = 1.0 / mass;
+    check_cost(
+        &format!("the gaussian around ({}, {}), cut to the field,", m.x, m.y),
+        mass,
+        cost,
+        "its probability that lies inside the field",
+    )
+    .map_err(|p| p.or_near("Gaussian"))?;
+    Ok(Built {
+        node: Node::Gaussian { mean: m, std: s },
+        cost,
+    })
+}
+
+/// A `Mixture`: its components resolved, their weights summing to a finite number, its cost
+/// their costs averaged over the weights.
+fn mixture_node(
+    parts: &[Component],
+    ctx: &SamplingContext<'_>,
+    spent: &Spent,
+) -> Result<Built, Problem> {
+    if parts.is_empty() {
+        return Err(Problem::new(ErrorKind::Invalid(
+            "`Mixture` has no components".into(),
+        )));
+    }
+    let mut total = 0.0;
+    let mut weighted_cost = 0.0;
+    let mut cumulative = Vec::with_capacity(parts.len());
+    let mut nodes = Vec::with_capacity(parts.len());
+    for part in parts {
+        let built = node(&part.of, ctx, spent)?;
+        total += part.weight.get();
+        weighted_cost += part.weight.get() * built.cost;
+        cumulative.push(total);
+        nodes.push(built.node);
+    }
+    if !total.is_finite() {
+        return Err(Problem::new(ErrorKind::Invalid(format!(
+            "the `Mixture` weights sum to {total}: expected weights whose sum is a finite \
+             number (they are relative, so 1, 2, 3 will do)"
+        )))
+        .or_near("Mixture"));
+    }
+    Ok(Built {
+        node: Node::Mixture {
+            cumulative,
+            parts: nodes,
+        },
+        cost: weighted_cost / total,
+    })
+}
+
+/// A `Difference`: the share of `from`'s draws that lie outside `minus`, measured on trial draws.
+fn difference_node(
+    from: &Distribution,
+    minus: &Region,
+    ctx: &SamplingContext<'_>,
+    spent: &Spent,
+) -> Result<Built, Problem> {
+    let Built { node: from, cost } = node(from, ctx, spent)?;
+    let (minus, _) = shape(minus, ctx, false, spent)?;
+    let trials = ((MAX_TRIAL_COST / cost) as usize).clamp(4_000, SUPPORT_TRIALS);
+    spent.book(cost * trials as f64, "Difference")?;
+    let mut trial = from.clone();
+    let mut r = rng::stream(0, rng::SUPPORT_CHECK_STREAM);
+    let mut kept = 0;
+    for _ in 0..trials {
+        let p = trial
+            .sample(&mut r, &ctx.field)
+            .map_err(|e| Problem::new(ErrorKind::Invalid(e.to_string())))?;
+        if !minus.contains(p) {
+            kept += 1;
+        }
+    }
+    if kept == 0 {
+        return Err(Problem::new(ErrorKind::Invalid(format!(
+            "`Difference` removes everything: none of {trials} trial draws of `from` lies outside `minus`"
+        )))
+        .or_near("Difference"));
+    }
+    let share = kept as f64 / trials as f64;
+    let cost = cost / share;
+    check_cost(
+        "`Difference`",
+        share,
+        cost,
+        &format!("{kept} of {trials} trial draws of `from` lie outside `minus`"),
+    )
+    .map_err(|p| p.or_near("Difference"))?;
+    Ok(Built {
+        node: Node::Difference {
+            from: Box::new(from),
+            minus,
+        },
+        cost,
+    })
+}
+
+/// A `Frozen` set: `n` points of `from` drawn at load from the stream of `seed`.
+fn frozen_node(
+    n: NonZeroUsize,
+    seed: u64,
+    from: &Distribution,
+    ctx: &SamplingContext<'_>,
+    spent: &Spent,
+) -> Result<Built, Problem> {
+    if n.get() > MAX_FROZEN_POINTS {
+        return Err(Problem::new(ErrorKind::Invalid(format!(
+            "`Frozen` holds at most {MAX_FROZEN_POINTS} points, found n: {n}"
+        ))));
+    }
+    let Built { node: root, cost } = node(from, ctx, spent)?;
+    let total = cost * n.get() as f64;
+    if total > MAX_FROZEN_DRAWS {
+        return Err(Problem::new(ErrorKind::Invalid(format!(
+            "`Frozen` of n: {n} points would cost about {} draws at load ({} per point): \
+             at most {MAX_FROZEN_DRAWS:e} are allowed; use fewer points or a `from` that \
+             rejects fewer draws",
+            draws(total),
+            draws(cost),
+        )))
+        .or_near("Frozen"));
+    }
+    spent.book(total, "Frozen")?;
+    let mut sampler = BallSampler {
+        root,
+        field: ctx.field,
+    };
+    let mut r = rng::stream(seed, rng::FROZEN_STREAM);
+    let points = sampler
+        .draw(n.get(), &mut r)
+        .map_err(|e| Problem::new(ErrorKind::Invalid(e.to_string())))?;
+    Ok(Built::exact(Node::Points {
+        points,
+        random: false,
+        next: 0,
+    }))
 }
 
 /// The shape of `region` and, where it is `sampled` (not only removed), its expected cost in
@@ -353,146 +394,166 @@ fn shape(
             around,
             radius_m,
             bearing_deg,
-        } => {
-            let (centre, forward) = match around {
-                Anchor::Robot => (ctx.robot, ctx.robot_yaw_rad),
-                Anchor::Goal => (ctx.goal, ctx.goal_facing_rad),
-                Anchor::At { x_m, y_m } => (Point::new(x_m.get(), y_m.get()), 0.0),
-            };
-            if radius_m.lo() < 0.0 {
-                return Err(Problem::new(ErrorKind::Invalid(format!(
-                    "ring radius_m must start at 0 or more, found {}",
-                    radius_m.lo()
-                ))));
-            }
-            let (start, width) = match bearing_deg {
-                None => (0.0, TAU),
-                Some(b) if b.hi() - b.lo() > 360.0 => {
-                    return Err(Problem::new(ErrorKind::Invalid(format!(
-                        "ring bearing_deg ({}, {}) spans more than 360°",
-                        b.lo(),
-                        b.hi()
-                    ))));
-                }
-                Some(b) => (
-                    forward + b.lo().to_radians(),
-                    (b.hi() - b.lo()).to_radians(),
-                ),
-            };
-            let ring = Ring {
-                centre,
-                r0: radius_m.lo(),
-                r1: radius_m.hi(),
-                start,
-                width,
-            };
-            let mut cost = 1.0;
-            if sampled {
-                spent.book(SUPPORT_TRIALS as f64, "Ring")?;
-                let mut r = rng::stream(0, rng::SUPPORT_CHECK_STREAM);
-                let kept = (0..SUPPORT_TRIALS)
-                    .filter(|_| f.contains_closed(ring.sample(&mut r)))
-                    .count();
-                if kept == 0 {
-                    return Err(Problem::new(ErrorKind::Invalid(format!(
-                        "ring of radius ({}, {}) m around ({:.2}, {:.2}) has no area inside the field's ball bounds",
-                        ring.r0, ring.r1, centre.x, centre.y
-                    )))
-                    .or_near("Ring"));
-                }
-                let share = kept as f64 / SUPPORT_TRIALS as f64;
-                cost = 1.0 / share;
-                check_cost(
-                    &format!(
-                        "the ring of radius ({}, {}) m around ({:.2}, {:.2}), cut to the field,",
-                        ring.r0, ring.r1, centre.x, centre.y
-                    ),
-                    share,
-                    cost,
-                    &format!("{kept} of {SUPPORT_TRIALS} trial draws lie inside the field"),
-                )
-                .map_err(|p| p.or_near("Ring"))?;
-            }
-            Ok((Shape::Ring(ring), cost))
-        }
-        Region::Cells { partition, cells } => {
-            let Some(part) = ctx.partitions.iter().find(|p| p.name() == partition) else {
-                return Err(Problem::at(
-                    partition,
-                    ErrorKind::UnknownName {
-                        what: "partition".into(),
-                        found: partition.clone(),
-                        known: ctx.partitions.iter().map(|p| p.name().to_owned()).collect(),
-                    },
-                ));
-            };
-            if cells.is_empty() {
-                return Err(Problem::at(
-                    partition,
-                    ErrorKind::Invalid("`Cells` lists no cells".into()),
-                ));
-            }
-            let mut indices = Vec::with_capacity(cells.len());
-            let mut cumulative_area = Vec::with_capacity(cells.len());
-            let mut total = 0.0;
-            // Area-weighted draws: a rectangle cell costs one, the rest-of-field cell draws over
-            // the field and rejects the others' rectangles (field area / its area).
-            let mut weighted_cost = 0.0;
-            for cell in cells {
-                let Some(i) = part.cell_index(cell) else {
-                    return Err(Problem::at(
-                        cell,
-                        ErrorKind::UnknownName {
-                            what: format!("cell of partition `{partition}`"),
-                            found: cell.clone(),
-                            known: part.cell_names(),
-                        },
-                    ));
-                };
-                if indices.contains(&i) {
-                    return Err(Problem::at_nth(
-                        cell,
-                        1,
-                        ErrorKind::Duplicate {
-                            what: "cell in `cells`".into(),
-                            name: cell.clone(),
-                        },
-                    ));
-                }
-                let area = part.cell_area_in(i, f);
-                if sampled && area <= 0.0 {
-                    return Err(Problem::at(
-                        cell,
-                        ErrorKind::Invalid(format!(
-                            "cell `{cell}` of partition `{partition}` has no area inside the field"
-                        )),
-                    ));
-                }
-                if sampled && matches!(part.cells()[i].region, CellRegion::Rest(_)) {
-                    let share = area / f.area();
-                    check_cost(
-                        &format!(
-                            "cell `{cell}` of partition `{partition}` (the rest of the field)"
-                        ),
-                        share,
-                        1.0 / share,
-                        "its area over the field's",
-                    )
-                    .map_err(|p| Problem::at(cell, p.kind))?;
-                    weighted_cost += f.area();
-                } else {
-                    weighted_cost += area;
-                }
-                total += area;
-                indices.push(i);
-                cumulative_area.push(total);
-            }
-            let shape = Shape::Cells {
-                partition: Arc::clone(part),
-                cells: indices,
-                cumulative_area,
-            };
-            Ok((shape, if sampled { weighted_cost / total } else { 1.0 }))
-        }
+        } => ring_shape(around, radius_m, bearing_deg.as_ref(), ctx, sampled, spent),
+        Region::Cells { partition, cells } => cells_shape(partition, cells, ctx, sampled),
     }
+}
+
+/// A `Ring` around `around`; where it is `sampled`, the share of its draws inside the field
+/// measured on trial draws.
+fn ring_shape(
+    around: &Anchor,
+    radius_m: &Bounds,
+    bearing_deg: Option<&Bounds>,
+    ctx: &SamplingContext<'_>,
+    sampled: bool,
+    spent: &Spent,
+) -> Result<(Shape, f64), Problem> {
+    let f = &ctx.field;
+    let (centre, forward) = match around {
+        Anchor::Robot => (ctx.robot, ctx.robot_yaw_rad),
+        Anchor::Goal => (ctx.goal, ctx.goal_facing_rad),
+        Anchor::At { x_m, y_m } => (Point::new(x_m.get(), y_m.get()), 0.0),
+    };
+    if radius_m.lo() < 0.0 {
+        return Err(Problem::new(ErrorKind::Invalid(format!(
+            "ring radius_m must start at 0 or more, found {}",
+            radius_m.lo()
+        ))));
+    }
+    let (start, width) = match bearing_deg {
+        None => (0.0, TAU),
+        Some(b) if b.hi() - b.lo() > 360.0 => {
+            return Err(Problem::new(ErrorKind::Invalid(format!(
+                "ring bearing_deg ({}, {}) spans more than 360°",
+                b.lo(),
+                b.hi()
+            ))));
+        }
+        Some(b) => (
+            forward + b.lo().to_radians(),
+            (b.hi() - b.lo()).to_radians(),
+        ),
+    };
+    let ring = Ring {
+        centre,
+        r0: radius_m.lo(),
+        r1: radius_m.hi(),
+        start,
+        width,
+    };
+    let mut cost = 1.0;
+    if sampled {
+        spent.book(SUPPORT_TRIALS as f64, "Ring")?;
+        let mut r = rng::stream(0, rng::SUPPORT_CHECK_STREAM);
+        let kept = (0..SUPPORT_TRIALS)
+            .filter(|_| f.contains_closed(ring.sample(&mut r)))
+            .count();
+        if kept == 0 {
+            return Err(Problem::new(ErrorKind::Invalid(format!(
+                "ring of radius ({}, {}) m around ({:.2}, {:.2}) has no area inside the field's ball bounds",
+                ring.r0, ring.r1, centre.x, centre.y
+            )))
+            .or_near("Ring"));
+        }
+        let share = kept as f64 / SUPPORT_TRIALS as f64;
+        cost = 1.0 / share;
+        check_cost(
+            &format!(
+                "the ring of radius ({}, {}) m around ({:.2}, {:.2}), cut to the field,",
+                ring.r0, ring.r1, centre.x, centre.y
+            ),
+            share,
+            cost,
+            &format!("{kept} of {SUPPORT_TRIALS} trial draws lie inside the field"),
+        )
+        .map_err(|p| p.or_near("Ring"))?;
+    }
+    Ok((Shape::Ring(ring), cost))
+}
+
+/// The `Cells` of a partition; where they are `sampled`, each with area inside the field, drawn
+/// in proportion to their areas.
+fn cells_shape(
+    partition: &str,
+    cells: &[String],
+    ctx: &SamplingContext<'_>,
+    sampled: bool,
+) -> Result<(Shape, f64), Problem> {
+    let f = &ctx.field;
+    let Some(part) = ctx.partitions.iter().find(|p| p.name() == partition) else {
+        return Err(Problem::at(
+            partition,
+            ErrorKind::UnknownName {
+                what: "partition".into(),
+                found: partition.to_owned(),
+                known: ctx.partitions.iter().map(|p| p.name().to_owned()).collect(),
+            },
+        ));
+    };
+    if cells.is_empty() {
+        return Err(Problem::at(
+            partition,
+            ErrorKind::Invalid("`Cells` lists no cells".into()),
+        ));
+    }
+    let mut indices = Vec::with_capacity(cells.len());
+    let mut cumulative_area = Vec::with_capacity(cells.len());
+    let mut total = 0.0;
+    // Area-weighted draws: a rectangle cell costs one, the rest-of-field cell draws over
+    // the field and rejects the others' rectangles (field area / its area).
+    let mut weighted_cost = 0.0;
+    for cell in cells {
+        let Some(i) = part.cell_index(cell) else {
+            return Err(Problem::at(
+                cell,
+                ErrorKind::UnknownName {
+                    what: format!("cell of partition `{partition}`"),
+                    found: cell.clone(),
+                    known: part.cell_names(),
+                },
+            ));
+        };
+        if indices.contains(&i) {
+            return Err(Problem::at_nth(
+                cell,
+                1,
+                ErrorKind::Duplicate {
+                    what: "cell in `cells`".into(),
+                    name: cell.clone(),
+                },
+            ));
+        }
+        let area = part.cell_area_in(i, f);
+        if sampled && area <= 0.0 {
+            return Err(Problem::at(
+                cell,
+                ErrorKind::Invalid(format!(
+                    "cell `{cell}` of partition `{partition}` has no area inside the field"
+                )),
+            ));
+        }
+        if sampled && matches!(part.cells()[i].region, CellRegion::Rest(_)) {
+            let share = area / f.area();
+            check_cost(
+                &format!("cell `{cell}` of partition `{partition}` (the rest of the field)"),
+                share,
+                1.0 / share,
+                "its area over the field's",
+            )
+            .map_err(|p| Problem::at(cell, p.kind))?;
+            weighted_cost += f.area();
+        } else {
+            weighted_cost += area;
+        }
+        total += area;
+        indices.push(i);
+        cumulative_area.push(total);
+    }
+    let shape = Shape::Cells {
+        partition: Arc::clone(part),
+        cells: indices,
+        cumulative_area,
+    };
+    Ok((shape, if sampled { weighted_cost / total } else { 1.0 }))
 }
