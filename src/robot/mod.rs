@@ -268,12 +268,48 @@ fn build(urdf: &urdf_rs::Robot, dir: &Path) -> Result<RobotModel, String> {
     if urdf.links.is_empty() {
         return Err("the robot has no links".into());
     }
+    let index = link_index(urdf)?;
+    let (joints, parent_joint) = joints(urdf, &index)?;
+    let root = root(urdf, &parent_joint)?;
+    let order = tree_order(urdf, &joints, root)?;
+    let (links, mut bodies, parts) = merge_fixed(urdf, &joints, &parent_joint, &order);
+    for (b, body) in bodies.iter_mut().enumerate() {
+        fill_body(body, &parts[b], urdf, dir)?;
+    }
+    let actuated = joints
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| j.kind != JointKind::Fixed)
+        .map(|(i, _)| i)
+        .collect();
+    Ok(RobotModel {
+        name: urdf.name.clone(),
+        links: links
+            .into_iter()
+            .map(|l| l.expect("every link visited"))
+            .collect(),
+        joints,
+        bodies,
+        actuated,
+    })
+}
+
+/// Each link's index by name; two links of one name are refused.
+fn link_index(urdf: &urdf_rs::Robot) -> Result<HashMap<&str, usize>, String> {
     let mut index: HashMap<&str, usize> = HashMap::new();
     for (i, l) in urdf.links.iter().enumerate() {
         if index.insert(l.name.as_str(), i).is_some() {
             return Err(format!("two links are named `{}`", l.name));
         }
     }
+    Ok(index)
+}
+
+/// The joints, checked, in file order, and each link's parent joint (`None` for a root).
+fn joints(
+    urdf: &urdf_rs::Robot,
+    index: &HashMap<&str, usize>,
+) -> Result<(Vec<Joint>, Vec<Option<usize>>), String> {
     let mut joints = Vec::with_capacity(urdf.joints.len());
     let mut parent_joint: Vec<Option<usize>> = vec![None; urdf.links.len()];
     let mut names = std::collections::HashSet::new();
@@ -297,55 +333,66 @@ fn build(urdf: &urdf_rs::Robot, dir: &Path) -> Result<RobotModel, String> {
             ));
         }
         parent_joint[child] = Some(ji);
-        let kind = match j.joint_type {
-            urdf_rs::JointType::Revolute => JointKind::Revolute,
-            urdf_rs::JointType::Continuous => JointKind::Continuous,
-            urdf_rs::JointType::Fixed => JointKind::Fixed,
-            ref other => {
-                return Err(format!(
-                    "{what} has type `{}`, which the engine does not simulate (revolute, continuous or fixed)",
-                    format!("{other:?}").to_lowercase()
-                ));
-            }
-        };
-        let axis = finite3(&j.axis.xyz).ok_or_else(|| format!("{what}: axis is not finite"))?;
-        if kind != JointKind::Fixed && axis.length() < 1e-9 {
-            return Err(format!("{what}: axis is zero"));
-        }
-        let limits = match kind {
-            JointKind::Revolute => {
-                let (lo, hi) = (j.limit.lower, j.limit.upper);
-                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                    return Err(format!(
-                        "{what}: a revolute joint needs finite limits lower < upper, found {lo} and {hi}"
-                    ));
-                }
-                (lo, hi)
-            }
-            _ => (f64::NEG_INFINITY, f64::INFINITY),
-        };
-        if kind != JointKind::Fixed && !(j.limit.effort > 0.0 && j.limit.velocity > 0.0) {
+        joints.push(joint(j, &what, parent, child)?);
+    }
+    Ok((joints, parent_joint))
+}
+
+/// URDF joint `j` (`what` names it) between links `parent` and `child`: its kind, axis and
+/// limits checked.
+fn joint(j: &urdf_rs::Joint, what: &str, parent: usize, child: usize) -> Result<Joint, String> {
+    let kind = match j.joint_type {
+        urdf_rs::JointType::Revolute => JointKind::Revolute,
+        urdf_rs::JointType::Continuous => JointKind::Continuous,
+        urdf_rs::JointType::Fixed => JointKind::Fixed,
+        ref other => {
             return Err(format!(
-                "{what}: effort and velocity limits must be greater than 0, found {} and {}",
-                j.limit.effort, j.limit.velocity
+                "{what} has type `{}`, which the engine does not simulate (revolute, continuous or fixed)",
+                format!("{other:?}").to_lowercase()
             ));
         }
-        joints.push(Joint {
-            name: j.name.clone(),
-            kind,
-            parent,
-            child,
-            origin: pose_of(&j.origin, &what)?,
-            axis: if axis.length() > 0.0 {
-                axis.normalize()
-            } else {
-                DVec3::X
-            },
-            limits,
-            effort: j.limit.effort,
-            velocity: j.limit.velocity,
-        });
+    };
+    let axis = finite3(&j.axis.xyz).ok_or_else(|| format!("{what}: axis is not finite"))?;
+    if kind != JointKind::Fixed && axis.length() < 1e-9 {
+        return Err(format!("{what}: axis is zero"));
     }
+    let limits = match kind {
+        JointKind::Revolute => {
+            let (lo, hi) = (j.limit.lower, j.limit.upper);
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(format!(
+                    "{what}: a revolute joint needs finite limits lower < upper, found {lo} and {hi}"
+                ));
+            }
+            (lo, hi)
+        }
+        _ => (f64::NEG_INFINITY, f64::INFINITY),
+    };
+    if kind != JointKind::Fixed && !(j.limit.effort > 0.0 && j.limit.velocity > 0.0) {
+        return Err(format!(
+            "{what}: effort and velocity limits must be greater than 0, found {} and {}",
+            j.limit.effort, j.limit.velocity
+        ));
+    }
+    Ok(Joint {
+        name: j.name.clone(),
+        kind,
+        parent,
+        child,
+        origin: pose_of(&j.origin, what)?,
+        axis: if axis.length() > 0.0 {
+            axis.normalize()
+        } else {
+            DVec3::X
+        },
+        limits,
+        effort: j.limit.effort,
+        velocity: j.limit.velocity,
+    })
+}
+
+/// The one link that is no joint's child.
+fn root(urdf: &urdf_rs::Robot, parent_joint: &[Option<usize>]) -> Result<usize, String> {
     let roots: Vec<usize> = (0..urdf.links.len())
         .filter(|&l| parent_joint[l].is_none())
         .collect();
@@ -357,8 +404,11 @@ fn build(urdf: &urdf_rs::Robot, dir: &Path) -> Result<RobotModel, String> {
             names.join(", ")
         ));
     };
+    Ok(root)
+}
 
-    // Visit links from the root (parents first); links never reached sit on a cycle.
+/// The links from the root, parents first; links never reached sit on a cycle.
+fn tree_order(urdf: &urdf_rs::Robot, joints: &[Joint], root: usize) -> Result<Vec<usize>, String> {
     let mut order = vec![root];
     let mut k = 0;
     while k < order.len() {
@@ -369,11 +419,22 @@ fn build(urdf: &urdf_rs::Robot, dir: &Path) -> Result<RobotModel, String> {
     if order.len() != urdf.links.len() {
         return Err("the joints form a cycle: some links are not reachable from the root".into());
     }
+    Ok(order)
+}
 
+/// Every link hung on a fixed joint merged into its moving parent's body, visiting links in
+/// `order`: the links, the bodies (mass properties still empty) and each body's links with their
+/// frames in the body.
+fn merge_fixed(
+    urdf: &urdf_rs::Robot,
+    joints: &[Joint],
+    parent_joint: &[Option<usize>],
+    order: &[usize],
+) -> (Vec<Option<Link>>, Vec<Body>, Vec<Vec<(usize, Iso)>>) {
     let mut links: Vec<Option<Link>> = vec![None; urdf.links.len()];
     let mut bodies: Vec<Body> = Vec::new();
     let mut parts: Vec<Vec<(usize, Iso)>> = Vec::new(); // per body: (link, link frame in body)
-    for &l in &order {
+    for &l in order {
         let (body, in_body) = match parent_joint[l].map(|j| &joints[j]) {
             Some(j) if j.kind == JointKind::Fixed => {
                 let parent = links[j.parent].as_ref().expect("parents come first");
@@ -408,75 +469,68 @@ fn build(urdf: &urdf_rs::Robot, dir: &Path) -> Result<RobotModel, String> {
             in_body,
         });
     }
+    (links, bodies, parts)
+}
 
-    for (b, body) in bodies.iter_mut().enumerate() {
-        let mut pieces = Vec::new();
-        for &(l, in_body) in &parts[b] {
-            let link = &urdf.links[l];
-            let what = format!("link `{}`", link.name);
-            let inertial = &link.inertial;
-            let m = inertial.mass.value;
-            if !(m.is_finite() && m >= 0.0) {
-                return Err(format!(
-                    "{what}: mass must be finite and 0 or more, found {m}"
-                ));
-            }
-            let i = &inertial.inertia;
-            let tensor = DMat3::from_cols_array(&[
-                i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
-            ]);
-            if !tensor.is_finite() || (m > 0.0 && (i.ixx < 0.0 || i.iyy < 0.0 || i.izz < 0.0)) {
-                return Err(format!(
-                    "{what}: the inertia must be finite with non-negative diagonal"
-                ));
-            }
-            let frame = in_body * pose_of(&inertial.origin, &what)?;
-            pieces.push((m, frame, tensor));
-            for c in &link.collision {
-                let pose = in_body * pose_of(&c.origin, &what)?;
-                body.shapes.push(Shape {
-                    pose,
-                    geometry: geometry(&c.geometry, &what, dir)?,
-                });
-            }
-        }
-        let mass: f64 = pieces.iter().map(|p| p.0).sum();
-        if mass <= 0.0 {
+/// The mass, centre of mass, inertia and collision shapes of `body` from its links `parts`
+/// (each with its frame in the body): masses add, centres of mass average and inertias combine
+/// by the parallel-axis theorem.
+fn fill_body(
+    body: &mut Body,
+    parts: &[(usize, Iso)],
+    urdf: &urdf_rs::Robot,
+    dir: &Path,
+) -> Result<(), String> {
+    let mut pieces = Vec::new();
+    for &(l, in_body) in parts {
+        let link = &urdf.links[l];
+        let what = format!("link `{}`", link.name);
+        let inertial = &link.inertial;
+        let m = inertial.mass.value;
+        if !(m.is_finite() && m >= 0.0) {
             return Err(format!(
-                "body `{}` (with the links fixed to it) has no mass",
-                body.name
+                "{what}: mass must be finite and 0 or more, found {m}"
             ));
         }
-        let com = pieces.iter().map(|(m, f, _)| *m * f.pos).sum::<DVec3>() / mass;
-        let mut inertia = DMat3::ZERO;
-        for (m, f, tensor) in &pieces {
-            let r = DMat3::from_quat(f.rot);
-            let d = f.pos - com;
-            // Rotate into the body frame, then move to the common centre (parallel axis).
-            inertia += r * *tensor * r.transpose()
-                + *m * (DMat3::from_diagonal(DVec3::splat(d.length_squared())) - outer(d, d));
+        let i = &inertial.inertia;
+        let tensor = DMat3::from_cols_array(&[
+            i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+        ]);
+        if !tensor.is_finite() || (m > 0.0 && (i.ixx < 0.0 || i.iyy < 0.0 || i.izz < 0.0)) {
+            return Err(format!(
+                "{what}: the inertia must be finite with non-negative diagonal"
+            ));
         }
-        body.mass = mass;
-        body.com = com;
-        body.inertia = inertia;
+        let frame = in_body * pose_of(&inertial.origin, &what)?;
+        pieces.push((m, frame, tensor));
+        for c in &link.collision {
+            let pose = in_body * pose_of(&c.origin, &what)?;
+            body.shapes.push(Shape {
+                pose,
+                geometry: geometry(&c.geometry, &what, dir)?,
+            });
+        }
     }
-
-    let actuated = joints
-        .iter()
-        .enumerate()
-        .filter(|(_, j)| j.kind != JointKind::Fixed)
-        .map(|(i, _)| i)
-        .collect();
-    Ok(RobotModel {
-        name: urdf.name.clone(),
-        links: links
-            .into_iter()
-            .map(|l| l.expect("every link visited"))
-            .collect(),
-        joints,
-        bodies,
-        actuated,
-    })
+    let mass: f64 = pieces.iter().map(|p| p.0).sum();
+    if mass <= 0.0 {
+        return Err(format!(
+            "body `{}` (with the links fixed to it) has no mass",
+            body.name
+        ));
+    }
+    let com = pieces.iter().map(|(m, f, _)| *m * f.pos).sum::<DVec3>() / mass;
+    let mut inertia = DMat3::ZERO;
+    for (m, f, tensor) in &pieces {
+        let r = DMat3::from_quat(f.rot);
+        let d = f.pos - com;
+        // Rotate into the body frame, then move to the common centre (parallel axis).
+        inertia += r * *tensor * r.transpose()
+            + *m * (DMat3::from_diagonal(DVec3::splat(d.length_squared())) - outer(d, d));
+    }
+    body.mass = mass;
+    body.com = com;
+    body.inertia = inertia;
+    Ok(())
 }
 
 fn outer(a: DVec3, b: DVec3) -> DMat3 {
