@@ -10,9 +10,8 @@
 //! current angle. Each environment is its own rapier world (context), so environments cannot touch and the
 //! same inputs give the same bits in every slot.
 
+mod build;
 mod params;
-
-use std::f32::consts::PI;
 
 use bevy::app::App;
 use bevy::math::{DQuat, DVec3, Quat, Vec3};
@@ -54,7 +53,7 @@ impl RobotOffset {
     }
 }
 
-use crate::robot::{Geometry, Iso, Robot};
+use crate::robot::{Iso, Robot};
 
 /// Goal geometry in the field frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -154,6 +153,25 @@ pub const MAX_SANE_DISTANCE_M: f32 = 1e3;
 pub const MAX_SANE_SPEED: f32 = 200.0;
 
 impl States {
+    /// Zeroed buffers for `n` environments of `joints` actuated joints each.
+    fn zeroed(n: usize, joints: usize) -> States {
+        States {
+            base_pos: vec![[0.0; 3]; n],
+            base_quat: vec![[0.0; 4]; n],
+            base_linvel: vec![[0.0; 3]; n],
+            base_angvel: vec![[0.0; 3]; n],
+            q: vec![0.0; n * joints],
+            qd: vec![0.0; n * joints],
+            feet_pos: vec![[[0.0; 3]; 2]; n],
+            ball_pos: vec![[0.0; 3]; n],
+            ball_vel: vec![[0.0; 3]; n],
+            foot_contact: vec![[false; 2]; n],
+            goal: vec![false; n],
+            base_height: vec![0.0; n],
+            tilt: vec![0.0; n],
+        }
+    }
+
     /// Whether environment `env`'s read-back is a state the physics can be trusted in: every value
     /// finite, every body within [`MAX_SANE_DISTANCE_M`] and every speed within
     /// [`MAX_SANE_SPEED`]. Anything else is a blow-up (a solver divergence), which the task
@@ -243,105 +261,21 @@ fn dquat(q: DQuat) -> Quat {
 impl SimWorld {
     /// Builds `n` environments of `robot`, a ball and the goal `goal`.
     pub fn new(robot: &Robot, goal: GoalGeometry, params: SimParams, n: usize) -> SimWorld {
-        let mut app = App::new();
-        app.add_plugins((MinimalPlugins, TransformPlugin));
-        app.insert_resource(RapierContextInitialization::NoAutomaticRapierContext);
-        app.insert_resource(TimestepMode::Fixed {
-            dt: params.dt,
-            substeps: params.substeps,
-        });
-        app.add_plugins(RapierPhysicsPlugin::<NoUserData>::default());
-        app.finish();
-        app.cleanup();
-
-        // One rapier world per environment, each at the origin: environments cannot touch, and
-        // the same inputs give bit-identical results in every slot (offset worlds would lose
-        // f32 precision with the offset).
-        let integration = bevy_rapier3d::rapier::dynamics::IntegrationParameters {
-            num_solver_iterations: params.solver_iterations,
-            ..Default::default()
-        };
-        let contexts: Vec<Entity> = (0..n)
-            .map(|_| {
-                let mut simulation = RapierContextSimulation::default();
-                simulation.integration_parameters = integration;
-                let ctx = app
-                    .world_mut()
-                    .spawn((
-                        simulation,
-                        RapierConfiguration {
-                            gravity: Vec3::new(0.0, 0.0, params.gravity_z),
-                            ..RapierConfiguration::new(1.0)
-                        },
-                    ))
-                    .id();
-                app.world_mut().spawn((
-                    RapierContextEntityLink(ctx),
-                    RigidBody::Fixed,
-                    Collider::halfspace(Vec3::Z).expect("unit normal"),
-                    Friction::coefficient(params.ground_friction),
-                    Transform::IDENTITY,
-                ));
-                ctx
-            })
-            .collect();
-
+        let mut app = build::app(&params);
+        let contexts = build::contexts(&mut app, &params, n);
         let mut spawned = Vec::with_capacity(n);
         let placement = Placement::new(robot, &params);
         for &ctx in &contexts {
-            spawned.push(Self::spawn_env(
+            spawned.push(build::spawn_env(
                 &mut app, robot, &placement, &goal, &params, ctx,
             ));
         }
         app.update(); // creates the bodies, colliders and joints
-
-        let envs = {
-            let world = app.world();
-            spawned
-                .iter()
-                .zip(&contexts)
-                .map(|(s, &ctx)| {
-                    let bodies = world.get::<RapierRigidBodySet>(ctx).expect("body set");
-                    let colliders = world
-                        .get::<RapierContextColliders>(ctx)
-                        .expect("collider set");
-                    let joints = world.get::<RapierContextJoints>(ctx).expect("joint set");
-                    let multibody = params.joint_model == JointModel::Multibody;
-                    let joint_handles: Vec<MultibodyJointHandle> = if multibody {
-                        s.joints
-                            .iter()
-                            .map(|e| joints.entity2multibody_joint()[e])
-                            .collect()
-                    } else {
-                        Vec::new()
-                    };
-                    let impulse: Vec<ImpulseJointHandle> = if multibody {
-                        Vec::new()
-                    } else {
-                        s.joints
-                            .iter()
-                            .map(|e| joints.entity2impulse_joint()[e])
-                            .collect()
-                    };
-                    EnvHandles {
-                        context: ctx,
-                        bodies: s.bodies.iter().map(|e| bodies.entity2body()[e]).collect(),
-                        links: joint_handles
-                            .iter()
-                            .map(|h| joints.multibody_joints.get(*h).expect("link").1)
-                            .collect(),
-                        joints: joint_handles,
-                        impulse,
-                        feet: [
-                            colliders.entity2collider()[&s.feet[0]],
-                            colliders.entity2collider()[&s.feet[1]],
-                        ],
-                        ball: bodies.entity2body()[&s.ball],
-                        ball_collider: colliders.entity2collider()[&s.ball],
-                    }
-                })
-                .collect()
-        };
+        let envs = spawned
+            .iter()
+            .zip(&contexts)
+            .map(|(s, &ctx)| build::handles(app.world(), s, ctx, &params))
+            .collect();
         let joints = robot.model.actuated.len();
         let mut world = SimWorld {
             app,
@@ -383,21 +317,7 @@ impl SimWorld {
                 .collect(),
         };
         world.configure_drives();
-        world.states = States {
-            base_pos: vec![[0.0; 3]; n],
-            base_quat: vec![[0.0; 4]; n],
-            base_linvel: vec![[0.0; 3]; n],
-            base_angvel: vec![[0.0; 3]; n],
-            q: vec![0.0; n * joints],
-            qd: vec![0.0; n * joints],
-            feet_pos: vec![[[0.0; 3]; 2]; n],
-            ball_pos: vec![[0.0; 3]; n],
-            ball_vel: vec![[0.0; 3]; n],
-            foot_contact: vec![[false; 2]; n],
-            goal: vec![false; n],
-            base_height: vec![0.0; n],
-            tilt: vec![0.0; n],
-        };
+        world.states = States::zeroed(n, joints);
         for env in 0..n {
             world.reset(env, (0.0, 0.0), Vec3::ZERO);
         }
@@ -417,222 +337,6 @@ impl SimWorld {
     /// Number of actuated joints per environment.
     pub fn joints(&self) -> usize {
         self.joints
-    }
-
-    fn spawn_env(
-        app: &mut App,
-        robot: &Robot,
-        placement: &Placement,
-        goal: &GoalGeometry,
-        p: &SimParams,
-        ctx: Entity,
-    ) -> Spawned {
-        let link = RapierContextEntityLink(ctx);
-        let world = app.world_mut();
-        let model = &robot.model;
-
-        // Robot bodies at the nominal pose, base above the start point.
-        let (start, poses) = (placement.start, &placement.poses);
-        let mut entities: Vec<Entity> = Vec::with_capacity(model.bodies.len());
-        let mut joint_entities = vec![Entity::PLACEHOLDER; model.actuated.len()];
-        for (b, body) in model.bodies.iter().enumerate() {
-            let pose = start * poses[b];
-            let shapes: Vec<(Vec3, Quat, Collider)> = body
-                .shapes
-                .iter()
-                .filter_map(|s| {
-                    let c = match &s.geometry {
-                        Geometry::Cuboid(h) => Collider::cuboid(h.x as f32, h.y as f32, h.z as f32),
-                        Geometry::Sphere(r) => Collider::ball(*r as f32),
-                        Geometry::Cylinder(r, h) => Collider::cylinder(*h as f32, *r as f32),
-                        Geometry::Capsule(r, h) => Collider::capsule_z(*h as f32, *r as f32),
-                        Geometry::ConvexHull(pts) => Collider::convex_hull(
-                            &pts.iter().map(|v| v.as_vec3()).collect::<Vec<_>>(),
-                        )?,
-                    };
-                    // URDF cylinders lie along z; rapier's along y.
-                    let fix = if matches!(s.geometry, Geometry::Cylinder(..)) {
-                        DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)
-                    } else {
-                        DQuat::IDENTITY
-                    };
-                    Some((dvec(s.pose.pos), dquat(s.pose.rot * fix), c))
-                })
-                .collect();
-            let inertia = bevy_rapier3d::rapier::dynamics::MassProperties::with_inertia_matrix(
-                dvec(body.com),
-                body.mass as f32,
-                bevy::math::Mat3::from_cols(
-                    body.inertia.x_axis.as_vec3(),
-                    body.inertia.y_axis.as_vec3(),
-                    body.inertia.z_axis.as_vec3(),
-                ),
-            );
-            let mut e = world.spawn((
-                RigidBody::Dynamic,
-                Transform::from_translation(dvec(pose.pos)).with_rotation(dquat(pose.rot)),
-                AdditionalMassProperties::MassProperties(MassProperties::from_rapier(inertia)),
-                Sleeping::disabled(),
-                link,
-            ));
-            if !shapes.is_empty() {
-                e.insert((
-                    Collider::compound(shapes),
-                    ColliderMassProperties::Density(0.0),
-                    Friction::coefficient(p.foot_friction),
-                ));
-            }
-            if let (Some(parent), Some(j)) = (body.parent, body.joint) {
-                let joint = &model.joints[j];
-                let to_axis = DQuat::from_rotation_arc(DVec3::X, joint.axis);
-                let frame1 = body.joint_in_parent * Iso::rotation(to_axis);
-                let mut generic = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-                    .local_anchor1(dvec(frame1.pos))
-                    .local_basis1(dquat(frame1.rot))
-                    .local_anchor2(Vec3::ZERO)
-                    .local_basis2(dquat(to_axis))
-                    .build();
-                // Links joined by a joint do not collide with each other (the thigh and shank
-                // shapes overlap at the knee).
-                generic.set_contacts_enabled(false);
-                if joint.limits.0.is_finite() {
-                    generic.set_limits(
-                        JointAxis::AngX,
-                        [joint.limits.0 as f32, joint.limits.1 as f32],
-                    );
-                }
-                match p.joint_model {
-                    JointModel::Multibody => {
-                        e.insert(MultibodyJoint::new(
-                            entities[parent],
-                            TypedJoint::GenericJoint(generic),
-                        ));
-                    }
-                    JointModel::Impulse => {
-                        let k = model
-                            .actuated
-                            .iter()
-                            .position(|&a| a == j)
-                            .expect("actuated");
-                        generic.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
-                        generic.set_motor_position(
-                            JointAxis::AngX,
-                            robot.nominal[k] as f32,
-                            robot.kp[k] as f32,
-                            robot.kd[k] as f32,
-                        );
-                        generic.set_motor_max_force(JointAxis::AngX, joint.effort as f32);
-                        e.insert(ImpulseJoint::new(
-                            entities[parent],
-                            TypedJoint::GenericJoint(generic),
-                        ));
-                    }
-                }
-                let k = model
-                    .actuated
-                    .iter()
-                    .position(|&a| a == j)
-                    .expect("non-fixed joints are actuated");
-                joint_entities[k] = e.id();
-            }
-            entities.push(e.id());
-        }
-        let feet = placement.feet.map(|b| entities[b]);
-
-        // Ball.
-        let ball = world
-            .spawn((
-                RigidBody::Dynamic,
-                Transform::from_translation(Vec3::new(0.0, 0.0, p.ball.radius_m)),
-                Collider::ball(p.ball.radius_m),
-                ColliderMassProperties::Mass(p.ball.mass_kg),
-                Friction::coefficient(p.ball.friction),
-                Restitution::coefficient(p.ball.restitution),
-                Damping {
-                    linear_damping: p.ball.linear_damping,
-                    angular_damping: p.ball.angular_damping,
-                },
-                Ccd::enabled(),
-                Sleeping::disabled(),
-                link,
-            ))
-            .id();
-
-        // Goal: two posts, the bar, the back, side and top nets.
-        let post_r = p.post_radius_m;
-        let into = Vec2::from_angle(goal.facing_rad + PI);
-        let side = Vec2::new(-into.y, into.x);
-        let centre = goal.centre.truncate();
-        let rot = Quat::from_rotation_z(goal.facing_rad + PI);
-        let at = |along: f32, across: f32, z: f32| {
-            let xy = centre + into * along + side * across;
-            Vec3::new(xy.x, xy.y, z)
-        };
-        let (hw, h, d, t) = (goal.width / 2.0, goal.height, goal.depth, p.net_thickness_m);
-        let mut parts: Vec<(Vec3, Quat, Collider)> = Vec::new();
-        for s in [-1.0, 1.0] {
-            parts.push((
-                at(0.0, s * (hw + post_r), h / 2.0),
-                Quat::from_rotation_x(PI / 2.0),
-                Collider::cylinder(h / 2.0, post_r),
-            ));
-            parts.push((
-                at(d / 2.0, s * (hw + post_r + t), h / 2.0),
-                rot,
-                Collider::cuboid(d / 2.0, t, h / 2.0),
-            ));
-        }
-        parts.push((
-            at(0.0, 0.0, h + post_r),
-            rot,
-            Collider::cylinder(hw + 2.0 * post_r, post_r),
-        ));
-        parts.push((
-            at(d + t, 0.0, h / 2.0),
-            rot,
-            Collider::cuboid(t, hw + post_r, h / 2.0),
-        ));
-        parts.push((
-            at(d / 2.0, 0.0, h + t),
-            rot,
-            Collider::cuboid(d / 2.0, hw + post_r, t),
-        ));
-        let mut fixed = |pos: Vec3, r: Quat, c: Collider, restitution: f32| {
-            world.spawn((
-                RigidBody::Fixed,
-                Transform::from_translation(pos).with_rotation(r),
-                c,
-                Restitution::coefficient(restitution),
-                link,
-            ));
-        };
-        for (pos, r, c) in parts {
-            fixed(pos, r, c, p.goal_restitution);
-        }
-        // Boards: 0.1 m thick, their inner faces on the walls' rectangle, overlapping at the
-        // corners.
-        if let Some(w) = p.walls {
-            let t = 0.05;
-            let (hx, hy) = (
-                (w.x.1 - w.x.0) / 2.0 + 2.0 * t,
-                (w.y.1 - w.y.0) / 2.0 + 2.0 * t,
-            );
-            let (cx, cy, z) = ((w.x.0 + w.x.1) / 2.0, (w.y.0 + w.y.1) / 2.0, w.height / 2.0);
-            for x in [w.x.0 - t, w.x.1 + t] {
-                let c = Collider::cuboid(t, hy, w.height / 2.0);
-                fixed(Vec3::new(x, cy, z), Quat::IDENTITY, c, w.restitution);
-            }
-            for y in [w.y.0 - t, w.y.1 + t] {
-                let c = Collider::cuboid(hx, t, w.height / 2.0);
-                fixed(Vec3::new(cx, y, z), Quat::IDENTITY, c, w.restitution);
-            }
-        }
-        Spawned {
-            bodies: entities,
-            joints: joint_entities,
-            feet,
-            ball,
-        }
     }
 
     /// Sets every drive's gains and armature, and the multibody's mass-matrix assembly (once,
@@ -892,11 +596,4 @@ impl SimWorld {
         s.ball_vel[env] = ball.linvel().to_array();
         s.goal[env] = self.goal.is_goal(bp);
     }
-}
-
-struct Spawned {
-    bodies: Vec<Entity>,
-    joints: Vec<Entity>,
-    feet: [Entity; 2],
-    ball: Entity,
 }
