@@ -175,6 +175,56 @@ fn attitude(rot: Quat) -> (f32, f32, f32) {
     (roll, pitch, yaw)
 }
 
+/// A gain as the controller computes with it.
+fn f32_(v: f64) -> f32 {
+    v as f32
+}
+
+/// The heading frame (x ahead, y left) of a base whose yaw has cosine `c` and sine `s`.
+#[derive(Clone, Copy, Debug)]
+struct Heading {
+    c: f32,
+    s: f32,
+}
+
+impl Heading {
+    /// World vector into the heading frame.
+    fn local(&self, v: Vec3) -> (f32, f32) {
+        let (c, s) = (self.c, self.s);
+        (c * v.x + s * v.y, -s * v.x + c * v.y)
+    }
+
+    /// Heading-frame vector `(x, y)` into the world, on the ground.
+    fn world(&self, x: f32, y: f32) -> Vec3 {
+        let (c, s) = (self.c, self.s);
+        Vec3::new(c * x - s * y, s * x + c * y, 0.0)
+    }
+}
+
+/// What the controller reads of the body at one physics step.
+#[derive(Clone, Copy, Debug)]
+struct Measured {
+    /// Base roll, pitch and yaw, radians (ZYX).
+    roll: f32,
+    pitch: f32,
+    yaw: f32,
+    /// The heading frame of the yaw.
+    frame: Heading,
+    /// Base linear velocity, heading frame.
+    vx: f32,
+    vy: f32,
+    /// Base angular velocity, heading frame.
+    wx: f32,
+    wy: f32,
+    /// The centre of mass, world frame.
+    com: Vec3,
+    /// From each ankle to the middle of its sole, world frame.
+    sole: Vec3,
+    /// The centre of mass from the middle of the two soles, heading frame.
+    ex: f32,
+    ey: f32,
+}
+
 impl Walker {
     /// A standing walker with `gains` for `robot`, physics step `dt`.
     pub fn new(gains: WalkGains, robot: &Robot, dt: f64) -> Walker {
@@ -294,24 +344,64 @@ impl Walker {
         held: &mut [bool; LEG_JOINTS],
     ) -> [f32; LEG_JOINTS] {
         self.ramp(want);
+        let m = self.measure(body);
+        let shift_steps = self.start_or_stop(want, &m);
+        let mut out = self.nominal;
+        let Some(t) = self.clock else {
+            self.stand(&mut out, body, &m, shift_steps);
+            return out;
+        };
+        self.clock = Some(t + 1);
+        self.stride(&mut out, body, residual, held, &m, t);
+        out
+    }
+
+    /// What this physics step reads of `body`.
+    fn measure(&mut self, body: &Body<'_>) -> Measured {
         let g = &self.gains;
         let (roll, pitch, yaw) = attitude(body.rot);
-        let (c, s) = (yaw.cos(), yaw.sin());
-        // World vector into the heading frame (x ahead, y left).
-        let local = |v: Vec3| (c * v.x + s * v.y, -s * v.x + c * v.y);
-        let (vx, vy) = local(body.linvel);
-        let (wx, wy) = local(body.angvel);
+        let frame = Heading {
+            c: yaw.cos(),
+            s: yaw.sin(),
+        };
+        let (vx, vy) = frame.local(body.linvel);
+        let (wx, wy) = frame.local(body.angvel);
         let com = body.pos + body.rot * self.mass.com(body.q);
-        let sole = Vec3::new(c, s, 0.0) * g.sole_ahead_m as f32;
+        let sole = Vec3::new(frame.c, frame.s, 0.0) * g.sole_ahead_m as f32;
         let foot = |k: usize| body.feet[k] + sole;
-        let f32_ = |v: f64| v as f32;
-        let (kc, dc) = (f32_(g.ankle.0), f32_(g.ankle.1));
-        let (kt, dt_) = (f32_(g.torso.0), f32_(g.torso.1));
-
-        // Start or stop the gait.
-        let moving = vx.hypot(vy) > f32_(g.still_speed) || wx.hypot(wy) > f32_(g.still_rate);
         let mid = (foot(0) + foot(1)) / 2.0;
-        let (ex, ey) = local(com - mid);
+        let (ex, ey) = frame.local(com - mid);
+        Measured {
+            roll,
+            pitch,
+            yaw,
+            frame,
+            vx,
+            vy,
+            wx,
+            wy,
+            com,
+            sole,
+            ex,
+            ey,
+        }
+    }
+
+    /// Starts or stops the gait: after a weight shift over the first stance foot when the
+    /// command asks for motion or the body is off balance, back to standing at a step's end once
+    /// the body has been still long enough. The weight shift's length, physics steps.
+    fn start_or_stop(&mut self, want: &WalkCommand, m: &Measured) -> u32 {
+        let g = &self.gains;
+        let Measured {
+            vx,
+            vy,
+            wx,
+            wy,
+            ex,
+            ey,
+            ..
+        } = *m;
+        let moving = vx.hypot(vy) > f32_(g.still_speed) || wx.hypot(wy) > f32_(g.still_rate);
         let off_balance = (ex - f32_(g.com_ahead_m)).hypot(ey) > f32_(g.step_off_m);
         let stand = want.is_stand() && self.cmd.is_stand();
         if stand && !moving && !off_balance {
@@ -343,32 +433,78 @@ impl Walker {
             }
             _ => {}
         }
+        shift_steps
+    }
 
-        let mut out = self.nominal;
+    /// Standing: the ankles push the centre of mass over the feet, the hips hold the base
+    /// upright (`shift_steps` into the weight shift, the weight goes over the first stance foot).
+    fn stand(&self, out: &mut [f32; LEG_JOINTS], body: &Body<'_>, m: &Measured, shift_steps: u32) {
+        let g = &self.gains;
+        let Measured {
+            roll,
+            pitch,
+            frame,
+            vx,
+            vy,
+            wx,
+            wy,
+            com,
+            ex,
+            ey,
+            ..
+        } = *m;
+        let (kc, dc) = (f32_(g.ankle.0), f32_(g.ankle.1));
         let (p, r) = (leg::HIP_PITCH, leg::HIP_ROLL);
         let (ap, ar) = (leg::ANKLE_PITCH, leg::ANKLE_ROLL);
-        let Some(t) = self.clock else {
-            // Standing: the ankles push the centre of mass over the feet, the hips hold the
-            // base upright.
-            let towards = if self.right_first { -1.0 } else { 1.0 };
-            let shift = towards * f32_(g.shift_m) * self.shift as f32 / shift_steps as f32;
-            let weight = self.mass.total as f32 * 9.81 / 2.0;
-            for side in [0, 6] {
-                let (ax, _) = local(com - body.feet[side / 6]);
-                self.torque_only(
-                    &mut out,
-                    body,
-                    side + ap,
-                    weight * ax + kc * (ex - f32_(g.com_ahead_m)) + dc * vx,
-                );
-                self.torque_only(&mut out, body, side + ar, -(kc * (ey + shift) + dc * vy));
-                let (k, d) = (f32_(g.stand_torso.0), f32_(g.stand_torso.1));
-                self.torque(&mut out, side + p, k * pitch + d * wy);
-                self.torque(&mut out, side + r, k * roll + d * wx);
-            }
-            return out;
-        };
-        self.clock = Some(t + 1);
+        let towards = if self.right_first { -1.0 } else { 1.0 };
+        let shift = towards * f32_(g.shift_m) * self.shift as f32 / shift_steps as f32;
+        let weight = self.mass.total as f32 * 9.81 / 2.0;
+        for side in [0, 6] {
+            let (ax, _) = frame.local(com - body.feet[side / 6]);
+            self.torque_only(
+                out,
+                body,
+                side + ap,
+                weight * ax + kc * (ex - f32_(g.com_ahead_m)) + dc * vx,
+            );
+            self.torque_only(out, body, side + ar, -(kc * (ey + shift) + dc * vy));
+            let (k, d) = (f32_(g.stand_torso.0), f32_(g.stand_torso.1));
+            self.torque(out, side + p, k * pitch + d * wy);
+            self.torque(out, side + r, k * roll + d * wx);
+        }
+    }
+
+    /// Walking, `t` physics steps into the gait: the swing leg's foot placed (Raibert) and kept
+    /// level, the stance leg crouched, its knee stiff, its hip holding the base upright and
+    /// steering to the heading reference, its ankle pushing against the speed error. Marks in
+    /// `held` the joints held by a PD of the controller's own.
+    fn stride(
+        &mut self,
+        out: &mut [f32; LEG_JOINTS],
+        body: &Body<'_>,
+        residual: &[f32; LEG_JOINTS],
+        held: &mut [bool; LEG_JOINTS],
+        m: &Measured,
+        t: u64,
+    ) {
+        let g = &self.gains;
+        let Measured {
+            roll,
+            pitch,
+            yaw,
+            frame,
+            vx,
+            vy,
+            wx,
+            wy,
+            com,
+            sole,
+            ..
+        } = *m;
+        let (kt, dt_) = (f32_(g.torso.0), f32_(g.torso.1));
+        let (p, r) = (leg::HIP_PITCH, leg::HIP_ROLL);
+        let (ap, ar) = (leg::ANKLE_PITCH, leg::ANKLE_ROLL);
+        let period = self.period;
         let half = (t / period) as usize + usize::from(self.right_first);
         let swing = if half.is_multiple_of(2) { 0 } else { 6 };
         let stance = 6 - swing;
@@ -380,10 +516,9 @@ impl Walker {
             self.cmd.yaw_rate as f32,
         );
         let side_sign = if swing == 0 { 1.0f32 } else { -1.0 };
-        let heading = |x: f32, y: f32| Vec3::new(c * x - s * y, s * x + c * y, 0.0);
         let ankle = body.feet[swing / 6];
         if t % period == 0 {
-            let (x, y) = local(ankle - com);
+            let (x, y) = frame.local(ankle - com);
             self.lift_off = (x, y);
         }
         // The stance leg keeps the crouch of the gait prior's resting leg: hip -d_0, knee +2 d_0.
@@ -404,26 +539,26 @@ impl Walker {
         let y = self.lift_off.1 + (land_y - self.lift_off.1) * ease;
         let ground = body.feet[stance / 6].z;
         let lift = f32_(g.lift_m) * (std::f32::consts::PI * share).sin();
-        let mut target = com + heading(x, y);
+        let mut target = com + frame.world(x, y);
         target.z = ground + lift;
         let hip = body.pos + body.rot * self.hip[swing / 6];
         let v = body.rot.inverse() * (target - hip);
         let (hp, hr, kn) = leg_ik(v, self.thigh, self.shank);
         for (j, want) in [(p, hp), (r, hr), (leg::KNEE, kn)] {
             let j = swing + j;
-            self.pd(&mut out, body, j, want + residual[j], g.swing);
+            self.pd(out, body, j, want + residual[j], g.swing);
             held[j] = true;
         }
 
         // Stance knee: held stiffer than its drive (a PD torque through it).
         let j = stance + leg::KNEE;
         let knee = out[j] + residual[j];
-        self.pd(&mut out, body, j, knee, g.stance_knee);
+        self.pd(out, body, j, knee, g.stance_knee);
         held[j] = true;
 
         // Stance hip: a torque holding the base upright (pitch and roll).
-        self.torque_only(&mut out, body, stance + p, kt * pitch + dt_ * wy);
-        self.torque_only(&mut out, body, stance + r, kt * roll + dt_ * wx);
+        self.torque_only(out, body, stance + p, kt * pitch + dt_ * wy);
+        self.torque_only(out, body, stance + r, kt * roll + dt_ * wx);
 
         // Heading: the reference turns at the commanded rate; the stance hip yaws the pelvis
         // onto it (a torque), the swing foot lands pointing where the reference will be.
@@ -437,7 +572,7 @@ impl Walker {
         out[swing + leg::HIP_YAW] += lead;
         let wz = body.angvel.z;
         self.torque_only(
-            &mut out,
+            out,
             body,
             stance + leg::HIP_YAW,
             f32_(g.yaw.0) * yaw_err + f32_(g.yaw.1) * (wz - cyaw),
@@ -447,16 +582,15 @@ impl Walker {
         out[swing + ap] = -(hp + kn) - pitch;
         out[swing + ar] = -hr - roll;
         // Stance ankle: a pitch torque on the speed error, no roll torque.
-        let (sx, _) = local(com - foot(stance / 6));
-        self.torque_only(&mut out, body, stance + ar, 0.0);
+        let (sx, _) = frame.local(com - (body.feet[stance / 6] + sole));
+        self.torque_only(out, body, stance + ar, 0.0);
         self.torque_only(
-            &mut out,
+            out,
             body,
             stance + ap,
             f32_(g.stance_ankle.0) * (sx - f32_(g.com_ahead_m))
                 + f32_(g.stance_ankle.1) * (vx - cvx),
         );
-        out
     }
 
     /// Adds a torque `tau` (N·m, on the child link about the joint axis) to joint `j`'s drive by
