@@ -197,7 +197,7 @@ pub struct SoakFigure {
 }
 
 /// Steps `envs` environments of `scenario` over `threads` shards (the learner's
-/// [`crate::rl::task::ShootingTask`]) with actions drawn uniformly from [-1, 1] (seeded) for at
+/// [`crate::rl::workers::ShootingTask`]) with actions drawn uniformly from [-1, 1] (seeded) for at
 /// least `decisions` decisions in all, and counts every non-finite value it hands on.
 pub fn soak(
     scenario: &crate::config::Scenario,
@@ -207,7 +207,8 @@ pub fn soak(
     decisions: u64,
     seed: u64,
 ) -> Result<SoakFigure, String> {
-    use crate::rl::task::{ShootingTask, VecTask};
+    use crate::rl::task::VecTask;
+    use crate::rl::workers::ShootingTask;
     let mut task = ShootingTask::new(scenario, robot, envs, threads)?;
     let mut rngs = crate::rl::ppo::env_rngs(seed, envs);
     let mut draw = rng::stream(seed, "soak_actions");

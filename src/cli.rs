@@ -1621,7 +1621,7 @@ fn bench_ppo(
     };
     let (mut spec, envs, threads) = crate::train::settings(scenario, &o);
     spec.net = net;
-    let task = crate::rl::task::ShootingTask::new(scenario, robot, envs, threads)
+    let task = crate::rl::workers::ShootingTask::new(scenario, robot, envs, threads)
         .map_err(Failure::Failed)?;
     let mut trainer = crate::rl::ppo::Trainer::new(spec, task, &burn::tensor::Device::flex())
         .map_err(Failure::Failed)?;

@@ -19,7 +19,8 @@ use serde::{Deserialize, Serialize};
 use crate::config::{Scenario, sha256_hex};
 use crate::rl::checkpoint;
 use crate::rl::ppo::{EpisodeMeans, TrainSpec, Trainer, UpdateRow};
-use crate::rl::task::{ShootingTask, VecTask};
+use crate::rl::task::VecTask;
+use crate::rl::workers::ShootingTask;
 use crate::robot::Robot;
 
 /// What a run may override of its scenario's `training` section.

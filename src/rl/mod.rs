@@ -4,7 +4,8 @@
 //! - [`config`]: hyper-parameters in RON, paper Table III by default;
 //! - [`net`]: the Gaussian policy and the value network;
 //! - [`normalizer`], [`gae`], [`loss`]: the pieces the update is made of;
-//! - [`task`]: the interface the learner trains on, and the shooting task behind it;
+//! - [`task`]: the interface the learner trains on; [`workers`]: the shooting task behind it,
+//!   its environments stepped on worker threads;
 //! - [`toy`]: a small built-in task with a known solvable return;
 //! - [`ppo`]: rollouts and updates; [`checkpoint`]: saving and resuming.
 
@@ -18,3 +19,4 @@ pub mod normalizer;
 pub mod ppo;
 pub mod task;
 pub mod toy;
+pub mod workers;

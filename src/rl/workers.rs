@@ -1,0 +1,288 @@
+//! The shooting task as the learner sees it: [`ShootingTask`], a [`VecTask`] over [`VecEnv`]
+//! shards, each on its own worker thread (the Bevy app inside cannot move between threads),
+//! stepped at the same time and driven over channels.
+
+use std::sync::mpsc;
+
+use super::task::{EpisodeEnd, EpisodeStats, VecTask};
+use crate::config::Scenario;
+use crate::rng::ChaCha8Rng;
+use crate::robot::Robot;
+use crate::task::env::{EpisodeInfo, VecEnv};
+use crate::task::layout::PolicyLayout;
+use crate::task::rewards::End;
+
+/// What a shard's worker thread is asked to do.
+enum Command {
+    /// Step with these actions (12 per environment) and ball streams.
+    Step(Vec<f32>, Vec<ChaCha8Rng>),
+    /// Start new episodes everywhere from these streams.
+    Reset(Vec<ChaCha8Rng>),
+}
+
+/// A shard's answer: its environments' buffers after the command, and the streams back.
+struct Reply {
+    obs: Vec<f32>,
+    final_obs: Vec<f32>,
+    rewards: Vec<f32>,
+    ends: Vec<Option<EpisodeEnd>>,
+    rngs: Vec<ChaCha8Rng>,
+    error: Option<String>,
+}
+
+/// One shard: a [`VecEnv`] living on its own thread (the Bevy app inside cannot move between
+/// threads), driven over channels.
+struct Worker {
+    envs: usize,
+    commands: Option<mpsc::Sender<Command>>,
+    replies: mpsc::Receiver<Reply>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Worker {
+    fn spawn(scenario: &Scenario, robot: &Robot, envs: usize) -> Result<Worker, String> {
+        let (cmd_tx, cmd_rx) = mpsc::channel::<Command>();
+        let (reply_tx, reply_rx) = mpsc::channel::<Reply>();
+        let (ready_tx, ready_rx) = mpsc::channel::<Result<(), String>>();
+        let (scenario, robot) = (scenario.clone(), robot.clone());
+        let thread = std::thread::Builder::new()
+            .name("shooting-shard".into())
+            .spawn(move || {
+                // The first balls are drawn again by the learner's first reset.
+                let mut scratch = crate::rng::stream(0, "unused");
+                let mut env = match VecEnv::new(&scenario, &robot, envs, &mut scratch) {
+                    Ok(env) => {
+                        let _ = ready_tx.send(Ok(()));
+                        env
+                    }
+                    Err(e) => {
+                        let _ = ready_tx.send(Err(e.to_string()));
+                        return;
+                    }
+                };
+                let (obs_len, act_len) = (env.obs_len(), env.act_len());
+                for command in cmd_rx {
+                    let (result, mut rngs) = match command {
+                        Command::Step(flat, mut rngs) => {
+                            let actions: Vec<&[f32]> = flat.chunks_exact(act_len).collect();
+                            (env.step_each(&actions, &mut rngs), rngs)
+                        }
+                        Command::Reset(mut rngs) => {
+                            // A fresh physics world: rapier keeps contact and warm-start state
+                            // across a reset, so only a new world makes the episodes after a
+                            // checkpoint the same in a resumed run as in the run that went on.
+                            let r = VecEnv::new(&scenario, &robot, envs, &mut scratch).and_then(
+                                |fresh| {
+                                    env = fresh;
+                                    env.reset_all(&mut rngs)
+                                },
+                            );
+                            env.infos.iter_mut().for_each(|i| *i = None);
+                            (r, rngs)
+                        }
+                    };
+                    let mut reply = Reply {
+                        obs: env.obs.iter().flatten().copied().collect(),
+                        final_obs: vec![0.0; envs * obs_len],
+                        rewards: env.rewards.clone(),
+                        ends: vec![None; envs],
+                        rngs: std::mem::take(&mut rngs),
+                        error: result.err().map(|e| e.to_string()),
+                    };
+                    for k in 0..envs {
+                        if let Some(info) = env.infos[k].take() {
+                            let row = k * obs_len..(k + 1) * obs_len;
+                            reply.final_obs[row].copy_from_slice(&env.final_obs[k]);
+                            reply.ends[k] = Some(end_of(info));
+                        }
+                    }
+                    if reply_tx.send(reply).is_err() {
+                        return;
+                    }
+                }
+            })
+            .map_err(|e| format!("cannot start a shard thread: {e}"))?;
+        ready_rx
+            .recv()
+            .map_err(|_| "a shard thread stopped while starting".to_owned())??;
+        Ok(Worker {
+            envs,
+            commands: Some(cmd_tx),
+            replies: reply_rx,
+            thread: Some(thread),
+        })
+    }
+
+    fn send(&self, command: Command) -> Result<(), String> {
+        self.commands
+            .as_ref()
+            .expect("open until drop")
+            .send(command)
+            .map_err(|_| "a shard thread stopped".to_owned())
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        self.commands.take(); // closes the channel: the thread's loop ends
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn end_of(info: EpisodeInfo) -> EpisodeEnd {
+    let stats = EpisodeStats {
+        decisions: info.decisions,
+        fell: info.outcome == End::Fall,
+        touches: info.touches,
+        kick_entries: info.kick_entries() as u32,
+        phase_decisions: info.phase_decisions,
+        physics_reset: info.physics_reset,
+    };
+    EpisodeEnd {
+        // A blow-up is no outcome of the policy's: cut like a timeout, not a terminal state.
+        terminal: info.outcome != End::Timeout && !info.physics_reset,
+        success: info.outcome == End::Goal,
+        term_sums: info.term_sums,
+        stats,
+    }
+}
+
+/// The shooting task over `threads` [`VecEnv`] shards, each on its own thread, stepped at the
+/// same time. Environment `i` draws its balls from `rngs[i]` whatever the sharding, and the
+/// physics of one environment does not depend on its slot, so results do not depend on the number
+/// of threads.
+pub struct ShootingTask {
+    workers: Vec<Worker>,
+    layout: PolicyLayout,
+    term_names: Vec<String>,
+    obs: Vec<f32>,
+    final_obs: Vec<f32>,
+    rewards: Vec<f32>,
+    ends: Vec<Option<EpisodeEnd>>,
+}
+
+impl ShootingTask {
+    /// `envs` environments of `scenario` over `threads` shards.
+    pub fn new(
+        scenario: &Scenario,
+        robot: &Robot,
+        envs: usize,
+        threads: usize,
+    ) -> Result<ShootingTask, String> {
+        let threads = threads.clamp(1, envs.max(1));
+        let per = envs.div_ceil(threads);
+        let mut workers = Vec::with_capacity(threads);
+        let mut left = envs;
+        while left > 0 {
+            let n = per.min(left);
+            workers.push(Worker::spawn(scenario, robot, n)?);
+            left -= n;
+        }
+        let term_names = scenario
+            .spec()
+            .rewards
+            .iter()
+            .map(|e| e.name.clone())
+            .collect();
+        let layout = scenario.spec().task.policy_layout();
+        let obs_len = layout.observation_len();
+        Ok(ShootingTask {
+            workers,
+            layout,
+            term_names,
+            obs: vec![0.0; envs * obs_len],
+            final_obs: vec![0.0; envs * obs_len],
+            rewards: vec![0.0; envs],
+            ends: vec![None; envs],
+        })
+    }
+
+    /// Sends one command per shard (built from the shard's first environment and size), then
+    /// gathers the replies in order.
+    fn round(
+        &mut self,
+        rngs: &mut [ChaCha8Rng],
+        command: impl Fn(usize, usize, Vec<ChaCha8Rng>) -> Command,
+    ) -> Result<(), String> {
+        let mut first = 0;
+        for w in &self.workers {
+            let mine = rngs[first..first + w.envs].to_vec();
+            w.send(command(first, w.envs, mine))?;
+            first += w.envs;
+        }
+        let mut first = 0;
+        let mut error = None;
+        for w in &self.workers {
+            let reply = w
+                .replies
+                .recv()
+                .map_err(|_| "a shard thread stopped".to_owned())?;
+            let d = self.layout.observation_len();
+            let rows = first * d..(first + w.envs) * d;
+            self.obs[rows.clone()].copy_from_slice(&reply.obs);
+            self.final_obs[rows].copy_from_slice(&reply.final_obs);
+            self.rewards[first..first + w.envs].copy_from_slice(&reply.rewards);
+            for (e, r) in self.ends[first..first + w.envs].iter_mut().zip(reply.ends) {
+                *e = r;
+            }
+            rngs[first..first + w.envs].clone_from_slice(&reply.rngs);
+            error = error.or(reply.error);
+            first += w.envs;
+        }
+        error.map_or(Ok(()), Err)
+    }
+}
+
+impl VecTask for ShootingTask {
+    fn envs(&self) -> usize {
+        self.rewards.len()
+    }
+
+    fn obs_dim(&self) -> usize {
+        self.layout.observation_len()
+    }
+
+    fn act_dim(&self) -> usize {
+        self.layout.action_len()
+    }
+
+    fn term_names(&self) -> Vec<String> {
+        self.term_names.clone()
+    }
+
+    fn observations(&self) -> &[f32] {
+        &self.obs
+    }
+
+    fn reset_all(&mut self, rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
+        self.round(rngs, |_, _, r| Command::Reset(r))?;
+        self.ends.iter_mut().for_each(|e| *e = None);
+        Ok(())
+    }
+
+    fn step(&mut self, actions: &[f32], rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
+        let a = self.layout.action_len();
+        self.round(rngs, |first, n, r| {
+            Command::Step(actions[first * a..(first + n) * a].to_vec(), r)
+        })
+    }
+
+    fn rewards(&self) -> &[f32] {
+        &self.rewards
+    }
+
+    fn ends(&self) -> &[Option<EpisodeEnd>] {
+        &self.ends
+    }
+
+    fn final_observation(&self, i: usize) -> &[f32] {
+        let d = self.layout.observation_len();
+        &self.final_obs[i * d..(i + 1) * d]
+    }
+
+    fn layout(&self) -> Option<PolicyLayout> {
+        Some(self.layout.clone())
+    }
+}
