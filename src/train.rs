@@ -337,28 +337,7 @@ pub fn train_task<T: VecTask>(
     let log = out.join("log.csv");
     let envs = task.envs();
     let terms = task.term_names();
-    let mut trainer = match start {
-        Start::Resume => {
-            let mut t = checkpoint::resume(&ckpt, task, &device, hash)?;
-            // The budget may have grown (the hash leaves it out): the run goes on to the new
-            // one, with a linearly decaying learning rate now decaying over the new budget.
-            t.spec.total_steps = spec.total_steps;
-            t
-        }
-        Start::Fresh | Start::InitFrom(_) => {
-            if ckpt.exists() {
-                return Err(format!(
-                    "{}: a run is already there; resume it with --resume, or choose another \
-                     --out",
-                    out.display()
-                ));
-            }
-            match start {
-                Start::InitFrom(p) => checkpoint::init_from(p, spec.clone(), task, &device)?,
-                _ => Trainer::new(spec.clone(), task, &device)?,
-            }
-        }
-    };
+    let mut trainer = start_trainer(start, spec, task, &ckpt, out, &device, hash)?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let record = RunRecord {
         config_hash: hash.to_owned(),
@@ -377,53 +356,11 @@ pub fn train_task<T: VecTask>(
         checkpoint::write_atomic(&out.join("run.json"), json.as_bytes())?;
     }
     // The log holds exactly the checkpoint's updates before this invocation appends.
-    let mut lines = vec![header(&terms)];
-    if let Start::Resume = start {
-        let text = std::fs::read_to_string(&log).unwrap_or_default();
-        // A log written before a column was added gets empty (unknown) trailing fields.
-        let columns = lines[0].split(',').count();
-        lines.extend(
-            text.lines()
-                .skip(1)
-                .take(trainer.updates as usize)
-                .map(|l| {
-                    let missing = columns.saturating_sub(l.split(',').count());
-                    format!("{l}{}", ",".repeat(missing))
-                }),
-        );
-    }
-    checkpoint::write_atomic(&log, (lines.join("\n") + "\n").as_bytes())?;
-    let mut file = std::fs::OpenOptions::new()
-        .append(true)
-        .open(&log)
-        .map_err(|e| format!("{}: {e}", log.display()))?;
+    let mut file = open_log(&log, &terms, start, trainer.updates)?;
     // The periodic evaluation's log, likewise truncated to the checkpoint's updates.
     let eval_log = out.join("eval_log.csv");
     let mut eval_file = match periodic {
-        Some(_) => {
-            let mut lines = vec![EVAL_LOG_HEADER.to_owned()];
-            if let Start::Resume = start {
-                let text = std::fs::read_to_string(&eval_log).unwrap_or_default();
-                lines.extend(
-                    text.lines()
-                        .skip(1)
-                        .filter(|l| {
-                            l.split(',')
-                                .next()
-                                .and_then(|u| u.parse::<u64>().ok())
-                                .is_some_and(|u| u <= trainer.updates)
-                        })
-                        .map(str::to_owned),
-                );
-            }
-            checkpoint::write_atomic(&eval_log, (lines.join("\n") + "\n").as_bytes())?;
-            Some(
-                std::fs::OpenOptions::new()
-                    .append(true)
-                    .open(&eval_log)
-                    .map_err(|e| format!("{}: {e}", eval_log.display()))?,
-            )
-        }
+        Some(_) => Some(open_eval_log(&eval_log, start, trainer.updates)?),
         None => None,
     };
 
@@ -470,6 +407,91 @@ pub fn train_task<T: VecTask>(
         rows,
         updates: trainer.updates,
     })
+}
+
+/// The trainer a run starts with: resumed from the run folder's checkpoint `ckpt` (to the budget
+/// of `spec`), or new (fresh, or from the policy of a checkpoint file) where no run is there yet.
+fn start_trainer<T: VecTask>(
+    start: &Start,
+    spec: TrainSpec,
+    task: T,
+    ckpt: &Path,
+    out: &Path,
+    device: &Device,
+    hash: &str,
+) -> Result<Trainer<T>, String> {
+    Ok(match start {
+        Start::Resume => {
+            let mut t = checkpoint::resume(ckpt, task, device, hash)?;
+            // The budget may have grown (the hash leaves it out): the run goes on to the new
+            // one, with a linearly decaying learning rate now decaying over the new budget.
+            t.spec.total_steps = spec.total_steps;
+            t
+        }
+        Start::Fresh | Start::InitFrom(_) => {
+            if ckpt.exists() {
+                return Err(format!(
+                    "{}: a run is already there; resume it with --resume, or choose another \
+                     --out",
+                    out.display()
+                ));
+            }
+            match start {
+                Start::InitFrom(p) => checkpoint::init_from(p, spec.clone(), task, device)?,
+                _ => Trainer::new(spec.clone(), task, device)?,
+            }
+        }
+    })
+}
+
+/// Writes the training log `log` afresh, holding exactly the checkpoint's `updates` rows when
+/// resuming, and opens it for appending.
+fn open_log(
+    log: &Path,
+    terms: &[String],
+    start: &Start,
+    updates: u64,
+) -> Result<std::fs::File, String> {
+    let mut lines = vec![header(terms)];
+    if let Start::Resume = start {
+        let text = std::fs::read_to_string(log).unwrap_or_default();
+        // A log written before a column was added gets empty (unknown) trailing fields.
+        let columns = lines[0].split(',').count();
+        lines.extend(text.lines().skip(1).take(updates as usize).map(|l| {
+            let missing = columns.saturating_sub(l.split(',').count());
+            format!("{l}{}", ",".repeat(missing))
+        }));
+    }
+    checkpoint::write_atomic(log, (lines.join("\n") + "\n").as_bytes())?;
+    std::fs::OpenOptions::new()
+        .append(true)
+        .open(log)
+        .map_err(|e| format!("{}: {e}", log.display()))
+}
+
+/// Writes the periodic evaluation's log `eval_log` afresh, holding the rows of the checkpoint's
+/// `updates` when resuming, and opens it for appending.
+fn open_eval_log(eval_log: &Path, start: &Start, updates: u64) -> Result<std::fs::File, String> {
+    let mut lines = vec![EVAL_LOG_HEADER.to_owned()];
+    if let Start::Resume = start {
+        let text = std::fs::read_to_string(eval_log).unwrap_or_default();
+        lines.extend(
+            text.lines()
+                .skip(1)
+                .filter(|l| {
+                    l.split(',')
+                        .next()
+                        .and_then(|u| u.parse::<u64>().ok())
+                        .is_some_and(|u| u <= updates)
+                })
+                .map(str::to_owned),
+        );
+    }
+    checkpoint::write_atomic(eval_log, (lines.join("\n") + "\n").as_bytes())?;
+    std::fs::OpenOptions::new()
+        .append(true)
+        .open(eval_log)
+        .map_err(|e| format!("{}: {e}", eval_log.display()))
 }
 
 /// Where a run reports its progress.
