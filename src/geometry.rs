@@ -113,6 +113,13 @@ pub fn wrap_angle(a: f64) -> f64 {
     if w <= -PI { w + TAU } else { w }
 }
 
+/// [`wrap_angle`] in single precision (the walking skill's): to `(-π, π]`, the same steps.
+pub fn wrap_angle_f32(a: f32) -> f32 {
+    use std::f32::consts::{PI, TAU};
+    let w = (a + PI).rem_euclid(TAU) - PI;
+    if w <= -PI { w + TAU } else { w }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -141,11 +148,17 @@ mod tests {
         for a in [-7.0, -PI, -1.0, 0.0, 1.0, PI, 4.0, 10.0] {
             let w = wrap_angle(a);
             assert!(w > -PI && w <= PI, "{a} wrapped to {w}");
+            let w32 = wrap_angle_f32(a as f32);
+            assert!(
+                (f64::from(w32) - w).abs() < 1e-5,
+                "{a}: single precision {w32}, double {w}"
+            );
             assert!(
                 ((a - w) / (2.0 * PI)).fract().abs() < 1e-9
                     || ((a - w) / (2.0 * PI)).fract().abs() > 1.0 - 1e-9
             );
         }
         assert_eq!(wrap_angle(-PI), PI);
+        assert_eq!(wrap_angle_f32(-std::f32::consts::PI), std::f32::consts::PI);
     }
 }

@@ -55,7 +55,10 @@ fn features(edges: &str) -> BTreeMap<Unit, BTreeSet<String>> {
 fn a_tree_line_gives_its_crate_and_features() {
     let (unit, f) = parse_line("half v2.7.1 [alloc,default,std] (*)").expect("a line");
     assert_eq!(unit, ("half".into(), "2.7.1".into(), false));
-    assert_eq!(f.into_iter().collect::<Vec<_>>(), ["alloc", "default", "std"]);
+    assert_eq!(
+        f.into_iter().collect::<Vec<_>>(),
+        ["alloc", "default", "std"]
+    );
     let (unit, f) = parse_line("derive-new v0.7.0 (proc-macro) []").expect("a line");
     assert!(unit.2 && f.is_empty());
     let (unit, _) = parse_line("rapier3d v0.35.0 (/src/vendor/rapier3d) [dim3]").expect("a line");

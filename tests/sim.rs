@@ -225,7 +225,7 @@ fn targets_beyond_the_limits_leave_the_joints_inside_them() {
 
 #[test]
 fn walls_keep_the_ball_on_the_field() {
-    let walls = soccer_engine::sim::Walls {
+    let walls = soccer_engine::sim::WallGeometry {
         x: (-8.0, 8.0),
         y: (-5.0, 5.0),
         height: 0.5,

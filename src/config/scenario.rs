@@ -17,8 +17,8 @@ use super::source::Source;
 use crate::error::{ConfigError, ErrorKind, Problem};
 use crate::geometry::{Point, Rect};
 use crate::partition::{Partition, PartitionSpec};
-use crate::task::rewards::RewardEntry;
 use crate::sampling::{BallSampler, Distribution, SamplingContext};
+use crate::task::rewards::RewardEntry;
 
 mod checks;
 

@@ -18,8 +18,8 @@ use onnx::{DataType, Initializer, Io, Model, Node};
 
 use crate::config::Scenario;
 use crate::rl::config::Activation;
-use crate::rl::policy::ACTION_LIMIT;
 use crate::rl::normalizer::CLIP;
+use crate::rl::policy::ACTION_LIMIT;
 use crate::rl::policy::Policy;
 use crate::robot::Robot;
 use crate::task::layout::{PolicyLayout, observation_ranges};

@@ -431,7 +431,8 @@ impl<T: VecTask> Trainer<T> {
             r.raw_obs.extend_from_slice(raw);
             let rows = &mut r.obs[t * n * d..(t + 1) * n * d];
             rows.copy_from_slice(raw);
-            rows.chunks_exact_mut(d).for_each(|row| policy.normalize(row));
+            rows.chunks_exact_mut(d)
+                .for_each(|row| policy.normalize(row));
             let clock = std::time::Instant::now();
             let mean = policy.means(rows, n);
             r.timing.inference_s += clock.elapsed().as_secs_f64();
@@ -514,7 +515,8 @@ impl<T: VecTask> Trainer<T> {
         }
         for i in timeouts {
             let start = r.final_rows.len();
-            r.final_rows.extend_from_slice(self.task.final_observation(i));
+            r.final_rows
+                .extend_from_slice(self.task.final_observation(i));
             policy.normalize(&mut r.final_rows[start..]);
             r.final_at.push(t * n + i);
         }

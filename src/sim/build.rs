@@ -9,7 +9,9 @@ use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 use bevy_rapier3d::rapier::dynamics::{ImpulseJointHandle, MultibodyJointHandle};
 
-use super::{EnvHandles, GoalGeometry, JointModel, Placement, SimParams, Walls, dquat, dvec};
+use super::{
+    EnvHandles, GoalGeometry, JointModel, Placement, SimParams, WallGeometry, dquat, dvec,
+};
 use crate::robot::{Body, Geometry, Iso, Robot};
 
 /// The entities of one environment, before rapier has made its bodies.
@@ -293,7 +295,7 @@ fn goal_parts(goal: &GoalGeometry, p: &SimParams) -> Vec<(Vec3, Quat, Collider)>
 
 /// Boards 0.1 m thick, their inner faces on the walls' rectangle, overlapping at the corners:
 /// the two at the ends of x, then the two at the ends of y.
-fn boards(w: &Walls) -> Vec<(Vec3, Quat, Collider)> {
+fn boards(w: &WallGeometry) -> Vec<(Vec3, Quat, Collider)> {
     let t = 0.05;
     let (hx, hy) = (
         (w.x.1 - w.x.0) / 2.0 + 2.0 * t,
@@ -417,7 +419,7 @@ mod tests {
 
     #[test]
     fn the_boards_inner_faces_lie_on_the_walls_rectangle_and_close_the_corners() {
-        let w = Walls {
+        let w = WallGeometry {
             x: (-6.0, 8.0),
             y: (-4.5, 4.0),
             height: 0.3,

@@ -22,7 +22,7 @@ use bevy_rapier3d::rapier::dynamics::{
 };
 use bevy_rapier3d::rapier::geometry::ColliderHandle;
 
-pub use params::{BallPhysics, JointModel, MassMatrix, SimParams, Walls};
+pub use params::{BallPhysics, JointModel, MassMatrix, SimParams, WallGeometry};
 
 /// A move of the robot's start on the ground: a shift and a turn about the vertical through the
 /// base (an evaluation trial's perturbed start).

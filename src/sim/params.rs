@@ -35,7 +35,7 @@ impl Default for BallPhysics {
 
 /// Boards around the field (inner faces), metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Walls {
+pub struct WallGeometry {
     /// Inner faces on x.
     pub x: (f32, f32),
     /// Inner faces on y.
@@ -84,7 +84,7 @@ pub struct SimParams {
     /// Restitution of the posts, bar and nets.
     pub goal_restitution: f32,
     /// Boards around the field, if any.
-    pub walls: Option<Walls>,
+    pub walls: Option<WallGeometry>,
     /// Robot start position (x, y), metres.
     pub robot_xy: (f64, f64),
     /// Robot start heading, radians.
@@ -143,7 +143,7 @@ impl SimParams {
                 linear_damping: b.linear_damping_per_s.get() as f32,
                 angular_damping: b.angular_damping_per_s.get() as f32,
             },
-            walls: s.field.walls.as_ref().map(|w| Walls {
+            walls: s.field.walls.as_ref().map(|w| WallGeometry {
                 x: (w.x_m.lo() as f32, w.x_m.hi() as f32),
                 y: (w.y_m.lo() as f32, w.y_m.hi() as f32),
                 height: w.height_m.get() as f32,

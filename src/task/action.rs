@@ -104,7 +104,11 @@ impl WalkSkill {
     /// The prior of the action path `a` with the command gains `gains`.
     pub fn new(a: &ActionSpec, gains: &control::WalkPrior) -> WalkSkill {
         WalkSkill {
-            gains: [gains.vx_gain.get(), gains.vy_gain.get(), gains.yaw_rate_gain.get()],
+            gains: [
+                gains.vx_gain.get(),
+                gains.vy_gain.get(),
+                gains.yaw_rate_gain.get(),
+            ],
             k_rad: a.residual_scale_deg.radians(),
             scales: scale_table(a),
         }
@@ -157,7 +161,12 @@ impl Drive {
         }
     }
 
-    fn agents(baseline: &crate::baseline::Baseline, robot: &Robot, n: usize, dt: f64) -> Vec<Agent> {
+    fn agents(
+        baseline: &crate::baseline::Baseline,
+        robot: &Robot,
+        n: usize,
+        dt: f64,
+    ) -> Vec<Agent> {
         vec![Agent::new(baseline, robot, dt); n]
     }
 
@@ -188,7 +197,10 @@ mod tests {
         let (c_t, c_g) = phase_scales(a, Phase::FaceGoal);
         assert_eq!(c_t, a.approach_scale.get());
         assert_eq!(c_g, a.gait.align_scale.get());
-        assert_eq!(scale_table(a)[Phase::PostKick.index()], phase_scales(a, Phase::PostKick));
+        assert_eq!(
+            scale_table(a)[Phase::PostKick.index()],
+            phase_scales(a, Phase::PostKick)
+        );
     }
 
     #[test]
@@ -198,7 +210,13 @@ mod tests {
         let a = &s.spec().task.actions;
         let prior = CosineGait::new(a, &robot);
         let mut c_g = phase_scales(a, Phase::MoveToKickPoint).1 as f32;
-        let t = prior.targets(&[0.0; LEG_JOINTS], Phase::MoveToKickPoint, 17, &mut c_g, 0.01);
+        let t = prior.targets(
+            &[0.0; LEG_JOINTS],
+            Phase::MoveToKickPoint,
+            17,
+            &mut c_g,
+            0.01,
+        );
         let gait = gait_offsets(17, prior.gait(), c_g);
         for k in 0..LEG_JOINTS {
             assert_eq!(t[k], robot.nominal[k] as f32 + gait[k] + 0.0, "joint {k}");

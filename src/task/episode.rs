@@ -82,16 +82,36 @@ mod tests {
             episode_s: 10.0,
         };
         let mut s = one_env_standing();
-        assert_eq!(episode_end(&s, 0, &rules, 1.0), None, "standing, ball in play");
+        assert_eq!(
+            episode_end(&s, 0, &rules, 1.0),
+            None,
+            "standing, ball in play"
+        );
         assert_eq!(episode_end(&s, 0, &rules, 10.0), Some(End::Timeout));
         s.base_height[0] = 0.1;
-        assert_eq!(episode_end(&s, 0, &rules, 10.0), Some(End::Fall), "a fall before time");
+        assert_eq!(
+            episode_end(&s, 0, &rules, 10.0),
+            Some(End::Fall),
+            "a fall before time"
+        );
         s.ball_pos[0] = [100.0, 0.0, 0.1];
-        assert_eq!(episode_end(&s, 0, &rules, 10.0), Some(End::Failure), "ball out first");
+        assert_eq!(
+            episode_end(&s, 0, &rules, 10.0),
+            Some(End::Failure),
+            "ball out first"
+        );
         s.goal[0] = true;
-        assert_eq!(episode_end(&s, 0, &rules, 10.0), Some(End::Goal), "a goal above all");
+        assert_eq!(
+            episode_end(&s, 0, &rules, 10.0),
+            Some(End::Goal),
+            "a goal above all"
+        );
         let mut s = one_env_standing();
         s.tilt[0] = (task.fall.tilt_deg.get() + 1.0).to_radians() as f32;
-        assert_eq!(episode_end(&s, 0, &rules, 1.0), Some(End::Fall), "tilted past the rule");
+        assert_eq!(
+            episode_end(&s, 0, &rules, 1.0),
+            Some(End::Fall),
+            "tilted past the rule"
+        );
     }
 }

@@ -126,7 +126,6 @@ impl RewardTerm {
     }
 }
 
-
 /// What the reward terms look at for one control step of one environment.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepView {

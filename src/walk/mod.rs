@@ -26,6 +26,7 @@ use bevy::math::{EulerRot, Quat, Vec3};
 use std::sync::Arc;
 
 use crate::control::{LEG_JOINTS, leg};
+use crate::geometry::wrap_angle_f32;
 use crate::robot::{Robot, RobotModel};
 use crate::sim::States;
 
@@ -162,11 +163,6 @@ fn leg_ik(v: Vec3, thigh: f32, shank: f32) -> (f32, f32, f32) {
     let ahead = v.x.atan2(down);
     let beta = (shank * knee.sin()).atan2(thigh + shank * knee.cos());
     (-(ahead + beta), roll, knee)
-}
-
-/// `a` wrapped into [-π, π).
-fn wrap(a: f32) -> f32 {
-    (a + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI
 }
 
 /// The angles of the base: (roll, pitch, yaw), radians, ZYX order.
@@ -566,9 +562,9 @@ impl Walker {
         *yaw_ref += cyaw * self.dt;
         // No wind-up: the reference stays within reach of the body.
         let lag = f32_(g.yaw_lag_max);
-        *yaw_ref = yaw + wrap(*yaw_ref - yaw).clamp(-lag, lag);
-        let yaw_err = wrap(yaw - *yaw_ref);
-        let lead = wrap(*yaw_ref + cyaw * step_t / 2.0 - yaw).clamp(-0.6, 0.6);
+        *yaw_ref = yaw + wrap_angle_f32(*yaw_ref - yaw).clamp(-lag, lag);
+        let yaw_err = wrap_angle_f32(yaw - *yaw_ref);
+        let lead = wrap_angle_f32(*yaw_ref + cyaw * step_t / 2.0 - yaw).clamp(-0.6, 0.6);
         out[swing + leg::HIP_YAW] += lead;
         let wz = body.angvel.z;
         self.torque_only(

@@ -297,7 +297,10 @@ mod tests {
     /// A chain of two files: `top.ron` gives every section but the field, which `base.ron` gives.
     fn sources() -> [Source; 2] {
         [
-            Source::from_text("top.ron", "Scenario(\n  name: \"t\",\n  base: \"base.ron\",\n)\n"),
+            Source::from_text(
+                "top.ron",
+                "Scenario(\n  name: \"t\",\n  base: \"base.ron\",\n)\n",
+            ),
             Source::from_text(
                 "base.ron",
                 "Scenario(\n  name: \"b\",\n  field: (\n    walls: Some(()),\n  ),\n)\n",
@@ -338,9 +341,16 @@ mod tests {
         s.robot.x_m = Finite::new(25.0).unwrap();
         let e = super::walls(&s, &o).unwrap_err();
         assert_eq!(e.path, Path::new("base.ron"));
-        assert_eq!(e.position.map(|p| (p.line, p.col)), Some((4, 5)), "at `walls:`");
+        assert_eq!(
+            e.position.map(|p| (p.line, p.col)),
+            Some((4, 5)),
+            "at `walls:`"
+        );
         let text = e.kind.to_string();
-        assert!(text.contains("the robot's start (25, 0) lies outside"), "{text}");
+        assert!(
+            text.contains("the robot's start (25, 0) lies outside"),
+            "{text}"
+        );
     }
 
     #[test]
@@ -379,7 +389,10 @@ mod tests {
         for (xy, yaw) in [(0.51, 30.0), (0.5, 30.5)] {
             s.protocol = perturb(xy, yaw);
             let text = protocol(&s, &o).unwrap_err().kind.to_string();
-            assert!(text.contains("a start perturbation is small"), "{xy} {yaw}: {text}");
+            assert!(
+                text.contains("a start perturbation is small"),
+                "{xy} {yaw}: {text}"
+            );
         }
     }
 
@@ -394,7 +407,10 @@ mod tests {
         assert!(e.kind.to_string().contains("must enclose the field"), "{e}");
         s.field.walls = None;
         let e = Scenario::check(s.clone(), &o, Vec::new()).unwrap_err();
-        assert!(e.kind.to_string().contains("at least 1 step, 1 thread"), "{e}");
+        assert!(
+            e.kind.to_string().contains("at least 1 step, 1 thread"),
+            "{e}"
+        );
         s.training.threads = 2;
         let checked = Scenario::check(s.clone(), &o, vec!["top.ron".into()]).unwrap();
         assert_eq!(checked.spec(), &s);

@@ -316,8 +316,7 @@ fn a_checkpoint_written_and_reread_gives_identical_actions() {
     assert!(std::fs::metadata(&alone).unwrap().len() < std::fs::metadata(&path).unwrap().len());
     let refused = crate::rl::checkpoint::resume(&alone, toy(16), &Device::flex(), "hash");
     assert!(refused.err().is_some_and(|e| e.contains("policy alone")));
-    let from =
-        crate::rl::checkpoint::init_from(&alone, toy_spec(4096), toy(16), &Device::flex());
+    let from = crate::rl::checkpoint::init_from(&alone, toy_spec(4096), toy(16), &Device::flex());
     assert!(from.is_ok(), "a run starts from it");
     // A damaged file is refused with its name.
     let bytes = std::fs::read(&path).unwrap();
