@@ -52,3 +52,6 @@ mod replay;
 
 /// ONNX export checked in a real ONNX runtime, and its contract.
 mod export;
+
+/// The documentation's relative links resolve and the scenarios and curricula it names load.
+mod docs;
