@@ -55,5 +55,6 @@ mod export;
 
 /// `cargo build` and `cargo test` resolve the same dependency features.
 mod build;
+
 /// The documentation's relative links resolve and the scenarios and curricula it names load.
 mod docs;
