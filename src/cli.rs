@@ -1319,7 +1319,7 @@ fn bench_physics(
     params: crate::sim::SimParams,
     goal: crate::sim::GoalGeometry,
 ) -> Result<ExitCode, Failure> {
-    use crate::bench::{Load, measure};
+    use crate::bench::physics::{Load, measure};
     if !(seconds.is_finite() && seconds > 0.0) || threads == 0 || envs == Some(0) {
         return Err(Failure::Usage(
             "--seconds must be > 0, --threads and --envs at least 1".into(),
@@ -1431,37 +1431,25 @@ fn bench_walk(
     (seconds, settle): (f64, f64),
     seed: u64,
 ) -> Result<ExitCode, Failure> {
-    use crate::walk::{Segment, Tracking, WalkCommand};
-    use rand::RngExt;
+    use crate::bench::walk::WalkSetup;
     if !(seconds.is_finite() && settle >= 0.0 && settle < seconds) {
         return Err(Failure::Usage(format!(
             "--settle ({settle}) must lie in [0, --seconds ({seconds}))"
         )));
     }
-    let mut rng = rng::stream(seed, "walk_commands");
-    let r = &gains.ranges;
-    let mut draw = |(lo, hi): (f64, f64)| {
-        if hi > lo {
-            rng.random_range(lo..=hi)
-        } else {
-            lo
-        }
-    };
     let mut out = io::stdout().lock();
     writeln!(
         out,
         "{:>4} {:>6} {:>6} {:>6} | {:>6} {:>6} {:>6} | fell",
         "#", "vx", "vy", "yaw", "got vx", "vy", "yaw"
     )?;
-    let (mut falls, mut ev, mut ew, mut n_up) = (0, 0.0, 0.0, 0);
-    for k in 0..commands {
-        let command = WalkCommand {
-            vx: draw(r.vx),
-            vy: draw(r.vy),
-            yaw_rate: draw(r.yaw_rate),
-        };
-        let w = crate::walk::walk(scenario, robot, gains, &[Segment { command, seconds }]);
-        let t = Tracking::of(&w, command, settle);
+    let setup = WalkSetup {
+        commands,
+        seconds,
+        settle,
+        seed,
+    };
+    let f = crate::bench::walk::walk(scenario, robot, gains, setup, |k, command, t| {
         writeln!(
             out,
             "{k:>4} {:>+6.2} {:>+6.2} {:>+6.2} | {:>+6.2} {:>+6.2} {:>+6.2} | {}",
@@ -1472,26 +1460,19 @@ fn bench_walk(
             t.speed.1,
             t.yaw_rate,
             if t.fell { "yes" } else { "no" }
-        )?;
-        if t.fell {
-            falls += 1;
-        } else {
-            n_up += 1;
-            ev += (t.speed.0 - command.vx).hypot(t.speed.1 - command.vy);
-            ew += (t.yaw_rate - command.yaw_rate).abs();
-        }
-    }
+        )
+    })?;
     writeln!(
         out,
-        "falls {falls}/{commands} ({:.1} %) within {seconds} s",
-        100.0 * falls as f64 / commands.max(1) as f64
+        "falls {}/{commands} ({:.1} %) within {seconds} s",
+        f.falls,
+        100.0 * f.falls as f64 / commands.max(1) as f64
     )?;
-    if n_up > 0 {
+    if f.up > 0 {
         writeln!(
             out,
-            "over the {n_up} walks that stayed up: mean speed error |v - v_cmd| {:.3} m/s, mean yaw-rate error {:.3} rad/s",
-            ev / n_up as f64,
-            ew / n_up as f64
+            "over the {} walks that stayed up: mean speed error |v - v_cmd| {:.3} m/s, mean yaw-rate error {:.3} rad/s",
+            f.up, f.speed_error, f.yaw_rate_error
         )?;
     }
     Ok(ExitCode::SUCCESS)
@@ -1510,7 +1491,7 @@ fn bench_env(
     }
     let scenario = Scenario::load(scenario)?;
     let robot = crate::robot::Robot::load(robot)?;
-    let f = crate::bench::measure_env(&scenario, &robot, envs, seconds)
+    let f = crate::bench::env::measure_env(&scenario, &robot, envs, seconds)
         .map_err(|e| Failure::Usage(e.to_string()))?;
     let share = f.physics_share;
     let mut out = io::stdout().lock();
@@ -1545,7 +1526,7 @@ fn bench_soak(
     let path = scenario;
     let scenario = Scenario::load(path)?;
     let robot = crate::robot::Robot::load(robot)?;
-    let f = crate::bench::soak(&scenario, &robot, envs, threads, decisions, seed)
+    let f = crate::bench::soak::soak(&scenario, &robot, envs, threads, decisions, seed)
         .map_err(Failure::Usage)?;
     let mut out = io::stdout().lock();
     writeln!(
@@ -1601,7 +1582,7 @@ fn bench_ppo(
         "ppo: policy and value MLPs 59 -> {:?} -> 12 / 1, {:?}, burn flex backend, {cores} cores",
         net.hidden, net.activation
     );
-    let f = crate::rl::bench::learner(&net, 59, 12, t.ppo.batch_size, envs, steps);
+    let f = crate::bench::ppo::learner(&net, 59, 12, t.ppo.batch_size, envs, steps);
     println!(
         "  gradient step, minibatch {:>5}   {:>8.1} ms   {:>8.0} samples/s",
         t.ppo.batch_size, f.step_ms, f.samples_per_s
@@ -1613,19 +1594,9 @@ fn bench_ppo(
     if learner_only {
         return Ok(ExitCode::SUCCESS);
     }
-    let o = crate::train::Overrides {
-        steps: Some(1),
-        envs: Some(envs),
-        threads,
-        seed: None,
-    };
-    let (mut spec, envs, threads) = crate::train::settings(scenario, &o);
-    spec.net = net;
-    let task = crate::rl::task::ShootingTask::new(scenario, robot, envs, threads)
-        .map_err(Failure::Failed)?;
-    let mut trainer = crate::rl::ppo::Trainer::new(spec, task, &burn::tensor::Device::flex())
-        .map_err(Failure::Failed)?;
-    let row = trainer.update().map_err(Failure::Failed)?;
+    let (row, envs, threads) =
+        crate::bench::ppo::training_update(scenario, robot, net, envs, threads)
+            .map_err(Failure::Failed)?;
     let tm = &row.timing;
     let period = scenario.spec().task.actions.decision_period.get() as f64;
     let share = |x: f64| 100.0 * x / tm.total_s;

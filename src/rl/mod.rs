@@ -8,7 +8,6 @@
 //! - [`toy`]: a small built-in task with a known solvable return;
 //! - [`ppo`]: rollouts and updates; [`checkpoint`]: saving and resuming.
 
-pub mod bench;
 pub mod checkpoint;
 pub mod config;
 pub mod gae;

@@ -8,10 +8,13 @@ use std::time::Instant;
 use burn::tensor::Device;
 use rand::RngExt;
 
-use super::config::NetConfig;
-use super::ppo::{TrainSpec, Trainer};
-use super::toy::PointReach;
+use crate::config::Scenario;
+use crate::rl::config::NetConfig;
+use crate::rl::ppo::{TrainSpec, Trainer, UpdateRow};
+use crate::rl::task::{EpisodeEnd, ShootingTask, VecTask};
+use crate::rl::toy::PointReach;
 use crate::rng;
+use crate::robot::Robot;
 
 /// Times of the learner alone.
 #[derive(Clone, Debug)]
@@ -80,6 +83,29 @@ pub fn learner(
     }
 }
 
+/// One full training update on the shooting task of `scenario` with the networks `net`, `envs`
+/// environments and `threads` threads (default: the scenario's); returns its log row (with the
+/// time split into environments, inference and learning), the environments and the threads.
+pub fn training_update(
+    scenario: &Scenario,
+    robot: &Robot,
+    net: NetConfig,
+    envs: usize,
+    threads: Option<usize>,
+) -> Result<(UpdateRow, usize, usize), String> {
+    let o = crate::train::Overrides {
+        steps: Some(1),
+        envs: Some(envs),
+        threads,
+        seed: None,
+    };
+    let (mut spec, envs, threads) = crate::train::settings(scenario, &o);
+    spec.net = net;
+    let task = ShootingTask::new(scenario, robot, envs, threads)?;
+    let mut trainer = Trainer::new(spec, task, &Device::flex())?;
+    Ok((trainer.update()?, envs, threads))
+}
+
 /// A task of given sizes for the learner bench (the point task's dynamics, resized buffers).
 struct Shaped {
     inner: PointReach,
@@ -89,7 +115,7 @@ struct Shaped {
 
 impl Shaped {
     fn new(n: usize, obs: usize, act: usize) -> Shaped {
-        let mut rngs = super::ppo::env_rngs(0, n);
+        let mut rngs = crate::rl::ppo::env_rngs(0, n);
         Shaped {
             inner: PointReach::new(n, &mut rngs),
             obs: vec![0.0; n * obs],
@@ -98,7 +124,7 @@ impl Shaped {
     }
 }
 
-impl super::task::VecTask for Shaped {
+impl VecTask for Shaped {
     fn envs(&self) -> usize {
         self.inner.envs()
     }
@@ -123,7 +149,7 @@ impl super::task::VecTask for Shaped {
     fn rewards(&self) -> &[f32] {
         self.inner.rewards()
     }
-    fn ends(&self) -> &[Option<super::task::EpisodeEnd>] {
+    fn ends(&self) -> &[Option<EpisodeEnd>] {
         self.inner.ends()
     }
     fn final_observation(&self, _: usize) -> &[f32] {
