@@ -1,0 +1,477 @@
+//! `engine bench`: parses what to measure, asks [`crate::bench`] to measure it and prints the
+//! figures.
+
+use std::io::{self, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Subcommand, ValueEnum};
+
+use super::failure::Failure;
+use super::walk::WalkWorld;
+use crate::config::Scenario;
+
+/// The arguments of `engine bench`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "\
+Examples:
+  engine bench physics                       # N = 1 and N = 64, one thread
+  engine bench physics --envs 64 --threads 2 --seconds 5
+  engine bench walk --commands 100
+  engine bench soak --decisions 1000000      # zero non-finite values reach the learner")]
+pub struct Args {
+    /// What to measure.
+    #[command(subcommand)]
+    what: Kind,
+}
+
+/// What `engine bench` measures.
+#[derive(Debug, Subcommand)]
+pub enum Kind {
+    /// The baseline's walking skill: random commands (uniform over the gains' ranges, seeded),
+    /// each held from standing; speed-tracking error after the first seconds, and falls.
+    Walk(WalkArgs),
+    /// The learner: a PPO gradient step on a minibatch (forward, backward, Adam) and batched
+    /// inference, for the scenario's networks; then one full training update on the shooting task
+    /// with its time split into environments, inference and learning.
+    Ppo(PpoArgs),
+    /// Environment-steps per second of the shooting environment (gait-only controller, with
+    /// observations, phases and rewards), and the share of the time spent in physics.
+    Env(EnvArgs),
+    /// Random actions (uniform in [-1, 1], seeded) through the learner's own task interface for
+    /// a number of decisions: counts episodes, falls, physics blow-ups (reset and bootstrapped)
+    /// and every non-finite observation, reward or final observation the learner would be handed.
+    Soak(SoakArgs),
+    /// Environment-steps per second of the physics world: the robot standing, and driven by
+    /// random joint targets; plus the cost of reading every environment's state back.
+    Physics(PhysicsArgs),
+}
+
+/// The arguments of `engine bench walk`.
+#[derive(Debug, clap::Args)]
+pub struct WalkArgs {
+    /// Commands.
+    #[arg(long, default_value_t = 100)]
+    commands: usize,
+    /// Seconds each command is held.
+    #[arg(long, default_value_t = 10.0)]
+    seconds: f64,
+    /// Seconds at the start left out of the tracking error (the command ramps up).
+    #[arg(long, default_value_t = 2.0)]
+    settle: f64,
+    /// Seed of the command draws.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// The walking skill and where it walks.
+    #[command(flatten)]
+    world: WalkWorld,
+}
+
+/// The arguments of `engine bench ppo`.
+#[derive(Debug, clap::Args)]
+pub struct PpoArgs {
+    /// The training scenario (its `training` section gives the networks and sizes).
+    #[arg(long, default_value = "scenarios/near_ball.ron")]
+    scenario: PathBuf,
+    /// Environments for inference and the training update (default: the scenario's).
+    #[arg(long)]
+    envs: Option<usize>,
+    /// Threads stepping the environments (default: the scenario's).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Timed gradient steps.
+    #[arg(long, default_value_t = 10)]
+    steps: usize,
+    /// Hidden activation instead of the scenario's.
+    #[arg(long, value_enum)]
+    activation: Option<ActivationArg>,
+    /// Skip the full training update.
+    #[arg(long)]
+    learner_only: bool,
+    /// The robot's drive file.
+    #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+    robot: PathBuf,
+}
+
+/// The arguments of `engine bench env`.
+#[derive(Debug, clap::Args)]
+pub struct EnvArgs {
+    /// Environments.
+    #[arg(long, default_value_t = 64)]
+    envs: usize,
+    /// Simulated seconds.
+    #[arg(long, default_value_t = 5.0)]
+    seconds: f32,
+    /// The scenario.
+    #[arg(long, default_value = "scenarios/full_region.ron")]
+    scenario: PathBuf,
+    /// The robot's drive file.
+    #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+    robot: PathBuf,
+}
+
+/// The arguments of `engine bench soak`.
+#[derive(Debug, clap::Args)]
+pub struct SoakArgs {
+    /// Decisions in all environments together.
+    #[arg(long, default_value_t = 1_000_000)]
+    decisions: u64,
+    /// Environments.
+    #[arg(long, default_value_t = 64)]
+    envs: usize,
+    /// Threads stepping them.
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
+    /// Seed of the actions and the balls.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// The scenario.
+    #[arg(long, default_value = "scenarios/full_region.ron")]
+    scenario: PathBuf,
+    /// The robot's drive file.
+    #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+    robot: PathBuf,
+}
+
+/// The arguments of `engine bench physics`.
+#[derive(Debug, clap::Args)]
+pub struct PhysicsArgs {
+    /// Environments (default: N = 1, then N = 64).
+    #[arg(long)]
+    envs: Option<usize>,
+    /// Simulated seconds per measurement.
+    #[arg(long, default_value_t = 5.0)]
+    seconds: f32,
+    /// Threads, each stepping its own world.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// The robot's drive file.
+    #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+    robot: PathBuf,
+    /// The scenario giving the field, the ball and the physics settings.
+    #[arg(long, default_value = "scenarios/full_region.ron")]
+    scenario: PathBuf,
+    /// Joint model: reduced-coordinate multibody or impulse joints.
+    #[arg(long, value_enum, default_value_t = Joints::Multibody)]
+    joints: Joints,
+    /// Solver iterations per substep (default: the scenario's).
+    #[arg(long)]
+    iterations: Option<usize>,
+    /// Substeps per physics step (default: the scenario's).
+    #[arg(long)]
+    substeps: Option<usize>,
+    /// The multibody's mass-matrix assembly (default: the scenario's).
+    #[arg(long, value_enum)]
+    mass_matrix: Option<MassMatrixArg>,
+}
+
+/// Mass-matrix assembly of `engine bench physics`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MassMatrixArg {
+    /// Rapier's own: dense over every degree of freedom, LU factorisations.
+    Dense,
+    /// Per link on the degrees of freedom it depends on; a tree factorisation.
+    TreeSparse,
+}
+
+/// Hidden activation of `engine bench ppo`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ActivationArg {
+    /// x · sigmoid(x).
+    Swish,
+    /// tanh.
+    Tanh,
+    /// max(0, x).
+    Relu,
+}
+
+/// Joint model of `engine bench physics`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Joints {
+    /// Reduced-coordinate multibody (implicit joint springs).
+    Multibody,
+    /// Impulse joints with force-based motors.
+    Impulse,
+}
+
+/// Runs the benchmark of `args` and prints its figures.
+pub fn exec(args: Args) -> Result<ExitCode, Failure> {
+    match args.what {
+        Kind::Walk(a) => walk(a),
+        Kind::Ppo(a) => ppo(a),
+        Kind::Env(a) => env(a),
+        Kind::Soak(a) => soak(a),
+        Kind::Physics(a) => physics(a),
+    }
+}
+
+fn physics(a: PhysicsArgs) -> Result<ExitCode, Failure> {
+    use crate::bench::physics::{Load, measure};
+    let PhysicsArgs {
+        envs,
+        seconds,
+        threads,
+        robot,
+        scenario,
+        joints,
+        iterations,
+        substeps,
+        mass_matrix,
+    } = a;
+    let scenario = Scenario::load(&scenario)?;
+    let mut params = crate::sim::SimParams::from_scenario(scenario.spec());
+    params.joint_model = match joints {
+        Joints::Multibody => crate::sim::JointModel::Multibody,
+        Joints::Impulse => crate::sim::JointModel::Impulse,
+    };
+    params.solver_iterations = iterations.unwrap_or(params.solver_iterations).max(1);
+    params.substeps = substeps.unwrap_or(params.substeps).max(1);
+    params.mass_matrix = match mass_matrix {
+        None => params.mass_matrix,
+        Some(MassMatrixArg::Dense) => crate::sim::MassMatrix::Dense,
+        Some(MassMatrixArg::TreeSparse) => crate::sim::MassMatrix::TreeSparse,
+    };
+    let goal = crate::sim::GoalGeometry::from_scenario(scenario.spec());
+    if !(seconds.is_finite() && seconds > 0.0) || threads == 0 || envs == Some(0) {
+        return Err(Failure::Usage(
+            "--seconds must be > 0, --threads and --envs at least 1".into(),
+        ));
+    }
+    let robot = crate::robot::Robot::load(&robot)?;
+    let sizes = envs.map_or_else(|| vec![1, 64], |n| vec![n]);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut out = io::stdout().lock();
+    writeln!(
+        out,
+        "physics: {:?} joints, {:?} mass matrix, dt {} s, {} substep(s), {} solver iterations, {seconds} s simulated per figure, {cores} cores",
+        params.joint_model,
+        params.mass_matrix,
+        params.dt,
+        params.substeps,
+        params.solver_iterations
+    )?;
+    writeln!(
+        out,
+        "{:<7} {:>5} {:>8} {:>14} {:>12} {:>14} {:>8}",
+        "load", "envs", "threads", "env-steps/s", "per thread", "read-back µs", "up"
+    )?;
+    for &n in &sizes {
+        for load in [Load::Stand, Load::Random] {
+            let f = measure(&robot, goal, params, n, threads, seconds, load);
+            writeln!(
+                out,
+                "{:<7} {:>5} {:>8} {:>14.0} {:>12.0} {:>14.1} {:>7.0}%",
+                f.load,
+                f.envs,
+                f.threads,
+                f.steps_per_s,
+                f.steps_per_s / f.threads as f64,
+                f.readback_us,
+                100.0 * f.up_share
+            )?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn walk(a: WalkArgs) -> Result<ExitCode, Failure> {
+    use crate::bench::walk::WalkSetup;
+    let WalkArgs {
+        commands,
+        seconds,
+        settle,
+        seed,
+        world,
+    } = a;
+    let (scenario, robot, gains) = world.load()?;
+    if !(seconds.is_finite() && settle >= 0.0 && settle < seconds) {
+        return Err(Failure::Usage(format!(
+            "--settle ({settle}) must lie in [0, --seconds ({seconds}))"
+        )));
+    }
+    let mut out = io::stdout().lock();
+    writeln!(
+        out,
+        "{:>4} {:>6} {:>6} {:>6} | {:>6} {:>6} {:>6} | fell",
+        "#", "vx", "vy", "yaw", "got vx", "vy", "yaw"
+    )?;
+    let setup = WalkSetup {
+        commands,
+        seconds,
+        settle,
+        seed,
+    };
+    let f = crate::bench::walk::walk(&scenario, &robot, &gains, setup, |k, command, t| {
+        writeln!(
+            out,
+            "{k:>4} {:>+6.2} {:>+6.2} {:>+6.2} | {:>+6.2} {:>+6.2} {:>+6.2} | {}",
+            command.vx,
+            command.vy,
+            command.yaw_rate,
+            t.speed.0,
+            t.speed.1,
+            t.yaw_rate,
+            if t.fell { "yes" } else { "no" }
+        )
+    })?;
+    writeln!(
+        out,
+        "falls {}/{commands} ({:.1} %) within {seconds} s",
+        f.falls,
+        100.0 * f.falls as f64 / commands.max(1) as f64
+    )?;
+    if f.up > 0 {
+        writeln!(
+            out,
+            "over the {} walks that stayed up: mean speed error |v - v_cmd| {:.3} m/s, mean yaw-rate error {:.3} rad/s",
+            f.up, f.speed_error, f.yaw_rate_error
+        )?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn env(a: EnvArgs) -> Result<ExitCode, Failure> {
+    let EnvArgs {
+        envs,
+        seconds,
+        scenario,
+        robot,
+    } = a;
+    if envs == 0 || !(seconds.is_finite() && seconds > 0.0) {
+        return Err(Failure::Usage(
+            "--envs must be at least 1 and --seconds > 0".into(),
+        ));
+    }
+    let scenario = Scenario::load(&scenario)?;
+    let robot = crate::robot::Robot::load(&robot)?;
+    let f = crate::bench::env::measure_env(&scenario, &robot, envs, seconds)
+        .map_err(|e| Failure::Usage(e.to_string()))?;
+    let share = f.physics_share;
+    let mut out = io::stdout().lock();
+    writeln!(
+        out,
+        "env: {} envs, {seconds} s simulated, gait-only controller",
+        f.envs
+    )?;
+    writeln!(out, "  VecEnv         {:>9.0} env-steps/s", f.steps_per_s)?;
+    writeln!(
+        out,
+        "  time in physics {:>7.0} %, in task code {:.0} %",
+        100.0 * share,
+        100.0 * (1.0 - share)
+    )?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn soak(a: SoakArgs) -> Result<ExitCode, Failure> {
+    let SoakArgs {
+        decisions,
+        envs,
+        threads,
+        seed,
+        scenario: path,
+        robot,
+    } = a;
+    if envs == 0 || threads == 0 || decisions == 0 {
+        return Err(Failure::Usage(
+            "--envs, --threads and --decisions must be at least 1".into(),
+        ));
+    }
+    let scenario = Scenario::load(&path)?;
+    let robot = crate::robot::Robot::load(&robot)?;
+    let f = crate::bench::soak::soak(&scenario, &robot, envs, threads, decisions, seed)
+        .map_err(Failure::Usage)?;
+    let mut out = io::stdout().lock();
+    writeln!(
+        out,
+        "soak: {} decisions of random actions, {envs} envs on {threads} threads, {}, seed {seed}",
+        f.decisions,
+        path.display()
+    )?;
+    writeln!(
+        out,
+        "  episodes {} ({} falls), physics resets {}",
+        f.episodes, f.falls, f.physics_resets
+    )?;
+    writeln!(
+        out,
+        "  non-finite values handed to the learner: {} (observations {}, rewards {}, final observations {})",
+        f.bad_observations + f.bad_rewards + f.bad_final_observations,
+        f.bad_observations,
+        f.bad_rewards,
+        f.bad_final_observations
+    )?;
+    writeln!(
+        out,
+        "  {:.0} s wall, {:.0} decisions/s",
+        f.wall_s,
+        f.decisions as f64 / f.wall_s
+    )?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn ppo(a: PpoArgs) -> Result<ExitCode, Failure> {
+    use crate::rl::config::Activation;
+    let PpoArgs {
+        scenario,
+        envs,
+        threads,
+        steps,
+        activation,
+        learner_only,
+        robot,
+    } = a;
+    let scenario = Scenario::load(&scenario)?;
+    let robot = crate::robot::Robot::load(&robot)?;
+    let t = &scenario.spec().training;
+    let mut net = t.net.clone();
+    if let Some(a) = activation {
+        net.activation = match a {
+            ActivationArg::Swish => Activation::Swish,
+            ActivationArg::Tanh => Activation::Tanh,
+            ActivationArg::Relu => Activation::Relu,
+        };
+    }
+    let envs = envs.unwrap_or(t.envs);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!(
+        "ppo: policy and value MLPs 59 -> {:?} -> 12 / 1, {:?}, burn flex backend, {cores} cores",
+        net.hidden, net.activation
+    );
+    let f = crate::bench::ppo::learner(&net, 59, 12, t.ppo.batch_size, envs, steps);
+    println!(
+        "  gradient step, minibatch {:>5}   {:>8.1} ms   {:>8.0} samples/s",
+        t.ppo.batch_size, f.step_ms, f.samples_per_s
+    );
+    println!(
+        "  inference, {envs:>3} observations     {:>8.2} ms",
+        f.inference_ms
+    );
+    if learner_only {
+        return Ok(ExitCode::SUCCESS);
+    }
+    let (row, envs, threads) =
+        crate::bench::ppo::training_update(&scenario, &robot, net, envs, threads)
+            .map_err(Failure::Failed)?;
+    let tm = &row.timing;
+    let period = scenario.spec().task.actions.decision_period.get() as f64;
+    let share = |x: f64| 100.0 * x / tm.total_s;
+    println!(
+        "  training update, {envs} environments on {threads} threads, buffer {}:",
+        row.env_steps
+    );
+    println!(
+        "    {:>8.0} env-steps/s ({:.0} physics steps/s), {:.1} s in all",
+        row.steps_per_second,
+        row.steps_per_second * period,
+        tm.total_s
+    );
+    println!(
+        "    environments {:>5.1} %   inference {:>5.1} %   learning {:>5.1} %   other {:>5.1} %",
+        share(tm.env_s),
+        share(tm.inference_s),
+        share(tm.learn_s),
+        share(tm.total_s - tm.env_s - tm.inference_s - tm.learn_s)
+    );
+    Ok(ExitCode::SUCCESS)
+}

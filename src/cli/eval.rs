@@ -1,0 +1,79 @@
+//! `engine eval`: play an evaluation scenario's trials; one row per trial, then a summary.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use super::failure::Failure;
+use super::player::Player;
+
+/// The arguments of `engine eval`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "\
+Rows (CSV: index, x, y, the cell in every partition, outcome, time_s, attempts, touches) go to
+--out or standard output; the summary (goals with the 95 % Wilson interval, falls, timeouts,
+failures, mean time to goal, per-cell rates of the first partition) to standard error. The rows
+do not depend on --envs or --threads.
+
+Examples:
+  engine eval scenarios/eval_200.ron --policy runs/full_region/checkpoint.bin --out eval.csv
+  engine eval scenarios/fixed_positions.ron --gait-only --time-limit 25
+  engine eval scenarios/fixed_positions.ron --baseline")]
+pub struct Args {
+    /// The evaluation scenario.
+    scenario: PathBuf,
+    /// Who plays.
+    #[command(flatten)]
+    player: Player,
+    /// Seconds per trial (default: the scenario's limit; 80 s for the baseline).
+    #[arg(long)]
+    time_limit: Option<f64>,
+    /// Trials run side by side (at most) in each wave.
+    #[arg(long, default_value_t = 64)]
+    envs: usize,
+    /// Worker threads the waves are shared over (default: every core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Write the rows here instead of standard output.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// The robot's drive file.
+    #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+    robot: PathBuf,
+}
+
+/// Plays the trials of `args`, writing the rows to `--out` or standard output and the summary to
+/// standard error.
+pub fn exec(args: Args) -> Result<ExitCode, Failure> {
+    let Args {
+        scenario,
+        player,
+        time_limit,
+        envs,
+        threads,
+        out,
+        robot,
+    } = args;
+    let stop = crate::interrupt::Stop::ctrl_c();
+    let (scenario, robot, controller, time_limit) =
+        player.load_evaluation(&scenario, &robot, time_limit)?;
+    let threads =
+        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let rows = crate::eval::evaluate(
+        &scenario,
+        &robot,
+        &controller,
+        time_limit,
+        (envs, threads),
+        &stop,
+    )
+    .map_err(Failure::Failed)?;
+    let csv = crate::eval::rows_csv(&scenario, &rows);
+    match out {
+        Some(path) => {
+            crate::rl::checkpoint::write_atomic(&path, csv.as_bytes()).map_err(Failure::Failed)?;
+        }
+        None => print!("{csv}"),
+    }
+    eprint!("{}", crate::eval::summary(&scenario, &rows));
+    Ok(ExitCode::SUCCESS)
+}

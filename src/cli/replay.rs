@@ -1,0 +1,116 @@
+//! `engine replay`: play one trial of an evaluation scenario again and draw it.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::ValueEnum;
+
+use super::failure::Failure;
+use super::player::Player;
+
+/// The arguments of `engine replay`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "\
+The trial is played exactly as `engine eval` plays it (same start, same controller, same time
+limit), so its row, printed to standard output in the form of `engine eval --out`, equals the
+eval row of that trial. The format follows --format, or else the extension of --out.
+
+Examples:
+  engine replay scenarios/eval_200.ron --policy policies/walk_prior.bin --trial 3 --out trial3.gif
+  engine replay scenarios/fixed_positions.ron --baseline --trial 0 --out p1.svg
+  engine replay scenarios/eval_200.ron --policy policies/walk_prior.bin --trial 3 --out t3.json")]
+pub struct Args {
+    /// The evaluation scenario.
+    scenario: PathBuf,
+    /// Who plays.
+    #[command(flatten)]
+    player: Player,
+    /// The trial (its index in `engine eval`'s rows, from 0).
+    #[arg(long)]
+    trial: usize,
+    /// Seconds for the trial (default: the scenario's limit; 80 s for the baseline).
+    #[arg(long)]
+    time_limit: Option<f64>,
+    /// The file to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// What to write (default: from the extension of --out; gif otherwise).
+    #[arg(long, value_enum)]
+    format: Option<ReplayFormat>,
+    /// The robot's drive file.
+    #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+    robot: PathBuf,
+}
+
+/// What `engine replay` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ReplayFormat {
+    /// An animated GIF, in real time.
+    Gif,
+    /// A filmstrip of key frames as SVG.
+    Svg,
+    /// A filmstrip of key frames as PNG.
+    Png,
+    /// The per-step trajectory.
+    Json,
+}
+
+/// Plays the trial of `args`, writes it to `--out` and prints its eval row.
+pub fn exec(args: Args) -> Result<ExitCode, Failure> {
+    let Args {
+        scenario,
+        player,
+        trial,
+        time_limit,
+        out,
+        format,
+        robot,
+    } = args;
+    let (scenario, robot, controller, time_limit) =
+        player.load_evaluation(&scenario, &robot, time_limit)?;
+    let format = match format {
+        Some(f) => f,
+        None => match out.extension().and_then(|e| e.to_str()) {
+            Some("svg") => ReplayFormat::Svg,
+            Some("png") => ReplayFormat::Png,
+            Some("json") => ReplayFormat::Json,
+            _ => ReplayFormat::Gif,
+        },
+    };
+    let clock = std::time::Instant::now();
+    let t = crate::replay::record(&scenario, &robot, &controller, time_limit, trial)
+        .map_err(Failure::Usage)?;
+    let played_s = clock.elapsed().as_secs_f64();
+    let (bytes, what) = match format {
+        ReplayFormat::Json => (t.to_json().into_bytes(), format!("{} steps", t.steps.len())),
+        ReplayFormat::Gif => {
+            let (bytes, frames) = crate::replay::render::gif(&t).map_err(Failure::Failed)?;
+            (bytes, format!("{frames} frames"))
+        }
+        ReplayFormat::Svg | ReplayFormat::Png => {
+            let strip = crate::replay::render::filmstrip(&t).map_err(Failure::Failed)?;
+            let frames = t.key_times(crate::replay::render::STRIP_FRAMES).len();
+            if format == ReplayFormat::Svg {
+                (strip.svg.into_bytes(), format!("{frames} key frames"))
+            } else {
+                (strip.png, format!("{frames} key frames"))
+            }
+        }
+    };
+    crate::rl::checkpoint::write_atomic(&out, &bytes).map_err(Failure::Failed)?;
+    print!(
+        "{}",
+        crate::eval::rows_csv(&scenario, std::slice::from_ref(&t.row))
+    );
+    eprintln!(
+        "trial {}: {} at {:.2} s; wrote {} ({what}, {:.1} KB): played in {played_s:.1} s, \
+         {:.1} s in all",
+        t.row.index,
+        crate::eval::outcome_name(t.row.outcome),
+        t.row.time_s,
+        out.display(),
+        bytes.len() as f64 / 1024.0,
+        clock.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}

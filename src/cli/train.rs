@@ -1,0 +1,117 @@
+//! `engine train`: train a policy with PPO on a scenario into a run folder.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use super::failure::Failure;
+use crate::config::Scenario;
+
+/// The arguments of `engine train`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "\
+The run folder holds scenario.ron (resolved), run.json (settings and config hash),
+checkpoint.bin (every checkpoint_every updates and at the end) and log.csv (one row per update).
+A stopped run resumes from its last checkpoint with --resume; resuming with a changed
+configuration is refused. Progress goes to standard error: a bar on a terminal, lines otherwise.
+
+Examples:
+  engine train scenarios/near_ball.ron --steps 300000 --out runs/near_ball
+  engine train scenarios/near_ball.ron --resume runs/near_ball
+  engine train scenarios/full_region.ron --init-from runs/near_ball/checkpoint.bin --out runs/full")]
+pub struct Args {
+    /// The training scenario.
+    scenario: PathBuf,
+    /// Environment steps (default: the scenario's `training.steps`).
+    #[arg(long)]
+    steps: Option<u64>,
+    /// Environments (default: the scenario's `training.envs`).
+    #[arg(long)]
+    envs: Option<usize>,
+    /// Threads stepping the environments (results do not depend on it).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Seed (default: the scenario's protocol seed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// The run folder (default: runs/<scenario name>).
+    #[arg(long, conflicts_with = "resume")]
+    out: Option<PathBuf>,
+    /// Start from this checkpoint's policy (networks and normaliser).
+    #[arg(long, conflicts_with = "resume")]
+    init_from: Option<PathBuf>,
+    /// Continue the run in this folder from its checkpoint.
+    #[arg(long)]
+    resume: Option<PathBuf>,
+    /// The robot's drive file.
+    #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+    robot: PathBuf,
+}
+
+/// Trains (or resumes) the run of `args`, printing the updates, the checkpoint and the log.
+pub fn exec(args: Args) -> Result<ExitCode, Failure> {
+    let Args {
+        scenario,
+        steps,
+        envs,
+        threads,
+        seed,
+        out,
+        init_from,
+        resume,
+        robot,
+    } = args;
+    let scenario = Scenario::load(&scenario)?;
+    let robot = crate::robot::Robot::load(&robot)?;
+    if scenario.evaluation_trials().is_some() {
+        return Err(Failure::Usage(format!(
+            "{}: an evaluation scenario (its protocol is Evaluation): train on a training \
+             scenario, and play this one with `engine eval`",
+            scenario.spec().name
+        )));
+    }
+    if let Some(p) = &init_from {
+        crate::rl::checkpoint::read(p).map_err(Failure::Usage)?;
+    }
+    if let Some(n) = steps {
+        // Training runs whole updates: say so when the budget is rounded up.
+        let t = &scenario.spec().training;
+        let envs = envs.unwrap_or(t.envs).max(1);
+        let per = (t.ppo.rollout_len(envs) * envs) as u64;
+        if n % per != 0 {
+            eprintln!(
+                "note: --steps {n} is rounded up to {} updates of {per} experiences \
+                 ({} steps; buffer_size {} over {envs} environments)",
+                n.div_ceil(per),
+                n.div_ceil(per) * per,
+                t.ppo.buffer_size
+            );
+        }
+    }
+    let o = crate::train::Overrides {
+        steps,
+        envs,
+        threads,
+        seed,
+    };
+    let (start, out) = match (resume, init_from) {
+        (Some(dir), _) => (crate::train::Start::Resume, dir),
+        (None, Some(p)) => (crate::train::Start::InitFrom(p), out.unwrap_or_default()),
+        (None, None) => (crate::train::Start::Fresh, out.unwrap_or_default()),
+    };
+    let out = if out.as_os_str().is_empty() {
+        PathBuf::from("runs").join(&scenario.spec().name)
+    } else {
+        out
+    };
+    crate::interrupt::Stop::ctrl_c();
+    let mut progress = crate::train::Console::new();
+    let done = crate::train::run(&scenario, &robot, &o, &start, &out, &mut progress)
+        .map_err(Failure::Failed)?;
+    println!(
+        "trained {} updates; checkpoint {}, log {}",
+        done.updates,
+        done.checkpoint.display(),
+        done.log.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}

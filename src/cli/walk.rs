@@ -1,0 +1,168 @@
+//! `engine walk`: walk the robot alone on command with the baseline's walking skill.
+
+use std::io::{self, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use super::failure::Failure;
+use crate::config::Scenario;
+
+/// The arguments of `engine walk`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "\
+The robot starts standing at the scenario's start pose, holds the command for --seconds, then
+stands for --stand seconds. The command is clamped to the ranges of the gains file. Exit status 1
+if the robot fell.
+
+Examples:
+  engine walk --vx 0.3 --yaw-rate 0.2 --seconds 10
+  engine walk --vy -0.2 --seconds 5 --every 0.5")]
+pub struct Args {
+    /// Forward speed, m/s.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    vx: f64,
+    /// Lateral speed (to the left), m/s.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    vy: f64,
+    /// Yaw rate (counter-clockwise), rad/s.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    yaw_rate: f64,
+    /// Seconds the command is held.
+    #[arg(long, default_value_t = 10.0)]
+    seconds: f64,
+    /// Seconds of standing after the command.
+    #[arg(long, default_value_t = 0.0)]
+    stand: f64,
+    /// Seconds between printed samples of the path.
+    #[arg(long, default_value_t = 1.0)]
+    every: f64,
+    /// The walking skill and where it walks.
+    #[command(flatten)]
+    world: WalkWorld,
+}
+
+/// The walking skill and the world it walks in (`engine walk`, `engine bench walk`).
+#[derive(Debug, clap::Args)]
+pub struct WalkWorld {
+    /// The walking skill's gains.
+    #[arg(long, default_value = "assets/walking/r1_walk.ron")]
+    gains: PathBuf,
+    /// The scenario giving the field, the physics and the robot's start.
+    #[arg(long, default_value = "scenarios/fixed_positions.ron")]
+    scenario: PathBuf,
+    /// The robot's drive file.
+    #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+    robot: PathBuf,
+}
+
+impl WalkWorld {
+    /// Loads the scenario, the robot and the walking skill's gains.
+    pub fn load(&self) -> Result<(Scenario, crate::robot::Robot, crate::walk::WalkGains), Failure> {
+        Ok((
+            Scenario::load(&self.scenario)?,
+            crate::robot::Robot::load(&self.robot)?,
+            crate::walk::WalkGains::load(&self.gains)?,
+        ))
+    }
+}
+
+/// Walks the command of `args`, then stands; prints the path and whether the robot stayed up
+/// (exit status 1 if it fell).
+pub fn exec(args: Args) -> Result<ExitCode, Failure> {
+    let Args {
+        vx,
+        vy,
+        yaw_rate,
+        seconds,
+        stand,
+        every,
+        world,
+    } = args;
+    let (scenario, robot, gains) = world.load()?;
+    let command = crate::walk::WalkCommand { vx, vy, yaw_rate };
+    walk(&scenario, &robot, &gains, command, seconds, stand, every)
+}
+
+fn walk(
+    scenario: &Scenario,
+    robot: &crate::robot::Robot,
+    gains: &crate::walk::WalkGains,
+    command: crate::walk::WalkCommand,
+    seconds: f64,
+    stand: f64,
+    every: f64,
+) -> Result<ExitCode, Failure> {
+    use crate::walk::{Segment, WalkCommand};
+    for (name, v) in [("--seconds", seconds), ("--stand", stand)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(Failure::Usage(format!(
+                "{name} must be a finite number >= 0, got {v}"
+            )));
+        }
+    }
+    if !(every.is_finite() && every > 0.0) {
+        return Err(Failure::Usage(format!(
+            "--every must be a finite number > 0, got {every}"
+        )));
+    }
+    let segments = [
+        Segment { command, seconds },
+        Segment {
+            command: WalkCommand::STAND,
+            seconds: stand,
+        },
+    ];
+    let w = crate::walk::walk(scenario, robot, gains, &segments);
+    let mut out = io::stdout().lock();
+    writeln!(
+        out,
+        "{:>6} {:>8} {:>8} {:>9} {:>8} {:>8}",
+        "t (s)", "x (m)", "y (m)", "yaw (°)", "height", "tilt (°)"
+    )?;
+    let total = seconds + stand;
+    let end = w.end();
+    // Sample times k·every up to the end (the physics step is an f32, so allow its rounding).
+    for t in (0..)
+        .map(|k| f64::from(k) * every)
+        .take_while(|t| *t <= end.t + 1e-6)
+    {
+        let s = w.at(t);
+        writeln!(
+            out,
+            "{:>6.2} {:>8.3} {:>8.3} {:>9.1} {:>8.3} {:>8.1}",
+            s.t,
+            s.x,
+            s.y,
+            s.yaw.to_degrees(),
+            s.height,
+            s.tilt.to_degrees()
+        )?;
+    }
+    let start = w.path[0];
+    let (dx, dy) = (end.x - start.x, end.y - start.y);
+    let held = w.at(seconds);
+    let (hx, hy) = (held.x - start.x, held.y - start.y);
+    let c = start.yaw.cos();
+    let s = start.yaw.sin();
+    writeln!(
+        out,
+        "walked {:.2} m ({:+.2} m ahead, {:+.2} m left), turned {:+.1}°; mean over the command: {:+.2} m/s ahead, {:+.2} m/s left, {:+.2} rad/s",
+        dx.hypot(dy),
+        c * dx + s * dy,
+        -s * dx + c * dy,
+        (end.yaw - start.yaw).to_degrees(),
+        (c * hx + s * hy) / held.t.max(1e-9),
+        (-s * hx + c * hy) / held.t.max(1e-9),
+        (held.yaw - start.yaw) / held.t.max(1e-9),
+    )?;
+    Ok(match w.fell_at {
+        Some(t) => {
+            writeln!(out, "fell after {t:.2} s of {total:.2} s")?;
+            ExitCode::from(1)
+        }
+        None => {
+            writeln!(out, "stayed up for {total:.2} s")?;
+            ExitCode::SUCCESS
+        }
+    })
+}
