@@ -433,12 +433,16 @@ fn ppo(a: PpoArgs) -> Result<ExitCode, Failure> {
         };
     }
     let envs = envs.unwrap_or(t.envs);
+    // The networks' sizes are the scenario's layout: 59 / 12 for the paper's, 79 / 15 for the
+    // walking prior's.
+    let layout = scenario.spec().task.policy_layout();
+    let (obs, act) = (layout.observation_len(), layout.action_len());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
-        "ppo: policy and value MLPs 59 -> {:?} -> 12 / 1, {:?}, burn flex backend, {cores} cores",
+        "ppo: policy and value MLPs {obs} -> {:?} -> {act} / 1, {:?}, burn flex backend, {cores} cores",
         net.hidden, net.activation
     );
-    let f = crate::bench::ppo::learner(&net, 59, 12, t.ppo.batch_size, envs, steps);
+    let f = crate::bench::ppo::learner(&net, obs, act, t.ppo.batch_size, envs, steps);
     println!(
         "  gradient step, minibatch {:>5}   {:>8.1} ms   {:>8.0} samples/s",
         t.ppo.batch_size, f.step_ms, f.samples_per_s
