@@ -26,6 +26,9 @@ mod snapshots;
 /// The `engine` command: exit statuses, `sample` output, `--resolved` round trips, kills and resumes.
 mod cli;
 
+/// Command-line numbers: each bad flag exits 2 naming itself; a rounded one says so.
+mod flags;
+
 /// The R1 robot file and URDF loading.
 mod robot;
 

@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::{Subcommand, ValueEnum};
 
 use super::failure::Failure;
+use super::num;
 use super::walk::WalkWorld;
 use crate::config::Scenario;
 
@@ -49,15 +50,16 @@ pub enum Kind {
 
 /// The arguments of `engine bench walk`.
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct WalkArgs {
     /// Commands.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = num::count::<usize>)]
     commands: usize,
     /// Seconds each command is held.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, value_parser = num::positive)]
     seconds: f64,
     /// Seconds at the start left out of the tracking error (the command ramps up).
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, value_parser = num::non_negative)]
     settle: f64,
     /// Seed of the command draws.
     #[arg(long, default_value_t = 1)]
@@ -69,18 +71,19 @@ pub struct WalkArgs {
 
 /// The arguments of `engine bench ppo`.
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct PpoArgs {
     /// The training scenario (its `training` section gives the networks and sizes).
     #[arg(long, default_value = "scenarios/near_ball.ron")]
     scenario: PathBuf,
     /// Environments for inference and the training update (default: the scenario's).
-    #[arg(long)]
+    #[arg(long, value_parser = num::count::<usize>)]
     envs: Option<usize>,
     /// Threads stepping the environments (default: the scenario's).
-    #[arg(long)]
+    #[arg(long, value_parser = num::count::<usize>)]
     threads: Option<usize>,
     /// Timed gradient steps.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = num::count::<usize>)]
     steps: usize,
     /// Hidden activation instead of the scenario's.
     #[arg(long, value_enum)]
@@ -95,12 +98,13 @@ pub struct PpoArgs {
 
 /// The arguments of `engine bench env`.
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct EnvArgs {
     /// Environments.
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = 64, value_parser = num::count::<usize>)]
     envs: usize,
     /// Simulated seconds.
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, value_parser = num::positive_f32)]
     seconds: f32,
     /// The scenario.
     #[arg(long, default_value = "scenarios/full_region.ron")]
@@ -112,15 +116,16 @@ pub struct EnvArgs {
 
 /// The arguments of `engine bench soak`.
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct SoakArgs {
     /// Decisions in all environments together.
-    #[arg(long, default_value_t = 1_000_000)]
+    #[arg(long, default_value_t = 1_000_000, value_parser = num::count::<u64>)]
     decisions: u64,
     /// Environments.
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = 64, value_parser = num::count::<usize>)]
     envs: usize,
     /// Threads stepping them.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = num::count::<usize>)]
     threads: usize,
     /// Seed of the actions and the balls.
     #[arg(long, default_value_t = 1)]
@@ -135,15 +140,16 @@ pub struct SoakArgs {
 
 /// The arguments of `engine bench physics`.
 #[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct PhysicsArgs {
     /// Environments (default: N = 1, then N = 64).
-    #[arg(long)]
+    #[arg(long, value_parser = num::count::<usize>)]
     envs: Option<usize>,
     /// Simulated seconds per measurement.
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, value_parser = num::positive_f32)]
     seconds: f32,
     /// Threads, each stepping its own world.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = num::count::<usize>)]
     threads: usize,
     /// The robot's drive file.
     #[arg(long, default_value = "assets/robots/r1/r1.ron")]
@@ -155,10 +161,10 @@ pub struct PhysicsArgs {
     #[arg(long, value_enum, default_value_t = Joints::Multibody)]
     joints: Joints,
     /// Solver iterations per substep (default: the scenario's).
-    #[arg(long)]
+    #[arg(long, value_parser = num::count::<usize>)]
     iterations: Option<usize>,
     /// Substeps per physics step (default: the scenario's).
-    #[arg(long)]
+    #[arg(long, value_parser = num::count::<usize>)]
     substeps: Option<usize>,
     /// The multibody's mass-matrix assembly (default: the scenario's).
     #[arg(long, value_enum)]
@@ -224,19 +230,14 @@ fn physics(a: PhysicsArgs) -> Result<ExitCode, Failure> {
         Joints::Multibody => crate::sim::JointModel::Multibody,
         Joints::Impulse => crate::sim::JointModel::Impulse,
     };
-    params.solver_iterations = iterations.unwrap_or(params.solver_iterations).max(1);
-    params.substeps = substeps.unwrap_or(params.substeps).max(1);
+    params.solver_iterations = iterations.unwrap_or(params.solver_iterations);
+    params.substeps = substeps.unwrap_or(params.substeps);
     params.mass_matrix = match mass_matrix {
         None => params.mass_matrix,
         Some(MassMatrixArg::Dense) => crate::sim::MassMatrix::Dense,
         Some(MassMatrixArg::TreeSparse) => crate::sim::MassMatrix::TreeSparse,
     };
     let goal = crate::sim::GoalGeometry::from_scenario(scenario.spec());
-    if !(seconds.is_finite() && seconds > 0.0) || threads == 0 || envs == Some(0) {
-        return Err(Failure::Usage(
-            "--seconds must be > 0, --threads and --envs at least 1".into(),
-        ));
-    }
     let robot = crate::robot::Robot::load(&robot)?;
     let sizes = envs.map_or_else(|| vec![1, 64], |n| vec![n]);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -284,7 +285,7 @@ fn walk(a: WalkArgs) -> Result<ExitCode, Failure> {
         world,
     } = a;
     let (scenario, robot, gains) = world.load()?;
-    if !(seconds.is_finite() && settle >= 0.0 && settle < seconds) {
+    if settle >= seconds {
         return Err(Failure::Usage(format!(
             "--settle ({settle}) must lie in [0, --seconds ({seconds}))"
         )));
@@ -337,11 +338,6 @@ fn env(a: EnvArgs) -> Result<ExitCode, Failure> {
         scenario,
         robot,
     } = a;
-    if envs == 0 || !(seconds.is_finite() && seconds > 0.0) {
-        return Err(Failure::Usage(
-            "--envs must be at least 1 and --seconds > 0".into(),
-        ));
-    }
     let scenario = Scenario::load(&scenario)?;
     let robot = crate::robot::Robot::load(&robot)?;
     let f = crate::bench::env::measure_env(&scenario, &robot, envs, seconds)
@@ -372,11 +368,6 @@ fn soak(a: SoakArgs) -> Result<ExitCode, Failure> {
         scenario: path,
         robot,
     } = a;
-    if envs == 0 || threads == 0 || decisions == 0 {
-        return Err(Failure::Usage(
-            "--envs, --threads and --decisions must be at least 1".into(),
-        ));
-    }
     let scenario = Scenario::load(&path)?;
     let robot = crate::robot::Robot::load(&robot)?;
     let f = crate::bench::soak::soak(&scenario, &robot, envs, threads, decisions, seed)
@@ -431,6 +422,11 @@ fn ppo(a: PpoArgs) -> Result<ExitCode, Failure> {
             ActivationArg::Tanh => Activation::Tanh,
             ActivationArg::Relu => Activation::Relu,
         };
+    }
+    if let Some(n) = envs {
+        t.ppo
+            .check(n)
+            .map_err(|why| Failure::Usage(format!("--envs {n}: {why}")))?;
     }
     let envs = envs.unwrap_or(t.envs);
     // The networks' sizes are the scenario's layout: 59 / 12 for the paper's, 79 / 15 for the

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use super::failure::Failure;
+use super::num;
 use super::player::Player;
 
 /// The arguments of `engine eval`.
@@ -18,6 +19,7 @@ Examples:
   engine eval scenarios/eval_200.ron --policy runs/full_region/checkpoint.bin --out eval.csv
   engine eval scenarios/fixed_positions.ron --gait-only --time-limit 25
   engine eval scenarios/fixed_positions.ron --baseline")]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The evaluation scenario.
     scenario: PathBuf,
@@ -25,13 +27,13 @@ pub struct Args {
     #[command(flatten)]
     player: Player,
     /// Seconds per trial (default: the scenario's limit; 80 s for the baseline).
-    #[arg(long)]
+    #[arg(long, value_parser = num::positive)]
     time_limit: Option<f64>,
     /// Trials run side by side (at most) in each wave.
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = 64, value_parser = num::count::<usize>)]
     envs: usize,
     /// Worker threads the waves are shared over (default: every core).
-    #[arg(long)]
+    #[arg(long, value_parser = num::count::<usize>)]
     threads: Option<usize>,
     /// Write the rows here instead of standard output.
     #[arg(long)]

@@ -5,7 +5,8 @@
 //!
 //! One file per command (cargo's `src/bin/cargo/commands/`): each holds its clap `Args` and an
 //! `exec(args) -> Result<ExitCode, Failure>`; [`main`] only picks the command. The argument groups
-//! `eval` and `replay` share are in [`player`]; [`failure`] maps a failure to its exit status.
+//! `eval` and `replay` share are in [`player`]; every numeric flag parses through a checked number
+//! of [`num`]; [`failure`] maps a failure to its exit status.
 
 use std::process::ExitCode;
 
@@ -16,6 +17,7 @@ pub mod eval;
 pub mod export;
 pub mod failure;
 pub mod layout;
+pub mod num;
 pub mod player;
 pub mod replay;
 pub mod report;

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::ValueEnum;
 
 use super::failure::Failure;
+use super::num;
 use super::player::Player;
 
 /// The arguments of `engine replay`.
@@ -19,6 +20,7 @@ Examples:
   engine replay scenarios/eval_200.ron --policy policies/walk_prior.bin --trial 3 --out trial3.gif
   engine replay scenarios/fixed_positions.ron --baseline --trial 0 --out p1.svg
   engine replay scenarios/eval_200.ron --policy policies/walk_prior.bin --trial 3 --out t3.json")]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The evaluation scenario.
     scenario: PathBuf,
@@ -29,7 +31,7 @@ pub struct Args {
     #[arg(long)]
     trial: usize,
     /// Seconds for the trial (default: the scenario's limit; 80 s for the baseline).
-    #[arg(long)]
+    #[arg(long, value_parser = num::positive)]
     time_limit: Option<f64>,
     /// The file to write.
     #[arg(long)]

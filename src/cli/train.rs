@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use super::failure::Failure;
+use super::num;
 use crate::config::Scenario;
 
 /// The arguments of `engine train`.
@@ -18,17 +19,18 @@ Examples:
   engine train scenarios/near_ball.ron --steps 300000 --out runs/near_ball
   engine train scenarios/near_ball.ron --resume runs/near_ball
   engine train scenarios/full_region.ron --init-from runs/near_ball/checkpoint.bin --out runs/full")]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The training scenario.
     scenario: PathBuf,
     /// Environment steps (default: the scenario's `training.steps`).
-    #[arg(long)]
+    #[arg(long, value_parser = num::count::<u64>)]
     steps: Option<u64>,
     /// Environments (default: the scenario's `training.envs`).
-    #[arg(long)]
+    #[arg(long, value_parser = num::count::<usize>)]
     envs: Option<usize>,
     /// Threads stepping the environments (results do not depend on it).
-    #[arg(long)]
+    #[arg(long, value_parser = num::count::<usize>)]
     threads: Option<usize>,
     /// Seed (default: the scenario's protocol seed).
     #[arg(long)]
@@ -72,20 +74,14 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
     if let Some(p) = &init_from {
         crate::rl::checkpoint::read(p).map_err(Failure::Usage)?;
     }
+    if let Some(n) = envs {
+        // As many environments as the buffer holds steps of, and a rollout fills a minibatch.
+        let ppo = &scenario.spec().training.ppo;
+        ppo.check(n)
+            .map_err(|why| Failure::Usage(format!("--envs {n}: {why}")))?;
+    }
     if let Some(n) = steps {
-        // Training runs whole updates: say so when the budget is rounded up.
-        let t = &scenario.spec().training;
-        let envs = envs.unwrap_or(t.envs).max(1);
-        let per = (t.ppo.rollout_len(envs) * envs) as u64;
-        if n % per != 0 {
-            eprintln!(
-                "note: --steps {n} is rounded up to {} updates of {per} experiences \
-                 ({} steps; buffer_size {} over {envs} environments)",
-                n.div_ceil(per),
-                n.div_ceil(per) * per,
-                t.ppo.buffer_size
-            );
-        }
+        note_rounding(&scenario, n, envs);
     }
     let o = crate::train::Overrides {
         steps,
@@ -114,4 +110,20 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         done.log.display()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// Training runs whole updates: says so on standard error when `--steps n` is rounded up.
+fn note_rounding(scenario: &Scenario, n: u64, envs: Option<usize>) {
+    let t = &scenario.spec().training;
+    let envs = envs.unwrap_or(t.envs).max(1);
+    let per = (t.ppo.rollout_len(envs) * envs) as u64;
+    if n % per != 0 {
+        eprintln!(
+            "note: --steps {n} is rounded up to {} updates of {per} experiences \
+             ({} steps; buffer_size {} over {envs} environments)",
+            n.div_ceil(per),
+            n.div_ceil(per) * per,
+            t.ppo.buffer_size
+        );
+    }
 }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use super::failure::Failure;
+use super::num;
 use crate::config::Scenario;
 
 /// The arguments of `engine walk`.
@@ -17,24 +18,25 @@ if the robot fell.
 Examples:
   engine walk --vx 0.3 --yaw-rate 0.2 --seconds 10
   engine walk --vy -0.2 --seconds 5 --every 0.5")]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Forward speed, m/s.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, value_parser = num::finite)]
     vx: f64,
     /// Lateral speed (to the left), m/s.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, value_parser = num::finite)]
     vy: f64,
     /// Yaw rate (counter-clockwise), rad/s.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, value_parser = num::finite)]
     yaw_rate: f64,
     /// Seconds the command is held.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, value_parser = num::non_negative)]
     seconds: f64,
     /// Seconds of standing after the command.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = num::non_negative)]
     stand: f64,
     /// Seconds between printed samples of the path.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = num::positive)]
     every: f64,
     /// The walking skill and where it walks.
     #[command(flatten)]
@@ -93,18 +95,6 @@ fn walk(
     every: f64,
 ) -> Result<ExitCode, Failure> {
     use crate::walk::{Segment, WalkCommand};
-    for (name, v) in [("--seconds", seconds), ("--stand", stand)] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(Failure::Usage(format!(
-                "{name} must be a finite number >= 0, got {v}"
-            )));
-        }
-    }
-    if !(every.is_finite() && every > 0.0) {
-        return Err(Failure::Usage(format!(
-            "--every must be a finite number > 0, got {every}"
-        )));
-    }
     let segments = [
         Segment { command, seconds },
         Segment {
