@@ -161,3 +161,34 @@ fn benchmark_flags_are_checked_too() {
         "--settle",
     );
 }
+
+#[test]
+fn a_replay_s_file_extension_names_its_format() {
+    // `--out t.txt` wrote a GIF into t.txt.
+    let dir = std::env::temp_dir().join(format!("soccer_flags_replay_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    for (file, format) in [
+        ("t.txt", None),
+        ("t.json", Some("gif")),
+        ("t.GIF", Some("svg")),
+    ] {
+        let out = crate::util::display(&dir.join(file));
+        let mut args = vec![
+            "replay",
+            "scenarios/fixed_positions.ron",
+            "--gait-only",
+            "--trial",
+            "0",
+            "--time-limit",
+            "1",
+            "--out",
+            &out,
+        ];
+        if let Some(f) = format {
+            args.extend(["--format", f]);
+        }
+        refused(&args, "--out");
+        assert!(!dir.join(file).exists(), "{file}: nothing written");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

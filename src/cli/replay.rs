@@ -1,6 +1,6 @@
 //! `engine replay`: play one trial of an evaluation scenario again and draw it.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::ValueEnum;
@@ -14,7 +14,9 @@ use super::player::Player;
 #[command(after_help = "\
 The trial is played exactly as `engine eval` plays it (same start, same controller, same time
 limit), so its row, printed to standard output in the form of `engine eval --out`, equals the
-eval row of that trial. The format follows --format, or else the extension of --out.
+eval row of that trial. The format is the extension of --out (.gif, .svg, .png or .json, in
+any case); another extension, or one --format contradicts, is refused (exit status 2). An --out
+without an extension takes --format, or gif.
 
 Examples:
   engine replay scenarios/eval_200.ron --policy policies/walk_prior.bin --trial 3 --out trial3.gif
@@ -36,7 +38,7 @@ pub struct Args {
     /// The file to write.
     #[arg(long)]
     out: PathBuf,
-    /// What to write (default: from the extension of --out; gif otherwise).
+    /// What to write (default: from the extension of --out; gif without one).
     #[arg(long, value_enum)]
     format: Option<ReplayFormat>,
     /// The robot's drive file.
@@ -68,17 +70,9 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         format,
         robot,
     } = args;
+    let format = format_of(&out, format)?;
     let (scenario, robot, controller, time_limit) =
         player.load_evaluation(&scenario, &robot, time_limit)?;
-    let format = match format {
-        Some(f) => f,
-        None => match out.extension().and_then(|e| e.to_str()) {
-            Some("svg") => ReplayFormat::Svg,
-            Some("png") => ReplayFormat::Png,
-            Some("json") => ReplayFormat::Json,
-            _ => ReplayFormat::Gif,
-        },
-    };
     let clock = std::time::Instant::now();
     let t = crate::replay::record(&scenario, &robot, &controller, time_limit, trial)
         .map_err(Failure::Usage)?;
@@ -115,4 +109,29 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         clock.elapsed().as_secs_f64()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// The format the extension of `out` names (any case), which `--format`, if given, must agree
+/// with; without an extension, `--format` or a GIF.
+fn format_of(out: &Path, format: Option<ReplayFormat>) -> Result<ReplayFormat, Failure> {
+    let name = |f: ReplayFormat| f.to_possible_value().map(|v| v.get_name().to_owned());
+    let Some(ext) = out.extension() else {
+        return Ok(format.unwrap_or(ReplayFormat::Gif));
+    };
+    let ext = ext.to_string_lossy();
+    let named = ReplayFormat::from_str(&ext, true).map_err(|_| {
+        Failure::Usage(format!(
+            "--out {}: `.{ext}` is not a format a replay writes (.gif, .svg, .png or .json)",
+            out.display()
+        ))
+    })?;
+    match format {
+        Some(f) if f != named => Err(Failure::Usage(format!(
+            "--out {}: its extension says {}, --format says {}",
+            out.display(),
+            name(named).unwrap_or_default(),
+            name(f).unwrap_or_default()
+        ))),
+        _ => Ok(named),
+    }
 }
