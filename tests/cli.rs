@@ -702,3 +702,103 @@ fn run_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
     assert!(killed.join("report.md").exists());
     std::fs::remove_dir_all(&root).ok();
 }
+
+/// Waits until the process `pid` catches SIGINT (its Ctrl-C handler is installed): on Linux as
+/// `/proc/PID/status` says, elsewhere after a second.
+#[cfg(unix)]
+fn wait_for_ctrl_c_handler(pid: u32) {
+    let started = std::time::Instant::now();
+    while started.elapsed() < std::time::Duration::from_secs(20) {
+        let Ok(status) = std::fs::read_to_string(format!("/proc/{pid}/status")) else {
+            std::thread::sleep(std::time::Duration::from_secs(1));
+            return;
+        };
+        let caught = status
+            .lines()
+            .find_map(|l| l.strip_prefix("SigCgt:"))
+            .and_then(|m| u64::from_str_radix(m.trim(), 16).ok())
+            .unwrap_or(0);
+        if caught & (1 << (2 - 1)) != 0 {
+            return; // SIGINT is signal 2
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    panic!("the engine never installed its Ctrl-C handler");
+}
+
+/// Starts `engine` with `args`, presses Ctrl-C once `ready` exists (when given) and the handler is
+/// in place, and returns what it printed and its status.
+#[cfg(unix)]
+fn ctrl_c(args: &[&str], ready: Option<&std::path::Path>) -> std::process::Output {
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_engine"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("engine starts");
+    wait_for_ctrl_c_handler(child.id());
+    while ready.is_some_and(|p| !p.exists()) {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let sent = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(sent.success(), "SIGINT sent");
+    child.wait_with_output().expect("engine ends")
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_every_long_command_with_status_130() {
+    let dir = std::env::temp_dir().join(format!("soccer_cli_ctrl_c_{}", std::process::id()));
+    let run_dir = display(&dir.join("train"));
+    // Training stops at its next checkpoint, which resumes.
+    let out = ctrl_c(
+        &[
+            "train",
+            "tests/fixtures/train/tiny.ron",
+            "--steps",
+            "640000",
+            "--out",
+            &run_dir,
+        ],
+        Some(&dir.join("train").join("checkpoint.bin")),
+    );
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("error: interrupted after update ")
+            && err.contains(&format!("the run resumes with --resume {run_dir}")),
+        "{err}"
+    );
+    assert!(
+        stdout(&out).is_empty(),
+        "no `trained` line: {}",
+        stdout(&out)
+    );
+    soccer_engine::rl::checkpoint::read(&dir.join("train").join("checkpoint.bin"))
+        .expect("a checkpoint that resumes");
+    // An evaluation stops before its next wave (one trial each here) and writes no rows.
+    let rows = dir.join("rows.csv");
+    let out = ctrl_c(
+        &[
+            "eval",
+            "scenarios/fixed_positions.ron",
+            "--baseline",
+            "--envs",
+            "1",
+            "--threads",
+            "1",
+            "--out",
+            &display(&rows),
+        ],
+        None,
+    );
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(err.contains("error: interrupted "), "{err}");
+    assert!(!rows.exists(), "no rows written");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -68,7 +68,17 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         (envs, threads),
         &stop,
     )
-    .map_err(Failure::Failed)?;
+    .map_err(|e| {
+        if stop.requested() {
+            Failure::Interrupted(
+                "interrupted before the next evaluation wave; no rows written (an evaluation \
+                 starts over when run again)"
+                    .into(),
+            )
+        } else {
+            Failure::Failed(e)
+        }
+    })?;
     let csv = crate::eval::rows_csv(&scenario, &rows);
     match out {
         Some(path) => {

@@ -24,6 +24,9 @@ pub enum Failure {
     /// The work itself failed (1).
     #[error("{0}")]
     Failed(String),
+    /// Ctrl-C stopped the command cleanly (130); the message says where and what is kept.
+    #[error("{0}")]
+    Interrupted(String),
     /// Reading or writing the standard streams failed (1; a closed pipe is success).
     #[error("{0}")]
     Io(#[from] io::Error),
@@ -37,7 +40,7 @@ impl Failure {
             | Failure::Usage(_)
             | Failure::Robot(_)
             | Failure::Run(RunError::Config(_) | RunError::Folder(_)) => 2,
-            Failure::Run(RunError::Interrupted { .. }) => 130,
+            Failure::Run(RunError::Interrupted { .. }) | Failure::Interrupted(_) => 130,
             Failure::Run(RunError::Stage { .. }) | Failure::Io(_) | Failure::Failed(_) => 1,
         }
     }

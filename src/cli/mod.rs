@@ -1,7 +1,18 @@
-//! The `engine` command line: `validate`, `sample`, `train`, `run`, `robot`, `layout`, `bench`.
+//! The `engine` command line: `validate`, `sample`, `layout`, `robot`, `bench`, `train`, `eval`,
+//! `replay`, `export`, `strip`, `report`, `walk`, `run`.
 //!
-//! Exit status: 0 on success, 2 on bad input (an invalid file or flag), 1 when valid input asks
-//! for something this build cannot do.
+//! Exit status, the same for every command:
+//!
+//! - 0: success (a closed standard output, as in `engine sample ... | head`, is success too);
+//! - 1: failed: the input was valid but the work could not be done (a file that cannot be
+//!   written, a training run that failed, a robot that fell in `engine walk`);
+//! - 2: bad input: an invalid file or flag, refused before any work where it can be (every
+//!   numeric flag is checked, see [`num`]);
+//! - 130: interrupted: the first Ctrl-C stops `run` and `train` at the next checkpoint (the run
+//!   folder resumes with `--resume`) and `eval` before its next wave of trials, each with an
+//!   `error: interrupted ...` line saying what is kept; a second Ctrl-C ends the process at once,
+//!   also with 130 ([`crate::interrupt`]). The other commands end at the first Ctrl-C by the
+//!   signal itself, which shells report as 130 as well.
 //!
 //! One file per command (cargo's `src/bin/cargo/commands/`): each holds its clap `Args` and an
 //! `exec(args) -> Result<ExitCode, Failure>`; [`main`] only picks the command. The argument groups

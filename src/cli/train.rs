@@ -6,6 +6,8 @@ use std::process::ExitCode;
 use super::failure::Failure;
 use super::num;
 use crate::config::Scenario;
+use crate::rl::ppo::UpdateRow;
+use crate::train::Progress;
 
 /// The arguments of `engine train`.
 #[derive(Debug, clap::Args)]
@@ -100,9 +102,21 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         out
     };
     crate::interrupt::Stop::ctrl_c();
-    let mut progress = crate::train::Console::new();
+    let mut progress = Counted {
+        console: crate::train::Console::new(),
+        total: 0,
+    };
     let done = crate::train::run(&scenario, &robot, &o, &start, &out, &mut progress)
         .map_err(Failure::Failed)?;
+    if done.updates < progress.total {
+        // Only a stop ends training before its updates: Ctrl-C, at a checkpoint.
+        return Err(Failure::Interrupted(format!(
+            "interrupted after update {} of {}; the run resumes with --resume {}",
+            done.updates,
+            progress.total,
+            out.display()
+        )));
+    }
     println!(
         "trained {} updates; checkpoint {}, log {}",
         done.updates,
@@ -125,5 +139,35 @@ fn note_rounding(scenario: &Scenario, n: u64, envs: Option<usize>) {
             n.div_ceil(per) * per,
             t.ppo.buffer_size
         );
+    }
+}
+
+/// The console's progress, keeping the run's number of updates, so that a run Ctrl-C stopped at
+/// a checkpoint is told from a finished one.
+struct Counted {
+    console: crate::train::Console,
+    total: u64,
+}
+
+impl Progress for Counted {
+    fn start(&mut self, done: u64, total: u64, steps: u64) {
+        self.total = total;
+        self.console.start(done, total, steps);
+    }
+
+    fn update(&mut self, row: &UpdateRow, total: u64) {
+        self.console.update(row, total);
+    }
+
+    fn finish(&mut self) {
+        self.console.finish();
+    }
+
+    fn note(&mut self, text: &str) {
+        self.console.note(text);
+    }
+
+    fn should_stop(&self) -> bool {
+        self.console.should_stop()
     }
 }
