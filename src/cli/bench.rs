@@ -434,19 +434,23 @@ fn ppo(a: PpoArgs) -> Result<ExitCode, Failure> {
     let layout = scenario.spec().task.policy_layout();
     let (obs, act) = (layout.observation_len(), layout.action_len());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    println!(
+    let mut out = io::stdout().lock();
+    writeln!(
+        out,
         "ppo: policy and value MLPs {obs} -> {:?} -> {act} / 1, {:?}, burn flex backend, {cores} cores",
         net.hidden, net.activation
-    );
+    )?;
     let f = crate::bench::ppo::learner(&net, obs, act, t.ppo.batch_size, envs, steps);
-    println!(
+    writeln!(
+        out,
         "  gradient step, minibatch {:>5}   {:>8.1} ms   {:>8.0} samples/s",
         t.ppo.batch_size, f.step_ms, f.samples_per_s
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "  inference, {envs:>3} observations     {:>8.2} ms",
         f.inference_ms
-    );
+    )?;
     if learner_only {
         return Ok(ExitCode::SUCCESS);
     }
@@ -456,22 +460,25 @@ fn ppo(a: PpoArgs) -> Result<ExitCode, Failure> {
     let tm = &row.timing;
     let period = scenario.spec().task.actions.decision_period.get() as f64;
     let share = |x: f64| 100.0 * x / tm.total_s;
-    println!(
+    writeln!(
+        out,
         "  training update, {envs} environments on {threads} threads, buffer {}:",
         row.env_steps
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "    {:>8.0} env-steps/s ({:.0} physics steps/s), {:.1} s in all",
         row.steps_per_second,
         row.steps_per_second * period,
         tm.total_s
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "    environments {:>5.1} %   inference {:>5.1} %   learning {:>5.1} %   other {:>5.1} %",
         share(tm.env_s),
         share(tm.inference_s),
         share(tm.learn_s),
         share(tm.total_s - tm.env_s - tm.inference_s - tm.learn_s)
-    );
+    )?;
     Ok(ExitCode::SUCCESS)
 }

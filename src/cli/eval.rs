@@ -1,5 +1,6 @@
 //! `engine eval`: play an evaluation scenario's trials; one row per trial, then a summary.
 
+use std::io::{self, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -80,12 +81,15 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         }
     })?;
     let csv = crate::eval::rows_csv(&scenario, &rows);
-    match out {
+    let printed = match out {
         Some(path) => {
             crate::rl::checkpoint::write_atomic(&path, csv.as_bytes()).map_err(Failure::Failed)?;
+            Ok(())
         }
-        None => print!("{csv}"),
-    }
+        None => io::stdout().lock().write_all(csv.as_bytes()),
+    };
+    // The summary even when standard output was closed early (`| head`).
     eprint!("{}", crate::eval::summary(&scenario, &rows));
+    printed?;
     Ok(ExitCode::SUCCESS)
 }

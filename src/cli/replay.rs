@@ -1,5 +1,6 @@
 //! `engine replay`: play one trial of an evaluation scenario again and draw it.
 
+use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -94,10 +95,8 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         }
     };
     crate::rl::checkpoint::write_atomic(&out, &bytes).map_err(Failure::Failed)?;
-    print!(
-        "{}",
-        crate::eval::rows_csv(&scenario, std::slice::from_ref(&t.row))
-    );
+    let row = crate::eval::rows_csv(&scenario, std::slice::from_ref(&t.row));
+    let printed = io::stdout().lock().write_all(row.as_bytes());
     eprintln!(
         "trial {}: {} at {:.2} s; wrote {} ({what}, {:.1} KB): played in {played_s:.1} s, \
          {:.1} s in all",
@@ -108,6 +107,7 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         bytes.len() as f64 / 1024.0,
         clock.elapsed().as_secs_f64()
     );
+    printed?;
     Ok(ExitCode::SUCCESS)
 }
 

@@ -1,5 +1,6 @@
 //! `engine report`: rebuild a run folder's report from its stored rows and logs.
 
+use std::io::{self, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -23,8 +24,9 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
     let dir = args.dir;
     match crate::report::write(&dir) {
         Ok(w) => {
+            let mut out = io::stdout().lock();
             for f in &w.files {
-                println!("{}", dir.join(f).display());
+                writeln!(out, "{}", dir.join(f).display())?;
             }
             Ok(ExitCode::SUCCESS)
         }

@@ -1,5 +1,6 @@
 //! `engine run`: check a curriculum, then run its stages in order into a run folder.
 
+use std::io::{self, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -56,12 +57,13 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
     };
     match pipeline::run(&path, &opts, &mut progress) {
         Ok(summary) => {
-            println!(
+            writeln!(
+                io::stdout(),
                 "{}: {} stages done; report {}",
                 summary.dir.display(),
                 summary.done.len(),
                 summary.report.display()
-            );
+            )?;
             Ok(ExitCode::SUCCESS)
         }
         Err(e) => Err(Failure::Run(e)),

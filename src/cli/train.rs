@@ -1,5 +1,6 @@
 //! `engine train`: train a policy with PPO on a scenario into a run folder.
 
+use std::io::{self, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -117,12 +118,13 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
             out.display()
         )));
     }
-    println!(
+    writeln!(
+        io::stdout(),
         "trained {} updates; checkpoint {}, log {}",
         done.updates,
         done.checkpoint.display(),
         done.log.display()
-    );
+    )?;
     Ok(ExitCode::SUCCESS)
 }
 
