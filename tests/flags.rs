@@ -38,20 +38,22 @@ fn a_time_limit_that_is_not_a_positive_number_is_refused() {
             "--time-limit",
         );
     }
-    refused(
-        &[
-            "replay",
-            "scenarios/fixed_positions.ron",
-            "--gait-only",
-            "--trial",
-            "0",
-            "--time-limit",
-            "nan",
-            "--out",
-            "/nonexistent/t.gif",
-        ],
+    refused(&replay("nan", "/nonexistent/t.gif"), "--time-limit");
+}
+
+/// `engine replay` of the first fixed position by the gait prior alone.
+fn replay<'a>(time_limit: &'a str, out: &'a str) -> Vec<&'a str> {
+    vec![
+        "replay",
+        "scenarios/fixed_positions.ron",
+        "--gait-only",
+        "--trial",
+        "0",
         "--time-limit",
-    );
+        time_limit,
+        "--out",
+        out,
+    ]
 }
 
 #[test]
@@ -173,17 +175,7 @@ fn a_replay_s_file_extension_names_its_format() {
         ("t.GIF", Some("svg")),
     ] {
         let out = crate::util::display(&dir.join(file));
-        let mut args = vec![
-            "replay",
-            "scenarios/fixed_positions.ron",
-            "--gait-only",
-            "--trial",
-            "0",
-            "--time-limit",
-            "1",
-            "--out",
-            &out,
-        ];
+        let mut args = replay("1", &out);
         if let Some(f) = format {
             args.extend(["--format", f]);
         }

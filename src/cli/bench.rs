@@ -2,7 +2,7 @@
 //! figures.
 
 use std::io::{self, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Subcommand, ValueEnum};
@@ -200,6 +200,11 @@ pub enum Joints {
     Impulse,
 }
 
+/// Loads a benchmark's scenario and robot.
+fn load(scenario: &Path, robot: &Path) -> Result<(Scenario, crate::robot::Robot), Failure> {
+    Ok((Scenario::load(scenario)?, crate::robot::Robot::load(robot)?))
+}
+
 /// Runs the benchmark of `args` and prints its figures.
 pub fn exec(args: Args) -> Result<ExitCode, Failure> {
     match args.what {
@@ -332,15 +337,9 @@ fn walk(a: WalkArgs) -> Result<ExitCode, Failure> {
 }
 
 fn env(a: EnvArgs) -> Result<ExitCode, Failure> {
-    let EnvArgs {
-        envs,
-        seconds,
-        scenario,
-        robot,
-    } = a;
-    let scenario = Scenario::load(&scenario)?;
-    let robot = crate::robot::Robot::load(&robot)?;
-    let f = crate::bench::env::measure_env(&scenario, &robot, envs, seconds)
+    let (scenario, robot) = load(&a.scenario, &a.robot)?;
+    let seconds = a.seconds;
+    let f = crate::bench::env::measure_env(&scenario, &robot, a.envs, seconds)
         .map_err(|e| Failure::Usage(e.to_string()))?;
     let share = f.physics_share;
     let mut out = io::stdout().lock();
@@ -368,8 +367,7 @@ fn soak(a: SoakArgs) -> Result<ExitCode, Failure> {
         scenario: path,
         robot,
     } = a;
-    let scenario = Scenario::load(&path)?;
-    let robot = crate::robot::Robot::load(&robot)?;
+    let (scenario, robot) = load(&path, &robot)?;
     let f = crate::bench::soak::soak(&scenario, &robot, envs, threads, decisions, seed)
         .map_err(Failure::Usage)?;
     let mut out = io::stdout().lock();
@@ -412,8 +410,7 @@ fn ppo(a: PpoArgs) -> Result<ExitCode, Failure> {
         learner_only,
         robot,
     } = a;
-    let scenario = Scenario::load(&scenario)?;
-    let robot = crate::robot::Robot::load(&robot)?;
+    let (scenario, robot) = load(&scenario, &robot)?;
     let t = &scenario.spec().training;
     let mut net = t.net.clone();
     if let Some(a) = activation {
