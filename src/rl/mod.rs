@@ -11,7 +11,6 @@
 //!   applied action;
 //! - [`ppo`]: rollouts and updates; [`checkpoint`]: saving and resuming.
 
-pub mod bench;
 pub mod checkpoint;
 pub mod config;
 pub mod gae;
