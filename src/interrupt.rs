@@ -19,8 +19,19 @@ impl Stop {
         Stop::default()
     }
 
-    /// The process's Ctrl-C flag, installing the handler on first use.
+    /// The process's Ctrl-C flag, installing the handler on first use; the first press prints
+    /// that the run stops at its next checkpoint and continues with `--resume`.
     pub fn ctrl_c() -> Stop {
+        Stop::ctrl_c_saying(
+            "stopping at the next checkpoint; continue with --resume (Ctrl-C again to stop at once)",
+        )
+    }
+
+    /// As [`Stop::ctrl_c`], the first press printing `interrupted: {what}` (what stopping means
+    /// for the command that listens).
+    pub fn ctrl_c_saying(what: &'static str) -> Stop {
+        static WHAT: OnceLock<&'static str> = OnceLock::new();
+        let _ = WHAT.set(what);
         let flag = ctrl_c_flag();
         static ONCE: std::sync::Once = std::sync::Once::new();
         ONCE.call_once(|| {
@@ -29,10 +40,7 @@ impl Stop {
                     eprintln!("\ninterrupted again: stopping now");
                     std::process::exit(130);
                 }
-                eprintln!(
-                    "\ninterrupted: stopping at the next checkpoint; continue with --resume \
-                     (Ctrl-C again to stop at once)"
-                );
+                eprintln!("\ninterrupted: {}", WHAT.get().copied().unwrap_or("stopping"));
             });
             if let Err(e) = installed {
                 eprintln!("warning: Ctrl-C will not stop cleanly: {e}");

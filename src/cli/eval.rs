@@ -56,7 +56,9 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         out,
         robot,
     } = args;
-    let stop = crate::interrupt::Stop::ctrl_c();
+    let stop = crate::interrupt::Stop::ctrl_c_saying(
+        "stopping before the next evaluation wave; no rows are written (Ctrl-C again to stop at once)",
+    );
     let (scenario, robot, controller, time_limit) =
         player.load_evaluation(&scenario, &robot, time_limit)?;
     let threads =
