@@ -177,15 +177,4 @@ impl Problem {
         }
         self
     }
-
-    /// The error this problem is in `source`.
-    pub fn locate(self, source: &crate::config::source::Source) -> ConfigError {
-        match self.near {
-            Some(Near::Text(text, nth)) => source.error(source.locate(&text, nth), self.kind),
-            Some(Near::After { anchor, text }) => {
-                source.error(source.locate_after(&anchor, &text), self.kind)
-            }
-            None => source.error(None, self.kind),
-        }
-    }
 }

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use ron::extensions::Extensions;
 use serde::de::DeserializeOwned;
 
-use crate::error::{ConfigError, ErrorKind, Position};
+use crate::error::{ConfigError, ErrorKind, Near, Position, Problem};
 
 /// The RON options of every scenario and curriculum file: `implicit_some` is on, so an optional
 /// field is written `init_from: "near_ball"` rather than `init_from: Some("near_ball")`.
@@ -177,6 +177,19 @@ impl Source {
             .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
             .collect();
         (!name.is_empty()).then_some(name)
+    }
+}
+
+impl Problem {
+    /// The error this problem is in `source`.
+    pub fn locate(self, source: &Source) -> ConfigError {
+        match self.near {
+            Some(Near::Text(text, nth)) => source.error(source.locate(&text, nth), self.kind),
+            Some(Near::After { anchor, text }) => {
+                source.error(source.locate_after(&anchor, &text), self.kind)
+            }
+            None => source.error(None, self.kind),
+        }
     }
 }
 
