@@ -314,7 +314,7 @@ fn training_may_end_falls_earlier_and_skip_starts_near_the_kick_point() {
 
 #[test]
 fn a_moved_start_shifts_and_turns_the_robot() {
-    use soccer_engine::sim::RobotOffset;
+    use soccer_engine::config::scenario::RobotOffset;
     let (_, mut env, _) = full_region(2);
     let offset = RobotOffset {
         dx: 0.05,

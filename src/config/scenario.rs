@@ -369,7 +369,28 @@ pub struct StartOffsets {
     /// The ball's shift (x, y), metres.
     pub ball: Point,
     /// The robot's move.
-    pub robot: crate::sim::RobotOffset,
+    pub robot: RobotOffset,
+}
+
+/// A move of the robot's start on the ground: a shift and a turn about the vertical through the
+/// base (an evaluation trial's perturbed start).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RobotOffset {
+    /// Shift along x, metres.
+    pub dx: f64,
+    /// Shift along y, metres.
+    pub dy: f64,
+    /// Turn, radians (counter-clockwise).
+    pub yaw: f64,
+}
+
+impl RobotOffset {
+    /// No move.
+    pub const ZERO: RobotOffset = RobotOffset {
+        dx: 0.0,
+        dy: 0.0,
+        yaw: 0.0,
+    };
 }
 
 /// The number of evaluation trials.
@@ -693,7 +714,7 @@ impl Scenario {
         let mut u = |half: f64| half * (2.0 * rng.random::<f64>() - 1.0);
         (0..n)
             .map(|_| {
-                let robot = crate::sim::RobotOffset {
+                let robot = RobotOffset {
                     dx: u(r),
                     dy: u(r),
                     yaw: u(a),

@@ -24,26 +24,10 @@ use bevy_rapier3d::rapier::geometry::ColliderHandle;
 
 pub use params::{BallPhysics, JointModel, MassMatrix, SimParams, WallGeometry};
 
-/// A move of the robot's start on the ground: a shift and a turn about the vertical through the
-/// base (an evaluation trial's perturbed start).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct RobotOffset {
-    /// Shift along x, metres.
-    pub dx: f64,
-    /// Shift along y, metres.
-    pub dy: f64,
-    /// Turn, radians (counter-clockwise).
-    pub yaw: f64,
-}
+use crate::config::scenario::RobotOffset;
+use crate::robot::{Iso, Robot};
 
 impl RobotOffset {
-    /// No move.
-    pub const ZERO: RobotOffset = RobotOffset {
-        dx: 0.0,
-        dy: 0.0,
-        yaw: 0.0,
-    };
-
     /// `start` moved.
     fn apply(self, start: Iso) -> Iso {
         Iso {
@@ -52,8 +36,6 @@ impl RobotOffset {
         }
     }
 }
-
-use crate::robot::{Iso, Robot};
 
 /// Goal geometry in the field frame.
 #[derive(Clone, Copy, Debug, PartialEq)]

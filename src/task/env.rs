@@ -13,11 +13,12 @@ use super::observe::{ObsInput, heading, observe};
 use super::phases::{Aim, Phase, PhaseChange, PhaseInput, PhaseMachine};
 use super::rewards::{End, StepView, reward};
 use crate::config::Scenario;
+use crate::config::scenario::RobotOffset;
 use crate::control::{self, LEG_JOINTS, ObsExtra};
 use crate::geometry::Point;
 use crate::robot::Robot;
 use crate::sampling::{BallSampler, SampleError};
-use crate::sim::{GoalGeometry, RobotOffset, SimParams, SimWorld, States};
+use crate::sim::{GoalGeometry, SimParams, SimWorld, States};
 
 /// How an episode went.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
