@@ -306,7 +306,8 @@ fn run_other(
     stop: &crate::interrupt::Stop,
 ) -> Result<(), String> {
     use crate::config::curriculum::Controller as C;
-    use crate::eval::{Controller, TrialRow, evaluate, rows_csv, summary};
+    use crate::eval::{Controller, TrialRow, evaluate};
+    use crate::report::text::{rows_csv, summary};
     use crate::rl::checkpoint::write_atomic;
     let stage_dir = stage_folder(dir, stage.name());
     std::fs::create_dir_all(&stage_dir).map_err(|e| format!("{}: {e}", stage_dir.display()))?;

@@ -1,6 +1,7 @@
 use soccer_engine::config::Scenario;
-use soccer_engine::eval::{Controller, evaluate, rows_csv};
+use soccer_engine::eval::{Controller, evaluate};
 use soccer_engine::interrupt::Stop;
+use soccer_engine::report::text::rows_csv;
 use soccer_engine::robot::Robot;
 
 /// The shipped policy (README, "The learned shooter").

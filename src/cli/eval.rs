@@ -82,7 +82,7 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
             Failure::Failed(e)
         }
     })?;
-    let csv = crate::eval::rows_csv(&scenario, &rows);
+    let csv = crate::report::text::rows_csv(&scenario, &rows);
     let printed = match out {
         Some(path) => {
             crate::rl::checkpoint::write_atomic(&path, csv.as_bytes()).map_err(Failure::Failed)?;
@@ -91,7 +91,7 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         None => io::stdout().lock().write_all(csv.as_bytes()),
     };
     // The summary even when standard output was closed early (`| head`).
-    eprint!("{}", crate::eval::summary(&scenario, &rows));
+    eprint!("{}", crate::report::text::summary(&scenario, &rows));
     printed?;
     Ok(ExitCode::SUCCESS)
 }

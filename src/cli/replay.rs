@@ -95,13 +95,13 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         }
     };
     crate::rl::checkpoint::write_atomic(&out, &bytes).map_err(Failure::Failed)?;
-    let row = crate::eval::rows_csv(&scenario, std::slice::from_ref(&t.row));
+    let row = crate::report::text::rows_csv(&scenario, std::slice::from_ref(&t.row));
     let printed = io::stdout().lock().write_all(row.as_bytes());
     eprintln!(
         "trial {}: {} at {:.2} s; wrote {} ({what}, {:.1} KB): played in {played_s:.1} s, \
          {:.1} s in all",
         t.row.index,
-        crate::eval::outcome_name(t.row.outcome),
+        t.row.outcome.name(),
         t.row.time_s,
         out.display(),
         bytes.len() as f64 / 1024.0,

@@ -4,7 +4,6 @@ use std::fmt::Write as _;
 
 use super::tables::{CompareStats, EvalStats, MeanSd, Rate, p_text, pct, rate_text};
 use super::{Evaluation, Report};
-use crate::eval::outcome_name;
 
 /// The report as Markdown.
 pub fn render(r: &Report) -> String {
@@ -366,7 +365,7 @@ fn evaluation(out: &mut String, e: &Evaluation) {
                 row.index,
                 row.x,
                 row.y,
-                crate::eval::outcome_name(row.outcome),
+                row.outcome.name(),
                 row.time_s,
                 row.touches,
                 row.index,
@@ -492,7 +491,7 @@ pub fn csv_tables(r: &Report) -> Vec<(String, String)> {
                 row.index,
                 row.x,
                 row.y,
-                outcome_name(row.outcome),
+                row.outcome.name(),
                 row.time_s
             );
         }
