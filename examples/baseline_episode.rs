@@ -50,7 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let (p, b) = (s.base_pos[0], s.ball_pos[0]);
             let c = env.baseline_agent(0).expect("baseline").command;
             let q = s.base_quat[0];
-            let yaw = soccer_engine::task::observe::heading(bevy::math::Quat::from_xyzw(
+            let yaw = soccer_engine::geometry::heading(bevy::math::Quat::from_xyzw(
                 q[0], q[1], q[2], q[3],
             ));
             println!(

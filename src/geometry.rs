@@ -1,5 +1,6 @@
 //! Planar geometry of the field: points, closed intervals and axis-aligned rectangles, in metres
-//! in the field frame (x forward towards the goal, y to the robot's left at the start; DESIGN.md).
+//! in the field frame (x forward towards the goal, y to the robot's left at the start; DESIGN.md),
+//! and angles in it (wrapping, the robot's heading).
 
 use serde::{Deserialize, Serialize};
 
@@ -118,6 +119,12 @@ pub fn wrap_angle_f32(a: f32) -> f32 {
     use std::f32::consts::{PI, TAU};
     let w = (a + PI).rem_euclid(TAU) - PI;
     if w <= -PI { w + TAU } else { w }
+}
+
+/// The robot's heading: the yaw of its base x axis, radians.
+pub fn heading(rot: bevy::math::Quat) -> f32 {
+    let x = rot * bevy::math::Vec3::X;
+    x.y.atan2(x.x)
 }
 
 #[cfg(test)]

@@ -326,7 +326,7 @@ fn a_moved_start_shifts_and_turns_the_robot() {
     let (a, b) = (s.base_pos[0], s.base_pos[1]);
     assert!(((b[0] - a[0]) - 0.05).abs() < 1e-5 && ((b[1] - a[1]) + 0.04).abs() < 1e-5);
     let yaw = |q: [f32; 4]| {
-        soccer_engine::task::observe::heading(bevy::math::Quat::from_xyzw(q[0], q[1], q[2], q[3]))
+        soccer_engine::geometry::heading(bevy::math::Quat::from_xyzw(q[0], q[1], q[2], q[3]))
     };
     assert!((yaw(s.base_quat[1]) - yaw(s.base_quat[0]) - 0.05).abs() < 1e-5);
 }

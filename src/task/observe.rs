@@ -8,7 +8,7 @@ use bevy::math::{Quat, Vec3};
 
 use super::layout::OBSERVATION_LEN;
 use super::phases::Phase;
-use crate::geometry::{Point, wrap_angle};
+use crate::geometry::{Point, heading, wrap_angle};
 
 /// What one environment's observation is made from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,12 +41,6 @@ pub struct ObsInput<'a> {
     pub phase: Phase,
     /// Left and right foot positions.
     pub feet: [Vec3; 2],
-}
-
-/// The robot's heading: the yaw of its base x axis, radians.
-pub fn heading(rot: Quat) -> f32 {
-    let x = rot * Vec3::X;
-    x.y.atan2(x.x)
 }
 
 /// Writes the observation into `out` (59 values).

@@ -98,7 +98,7 @@ fn sample(world: &SimWorld, t: f64, prev_yaw: f64) -> Sample {
     let s = &world.states;
     let q = s.base_quat[0];
     let rot = bevy::math::Quat::from_xyzw(q[0], q[1], q[2], q[3]);
-    let yaw = f64::from(crate::task::observe::heading(rot));
+    let yaw = f64::from(crate::geometry::heading(rot));
     let p = s.base_pos[0];
     Sample {
         t,
