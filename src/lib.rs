@@ -25,6 +25,7 @@ pub mod cli;
 pub mod config;
 pub mod control;
 pub mod diagnose;
+pub mod draw;
 pub mod error;
 pub mod eval;
 pub mod export;

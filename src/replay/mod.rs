@@ -185,7 +185,7 @@ pub fn record(
 
 /// The field, goal, first partition and start of `scenario`.
 pub fn sketch(scenario: &Scenario) -> FieldSketch {
-    use crate::report::plot::{cell_rects, goal_outline, start_of};
+    use crate::draw::{cell_rects, goal_outline, start_of};
     let field = scenario.field_bounds();
     let cells = scenario
         .partitions()

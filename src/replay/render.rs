@@ -9,7 +9,7 @@ use plotters::prelude::*;
 
 use super::Trajectory;
 use super::anim::GifWriter;
-use crate::report::plot::{Area, Plot, register_font};
+use crate::draw::{Area, Drawn, FAILURE, Plot, SUCCESS, err, register_font};
 use crate::task::phases::Phase;
 
 /// Size of one GIF frame, pixels.
@@ -20,12 +20,6 @@ pub const FPS: f64 = 10.0;
 const STRIP_FRAME: (u32, u32) = (600, 300);
 /// Key frames in a filmstrip, at most.
 pub const STRIP_FRAMES: usize = 8;
-
-type Drawn = Result<(), String>;
-
-fn err<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
-}
 
 /// The colour of each phase, in paths and captions.
 pub fn phase_colour(p: Phase) -> RGBColor {
@@ -343,7 +337,7 @@ fn draw_top_view<DB: DrawingBackend>(
     area.draw(&Text::new(
         caption,
         (panel.x + 6, panel.y + 4),
-        (crate::report::plot::FAMILY, fs).into_font().color(&BLACK),
+        (crate::draw::FAMILY, fs).into_font().color(&BLACK),
     ))
     .map_err(err)?;
     Ok(())
@@ -468,7 +462,7 @@ fn draw_robot_view<DB: DrawingBackend>(
     }
     // Captions: the clock and the phase, the counts, and at the end the outcome.
     let fs = font_px(panel);
-    let font = |size: i32, c: RGBColor| (crate::report::plot::FAMILY, size).into_font().color(&c);
+    let font = |size: i32, c: RGBColor| (crate::draw::FAMILY, size).into_font().color(&c);
     let x = panel.x + 8;
     area.draw(&Text::new(
         format!("t {:5.2} s   {}", now.t, phase_name(now.phase)),
@@ -503,8 +497,8 @@ fn draw_robot_view<DB: DrawingBackend>(
 fn outcome_caption(t: &Trajectory) -> (String, RGBColor) {
     use crate::task::rewards::End;
     let (word, c) = match t.row.outcome {
-        End::Goal => ("GOAL", RGBColor(214, 39, 40)),
-        End::Fall => ("FALL", RGBColor(31, 119, 180)),
+        End::Goal => ("GOAL", SUCCESS),
+        End::Fall => ("FALL", FAILURE),
         End::Timeout => ("TIMEOUT", RGBColor(90, 90, 90)),
         End::Failure => ("BALL OUT", RGBColor(90, 90, 90)),
     };
@@ -589,7 +583,7 @@ pub fn filmstrip(t: &Trajectory) -> Result<Plot, String> {
     let (fw, fh) = STRIP_FRAME;
     let rows = keys.len().div_ceil(2) as u32;
     let size = (2 * fw, rows * fh);
-    crate::report::plot::render(format!("trial_{}", t.row.index), size, &|area: Area<
+    crate::draw::render(format!("trial_{}", t.row.index), size, &|area: Area<
         '_,
         '_,
     >| {

@@ -12,13 +12,11 @@ use plotters::prelude::*;
 use super::tables::{CompareStats, Rate};
 use super::{Evaluation, Report};
 use crate::config::Scenario;
-use crate::geometry::Rect;
-use crate::partition::{Cell, CellRegion, Partition};
-
-/// DejaVu Sans (Bitstream Vera license, `assets/fonts/DejaVuSans.LICENSE`).
-pub(crate) const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-/// The family name the plots ask for.
-pub(crate) const FAMILY: &str = "sans-serif";
+use crate::draw::{
+    Area, Drawn, FAILURE, FAMILY, Plot, SUCCESS, cell_rects, err, goal_outline, register_font,
+    render, start_of,
+};
+use crate::partition::CellRegion;
 
 /// Size of the outcome maps, pixels.
 pub const MAP_SIZE: (u32, u32) = (1000, 720);
@@ -26,20 +24,6 @@ pub const MAP_SIZE: (u32, u32) = (1000, 720);
 pub const CELLS_SIZE: (u32, u32) = (1200, 520);
 /// Size of the training curves, pixels.
 pub const TRAINING_SIZE: (u32, u32) = (1000, 700);
-
-/// One plot in both formats.
-pub struct Plot {
-    /// File stem under `plots/`.
-    pub name: String,
-    /// The SVG document.
-    pub svg: String,
-    /// The PNG file.
-    pub png: Vec<u8>,
-    /// Width and height, pixels.
-    pub size: (u32, u32),
-}
-
-type Drawn = Result<(), String>;
 
 /// Points of one line, in data coordinates.
 type Curve = Vec<(f64, f64)>;
@@ -85,55 +69,6 @@ pub fn plots(report: &Report) -> Result<Vec<Plot>, String> {
         out.push(plot);
     }
     Ok(out)
-}
-
-pub(crate) fn register_font() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
-            .unwrap_or_else(|_| panic!("the embedded font parses"));
-    });
-}
-
-/// Draws with `draw` on both backends (SVG, then an RGB buffer encoded as PNG).
-pub(crate) fn render(
-    name: String,
-    size: (u32, u32),
-    draw: &dyn Fn(Area<'_, '_>) -> Drawn,
-) -> Result<Plot, String> {
-    let mut svg = String::new();
-    {
-        let area = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        draw(Area::Svg(&area))?;
-        area.present().map_err(|e| e.to_string())?;
-    }
-    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
-    {
-        let area = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
-        draw(Area::Bitmap(&area))?;
-        area.present().map_err(|e| e.to_string())?;
-    }
-    let mut png_bytes = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut png_bytes, size.0, size.1);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut w = enc.write_header().map_err(|e| e.to_string())?;
-        w.write_image_data(&rgb).map_err(|e| e.to_string())?;
-    }
-    Ok(Plot {
-        name,
-        svg,
-        png: png_bytes,
-        size,
-    })
-}
-
-/// The drawing area of either backend.
-#[derive(Clone, Copy)]
-pub(crate) enum Area<'r, 'b> {
-    Svg(&'r DrawingArea<SVGBackend<'b>, Shift>),
-    Bitmap(&'r DrawingArea<BitMapBackend<'b>, Shift>),
 }
 
 /// Calls the generic drawing function `$f` with the concrete area.
@@ -249,10 +184,6 @@ const EVALUATIONS: Panels = [
     },
 ];
 
-fn err<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
-}
-
 /// The plotted extent of a scenario: the ball region, the goal and the robot start, with a margin.
 fn extent(s: &Scenario) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
     let f = s.field_bounds();
@@ -266,45 +197,6 @@ fn extent(s: &Scenario) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
     let lo = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min) - 0.5;
     let hi = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max) + 0.5;
     (lo(&xs)..hi(&xs), lo(&ys)..hi(&ys))
-}
-
-/// The goal as a path: post, back of the net, back of the net, post.
-pub(crate) fn goal_outline(s: &Scenario) -> Vec<(f64, f64)> {
-    let g = &s.spec().field.goal;
-    let (cx, cy, f) = (g.x_m.get(), g.y_m.get(), g.facing_deg.get().to_radians());
-    let (w, d) = (g.mouth_width_m.get() / 2.0, g.depth_m.get());
-    // Along the mouth (perpendicular to the facing) and into the net (against the facing).
-    let (mx, my) = (-f.sin(), f.cos());
-    let (nx, ny) = (-f.cos(), -f.sin());
-    let post = |sign: f64| (cx + sign * w * mx, cy + sign * w * my);
-    let (a, b) = (post(1.0), post(-1.0));
-    vec![
-        a,
-        (a.0 + d * nx, a.1 + d * ny),
-        (b.0 + d * nx, b.1 + d * ny),
-        b,
-    ]
-}
-
-/// The cells of `part` as rectangles clipped to `field`, the rest cell of a rectangle partition
-/// (which is `field` itself) first, so that the rectangles drawn after it lie on top.
-pub(crate) fn cell_rects(part: &Partition, field: Rect) -> Vec<(&Cell, Rect)> {
-    let mut out: Vec<(&Cell, Rect)> = part
-        .cells()
-        .iter()
-        .filter_map(|c| match &c.region {
-            CellRegion::Rect(r) => r.intersect(&field).map(|r| (c, r)),
-            CellRegion::Rest(_) => Some((c, field)),
-        })
-        .collect();
-    out.sort_by_key(|(c, _)| !matches!(c.region, CellRegion::Rest(_)));
-    out
-}
-
-/// The robot's start position in `s`.
-pub(crate) fn start_of(s: &Scenario) -> (f64, f64) {
-    let r = &s.spec().robot;
-    (r.x_m.get(), r.y_m.get())
 }
 
 fn draw_outcomes<DB: DrawingBackend>(
@@ -360,10 +252,9 @@ where
             BLACK.filled(),
         )))
         .map_err(err)?;
-    let (red, blue) = (RGBColor(214, 39, 40), RGBColor(31, 119, 180));
     chart
         .draw_series(e.rows.iter().map(|r| {
-            let c = if r.scored() { red } else { blue };
+            let c = if r.scored() { SUCCESS } else { FAILURE };
             Circle::new((r.x, r.y), 4, c.mix(0.85).filled())
         }))
         .map_err(err)?;

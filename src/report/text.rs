@@ -87,7 +87,7 @@ pub fn summary(scenario: &Scenario, rows: &[TrialRow]) -> String {
         count(End::Timeout),
         count(End::Failure),
     );
-    if let Some(positions) = super::tables::positions(scenario, rows) {
+    if let Some(positions) = crate::report::tables::positions(scenario, rows) {
         // Table V form: one line per position of the fixed set, over its rounds.
         let m = positions.len();
         out.push_str(&format!(
