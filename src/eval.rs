@@ -338,7 +338,7 @@ mod tests {
             &mut Silent,
         )
         .unwrap();
-        let policy = Controller::from_checkpoint(&dir.join("checkpoint.bin")).unwrap();
+        let policy = Controller::from_checkpoint(&dir.join(crate::run_folder::CHECKPOINT)).unwrap();
         for controller in [&policy, &Controller::GaitOnly] {
             let one = evaluate(&eval, &robot, controller, Some(3.0), (1, 1), &Stop::new()).unwrap();
             let three =

@@ -38,6 +38,7 @@ pub mod report;
 pub mod rl;
 pub mod rng;
 pub mod robot;
+pub mod run_folder;
 pub mod sampling;
 pub mod sim;
 pub mod stats;

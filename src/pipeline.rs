@@ -15,9 +15,12 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::config::curriculum::stage_folder;
 use crate::config::{Curriculum, Stage};
 use crate::error::ConfigError;
+use crate::run_folder::{
+    CHECKPOINT, CURRICULUM, CURRICULUM_HASH, REPLAYS, REPORT, ROWS, ROWS_CSV, SCENARIO, SUMMARY,
+    SUPERSEDED, check_writable, stage_folder, stage_result, write_atomic,
+};
 use crate::train::{self, Overrides, Progress, Start};
 
 /// Why a curriculum run stopped.
@@ -84,15 +87,14 @@ pub fn run(
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(&curriculum.file().name));
     let folder = RunError::Folder;
-    let hash_file = dir.join("curriculum.sha256");
+    let hash_file = dir.join(CURRICULUM_HASH);
     let hash = curriculum.hash();
     if opts.resume {
         let stored = std::fs::read_to_string(&hash_file)
             .map_err(|e| folder(format!("{}: cannot resume: {e}", hash_file.display())))?;
         if stored.trim() == curriculum.hash_with_budgets() {
             // Started before budgets could grow: the same curriculum, stored the old way.
-            crate::rl::checkpoint::write_atomic(&hash_file, format!("{hash}\n").as_bytes())
-                .map_err(folder)?;
+            write_atomic(&hash_file, format!("{hash}\n").as_bytes()).map_err(folder)?;
         } else if stored.trim() != hash {
             return Err(folder(format!(
                 "{}: the run was started from a curriculum (or scenarios) hashing to {}, but \
@@ -102,25 +104,16 @@ pub fn run(
             )));
         }
         // The same curriculum up to its budgets: the folder keeps the one it now runs.
-        crate::rl::checkpoint::write_atomic(
-            &dir.join("curriculum.ron"),
-            curriculum.to_ron().as_bytes(),
-        )
-        .map_err(folder)?;
+        write_atomic(&dir.join(CURRICULUM), curriculum.to_ron().as_bytes()).map_err(folder)?;
     } else if hash_file.exists() {
         return Err(folder(format!(
             "{}: a run is already there; resume it with --resume, or choose another --out",
             dir.display()
         )));
     } else {
-        crate::train::check_writable(&dir).map_err(folder)?;
-        crate::rl::checkpoint::write_atomic(
-            &dir.join("curriculum.ron"),
-            curriculum.to_ron().as_bytes(),
-        )
-        .map_err(folder)?;
-        crate::rl::checkpoint::write_atomic(&hash_file, format!("{hash}\n").as_bytes())
-            .map_err(folder)?;
+        check_writable(&dir).map_err(folder)?;
+        write_atomic(&dir.join(CURRICULUM), curriculum.to_ron().as_bytes()).map_err(folder)?;
+        write_atomic(&hash_file, format!("{hash}\n").as_bytes()).map_err(folder)?;
     }
     let robot = crate::robot::Robot::load(&opts.robot).map_err(|e| folder(e.to_string()))?;
     let mut done = Vec::new();
@@ -128,7 +121,7 @@ pub fn run(
     // The report covers whatever is done, also when a stage stopped the run.
     match (result, crate::report::write(&dir)) {
         (Ok(()), Ok(_)) => Ok(RunSummary {
-            report: dir.join("report.md"),
+            report: dir.join(REPORT),
             dir,
             done,
         }),
@@ -211,7 +204,7 @@ fn run_stages(
             seed: Some(curriculum.file().seed),
             ..Overrides::default()
         };
-        let ckpt = stage_dir.join("checkpoint.bin");
+        let ckpt = stage_dir.join(CHECKPOINT);
         let start = if ckpt.exists() {
             let stored = crate::rl::checkpoint::read(&ckpt).map_err(failed)?;
             let h = &stored.header;
@@ -238,7 +231,7 @@ fn run_stages(
             Start::Resume
         } else {
             match (init_from, init_checkpoint) {
-                (Some(from), _) => Start::InitFrom(stage_folder(dir, from).join("checkpoint.bin")),
+                (Some(from), _) => Start::InitFrom(stage_folder(dir, from).join(CHECKPOINT)),
                 (None, Some(file)) => {
                     Start::InitFrom(crate::config::relative_to(curriculum.path(), file))
                 }
@@ -272,8 +265,6 @@ fn run_stages(
     Ok(())
 }
 
-use crate::report::{DONE as ROWS, stage_result};
-
 /// Moves stage `name`'s folder, if any, to `superseded/<name>` (`.1`, `.2`, ... when taken),
 /// because stage `grown` before it trained on: nothing written is lost, and the stage runs again.
 fn supersede(dir: &Path, name: &str, grown: &str) -> Result<(), String> {
@@ -281,7 +272,7 @@ fn supersede(dir: &Path, name: &str, grown: &str) -> Result<(), String> {
     if !from.exists() {
         return Ok(());
     }
-    let aside = dir.join(crate::config::curriculum::SUPERSEDED);
+    let aside = dir.join(SUPERSEDED);
     std::fs::create_dir_all(&aside).map_err(|e| format!("{}: {e}", aside.display()))?;
     let mut to = aside.join(name);
     let mut k = 0;
@@ -308,7 +299,6 @@ fn run_other(
     use crate::config::curriculum::Controller as C;
     use crate::eval::{Controller, TrialRow, evaluate};
     use crate::report::text::{rows_csv, summary};
-    use crate::rl::checkpoint::write_atomic;
     let stage_dir = stage_folder(dir, stage.name());
     std::fs::create_dir_all(&stage_dir).map_err(|e| format!("{}: {e}", stage_dir.display()))?;
     match stage {
@@ -323,7 +313,7 @@ fn run_other(
                 .expect("the checker loaded every scenario");
             let controller = match controller {
                 C::Policy(train) => {
-                    Controller::from_checkpoint(&stage_folder(dir, train).join("checkpoint.bin"))?
+                    Controller::from_checkpoint(&stage_folder(dir, train).join(CHECKPOINT))?
                 }
                 C::Checkpoint(path) => Controller::from_checkpoint(&crate::config::relative_to(
                     curriculum.path(),
@@ -339,19 +329,16 @@ fn run_other(
             let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
             let rows = evaluate(scenario, robot, &controller, limit, (64, threads), stop)?;
             let text = summary(scenario, &rows);
-            write_atomic(
-                &stage_dir.join(crate::report::SCENARIO),
-                scenario.to_ron().as_bytes(),
-            )?;
+            write_atomic(&stage_dir.join(SCENARIO), scenario.to_ron().as_bytes())?;
             eprint!("{text}");
             write_atomic(
-                &stage_dir.join("rows.csv"),
+                &stage_dir.join(ROWS_CSV),
                 rows_csv(scenario, &rows).as_bytes(),
             )?;
-            write_atomic(&stage_dir.join("summary.txt"), text.as_bytes())?;
+            write_atomic(&stage_dir.join(SUMMARY), text.as_bytes())?;
             let replays = crate::replay::record_picks(scenario, robot, &controller, limit, &rows)?;
             let json = serde_json::to_string(&replays).expect("serialises");
-            write_atomic(&stage_dir.join(crate::replay::REPLAYS), json.as_bytes())?;
+            write_atomic(&stage_dir.join(REPLAYS), json.as_bytes())?;
             let json = serde_json::to_string(&rows).expect("serialises");
             write_atomic(&stage_dir.join(ROWS), json.as_bytes())
         }
@@ -373,7 +360,7 @@ fn run_other(
                 crate::stats::mcnemar_exact(pairs.only_a, pairs.only_b)
             );
             eprint!("{text}");
-            write_atomic(&stage_dir.join("summary.txt"), text.as_bytes())?;
+            write_atomic(&stage_dir.join(SUMMARY), text.as_bytes())?;
             let json = serde_json::to_string(&pairs).expect("serialises");
             write_atomic(&stage_dir.join(ROWS), json.as_bytes())
         }
@@ -417,7 +404,7 @@ fn run_other(
             };
             let text = crate::diagnose::table(&d);
             eprint!("{text}");
-            write_atomic(&stage_dir.join("summary.txt"), text.as_bytes())?;
+            write_atomic(&stage_dir.join(SUMMARY), text.as_bytes())?;
             let json = serde_json::to_string_pretty(&d).expect("serialises");
             write_atomic(&stage_dir.join(ROWS), json.as_bytes())
         }

@@ -1,7 +1,7 @@
 //! A training run on a scenario, as `engine train` and a curriculum's `Train` stage run it: the
 //! run folder, checkpoints, the training log and progress.
 //!
-//! The run folder holds:
+//! The run folder ([`crate::run_folder`] names its files) holds:
 //! - `scenario.ron`: the resolved scenario;
 //! - `run.json`: the training settings, the environment count and the configuration hash;
 //! - `checkpoint.bin`: the latest checkpoint (every `checkpoint_every` updates and at the end);
@@ -14,7 +14,6 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use burn::tensor::Device;
-use serde::{Deserialize, Serialize};
 
 use crate::config::{Scenario, sha256_hex};
 use crate::rl::checkpoint;
@@ -22,6 +21,9 @@ use crate::rl::ppo::{EpisodeMeans, TrainSpec, Trainer, UpdateRow};
 use crate::rl::task::VecTask;
 use crate::rl::workers::ShootingTask;
 use crate::robot::Robot;
+use crate::run_folder::{
+    CHECKPOINT, EVAL_LOG, LOG, RUN_RECORD, RunRecord, SCENARIO, check_writable, write_atomic,
+};
 
 /// What a run may override of its scenario's `training` section.
 #[derive(Clone, Debug, Default)]
@@ -45,23 +47,6 @@ pub enum Start {
     InitFrom(PathBuf),
     /// Continuing the run in the output folder from its checkpoint.
     Resume,
-}
-
-/// The record of a run's settings, `run.json`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RunRecord {
-    /// Hash of what decides the run's results.
-    pub config_hash: String,
-    /// Scenario name.
-    pub scenario: String,
-    /// The training settings.
-    pub spec: TrainSpec,
-    /// Environments.
-    pub envs: usize,
-    /// Threads used.
-    pub threads: usize,
-    /// The checkpoint the run started from, if any.
-    pub init_from: Option<PathBuf>,
 }
 
 /// What a finished run leaves.
@@ -204,7 +189,7 @@ pub fn run(
     progress: &mut dyn Progress,
 ) -> Result<Outcome, String> {
     check_writable(out)?;
-    let record_path = out.join("run.json");
+    let record_path = out.join(RUN_RECORD);
     // A resume takes the stored run's settings unless told otherwise.
     let mut o = o.clone();
     if let Start::Resume = start {
@@ -307,16 +292,6 @@ fn periodic_row<T: VecTask>(
     ))
 }
 
-/// Creates the folder `dir` if needed and checks a file can be written there, before any work
-/// is done (a run that cannot save its checkpoints must not start).
-pub fn check_writable(dir: &Path) -> Result<(), String> {
-    let fail = |e: std::io::Error| format!("{}: cannot write the run folder: {e}", dir.display());
-    std::fs::create_dir_all(dir).map_err(fail)?;
-    let probe = dir.join(".write_probe");
-    std::fs::write(&probe, b"").map_err(fail)?;
-    std::fs::remove_file(&probe).map_err(fail)
-}
-
 /// As [`run`], over any task (the built-in one in tests).
 pub fn train_task<T: VecTask>(
     scenario: &Scenario,
@@ -333,8 +308,8 @@ pub fn train_task<T: VecTask>(
         periodic,
     } = *parts;
     let device = Device::flex();
-    let ckpt = out.join("checkpoint.bin");
-    let log = out.join("log.csv");
+    let ckpt = out.join(CHECKPOINT);
+    let log = out.join(LOG);
     let envs = task.envs();
     let terms = task.term_names();
     let mut trainer = start_trainer(start, spec, task, &ckpt, out, &device, hash)?;
@@ -351,14 +326,14 @@ pub fn train_task<T: VecTask>(
         },
     };
     if !matches!(start, Start::Resume) {
-        checkpoint::write_atomic(&out.join("scenario.ron"), scenario.to_ron().as_bytes())?;
+        write_atomic(&out.join(SCENARIO), scenario.to_ron().as_bytes())?;
         let json = serde_json::to_string_pretty(&record).expect("serialises");
-        checkpoint::write_atomic(&out.join("run.json"), json.as_bytes())?;
+        write_atomic(&out.join(RUN_RECORD), json.as_bytes())?;
     }
     // The log holds exactly the checkpoint's updates before this invocation appends.
     let mut file = open_log(&log, &terms, start, trainer.updates)?;
     // The periodic evaluation's log, likewise truncated to the checkpoint's updates.
-    let eval_log = out.join("eval_log.csv");
+    let eval_log = out.join(EVAL_LOG);
     let mut eval_file = match periodic {
         Some(_) => Some(open_eval_log(&eval_log, start, trainer.updates)?),
         None => None,
@@ -462,7 +437,7 @@ fn open_log(
             format!("{l}{}", ",".repeat(missing))
         }));
     }
-    checkpoint::write_atomic(log, (lines.join("\n") + "\n").as_bytes())?;
+    write_atomic(log, (lines.join("\n") + "\n").as_bytes())?;
     std::fs::OpenOptions::new()
         .append(true)
         .open(log)
@@ -487,7 +462,7 @@ fn open_eval_log(eval_log: &Path, start: &Start, updates: u64) -> Result<std::fs
                 .map(str::to_owned),
         );
     }
-    checkpoint::write_atomic(eval_log, (lines.join("\n") + "\n").as_bytes())?;
+    write_atomic(eval_log, (lines.join("\n") + "\n").as_bytes())?;
     std::fs::OpenOptions::new()
         .append(true)
         .open(eval_log)
@@ -686,7 +661,7 @@ mod tests {
 
     /// The log without its wall-clock columns.
     fn log_without_timing(dir: &Path) -> Vec<String> {
-        let text = std::fs::read_to_string(dir.join("log.csv")).unwrap();
+        let text = std::fs::read_to_string(dir.join(LOG)).unwrap();
         let timing = WALL_CLOCK_COLUMNS;
         let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
         text.lines()
@@ -728,7 +703,7 @@ mod tests {
         assert_eq!(rest.rows.first().map(|r| r.update), Some(5));
         assert_eq!(log_without_timing(&parts), log_without_timing(&whole));
         let policy = |dir: &Path| {
-            let stored = checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
+            let stored = checkpoint::read(&dir.join(CHECKPOINT)).unwrap();
             stored.policy(&Device::flex()).unwrap()
         };
         let obs: Vec<f32> = (0..12).map(|k| (k as f32).sin()).collect();

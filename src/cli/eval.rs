@@ -85,7 +85,7 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
     let csv = crate::report::text::rows_csv(&scenario, &rows);
     let printed = match out {
         Some(path) => {
-            crate::rl::checkpoint::write_atomic(&path, csv.as_bytes()).map_err(Failure::Failed)?;
+            crate::run_folder::write_atomic(&path, csv.as_bytes()).map_err(Failure::Failed)?;
             Ok(())
         }
         None => io::stdout().lock().write_all(csv.as_bytes()),

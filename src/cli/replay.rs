@@ -94,7 +94,7 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
             }
         }
     };
-    crate::rl::checkpoint::write_atomic(&out, &bytes).map_err(Failure::Failed)?;
+    crate::run_folder::write_atomic(&out, &bytes).map_err(Failure::Failed)?;
     let row = crate::report::text::rows_csv(&scenario, std::slice::from_ref(&t.row));
     let printed = io::stdout().lock().write_all(row.as_bytes());
     eprintln!(

@@ -13,40 +13,8 @@ use super::scenario::{Protocol, Scenario, check_kind};
 use super::source::Source;
 use crate::error::{ConfigError, ErrorKind, Problem};
 use crate::partition::check_path_name;
+use crate::run_folder::{RUN_ENTRIES, checkpoint_file};
 use crate::sampling::{Distribution, Region};
-
-/// What a run folder holds beside its stage folders (`engine run` and `engine report` write
-/// these): no stage may take one of these names.
-pub const RUN_ENTRIES: [&str; 8] = [
-    "curriculum.ron",
-    "curriculum.sha256",
-    "report.md",
-    "report.json",
-    "tables",
-    "plots",
-    "replays",
-    SUPERSEDED,
-];
-
-/// The folder of stage `stage` inside the run folder `run`: the one way a stage name becomes a
-/// path. The checker refuses any stage name that is not a plain file name at load; this refuses
-/// it again here, so no write can leave the run folder even if a name slipped past the checker.
-pub fn stage_folder(run: &Path, stage: &str) -> PathBuf {
-    let mut parts = Path::new(stage).components();
-    assert!(
-        matches!(
-            (parts.next(), parts.next()),
-            (Some(std::path::Component::Normal(_)), None)
-        ) && !stage.starts_with('.')
-            && !RUN_ENTRIES.iter().any(|e| e.eq_ignore_ascii_case(stage)),
-        "stage name `{stage}` is not a plain name inside the run folder"
-    );
-    run.join(stage)
-}
-
-/// The run folder's entry that holds stage folders run again after an earlier Train stage's
-/// budget grew.
-pub const SUPERSEDED: &str = "superseded";
 
 /// A curriculum file as written; `engine validate --resolved` prints it back with every default
 /// filled in.
@@ -337,7 +305,7 @@ impl Checker<'_> {
                         );
                     }
                     let p = super::relative_to(self.path, file);
-                    if let Err(why) = crate::rl::checkpoint::read(&p) {
+                    if let Err(why) = checkpoint_file::check(&p) {
                         return invalid(format!("checkpoint: {why}"));
                     }
                 }
@@ -362,7 +330,7 @@ impl Checker<'_> {
                     }
                     Controller::Checkpoint(file) => {
                         let p = super::relative_to(self.path, file);
-                        if let Err(why) = crate::rl::checkpoint::read(&p) {
+                        if let Err(why) = checkpoint_file::check(&p) {
                             return Err(Problem::in_owner(
                                 &owner,
                                 file,
@@ -525,7 +493,7 @@ impl Checker<'_> {
     ) -> Result<String, ConfigError> {
         let path = super::relative_to(self.path, written);
         if !self.scenarios.contains_key(written) {
-            if let Some(problem) = super::source::file_problem(&path) {
+            if let Some(problem) = crate::run_folder::file_problem(&path) {
                 return Err(Problem::in_owner(
                     owner,
                     written,
@@ -654,21 +622,5 @@ fn find_stage<'s>(
                     .collect(),
             },
         )),
-    }
-}
-
-#[cfg(test)]
-mod folder_tests {
-    use super::stage_folder;
-    use std::path::Path;
-
-    #[test]
-    fn a_stage_folder_is_a_direct_child_of_the_run_folder() {
-        let run = Path::new("runs/r");
-        assert_eq!(stage_folder(run, "near_ball"), run.join("near_ball"));
-        for bad in ["..", ".", "a/b", "/etc", "../x", "report.md", ".hidden", ""] {
-            let caught = std::panic::catch_unwind(|| stage_folder(run, bad));
-            assert!(caught.is_err(), "`{bad}` must not become a path");
-        }
     }
 }

@@ -7,6 +7,7 @@ use ron::extensions::Extensions;
 use serde::de::DeserializeOwned;
 
 use crate::error::{ConfigError, ErrorKind, Near, Position, Problem};
+use crate::run_folder::read_bounded;
 
 /// The RON options of every scenario and curriculum file: `implicit_some` is on, so an optional
 /// field is written `init_from: "near_ball"` rather than `init_from: Some("near_ball")`.
@@ -16,41 +17,6 @@ pub fn ron_options() -> ron::Options {
 
 /// The largest configuration file read (RON scenarios, curricula, drive and gains files, URDFs).
 pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
-
-/// What keeps `path` from being read as a file: missing, a folder, or not a regular file (a
-/// device, a FIFO, a socket); `None` when it is a regular file.
-pub fn file_problem(path: &Path) -> Option<String> {
-    match std::fs::metadata(path) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Some("does not exist".into()),
-        Err(e) => Some(format!("cannot be read: {e}")),
-        Ok(m) if m.is_dir() => Some("is a folder, not a file".into()),
-        Ok(m) if !m.is_file() => {
-            Some("is not a regular file (a device, a FIFO or a socket?)".into())
-        }
-        Ok(_) => None,
-    }
-}
-
-/// The bytes of the regular file `path`, at most `limit` of them: anything else (a folder, a
-/// device, a FIFO, a larger file) is refused before reading, with a message saying what it is.
-pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
-    use std::io::Read;
-    if let Some(problem) = file_problem(path) {
-        return Err(problem);
-    }
-    let len = std::fs::metadata(path).map_err(|e| e.to_string())?.len();
-    if len > limit {
-        return Err(format!("is {len} bytes; expected at most {limit}"));
-    }
-    let mut bytes = Vec::with_capacity(len as usize);
-    std::fs::File::open(path)
-        .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
-        .map_err(|e| e.to_string())?;
-    if bytes.len() as u64 > limit {
-        return Err(format!("grew past {limit} bytes while being read"));
-    }
-    Ok(bytes)
-}
 
 /// The text of one configuration file and the name it was given by.
 #[derive(Clone, Debug)]

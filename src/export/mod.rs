@@ -275,7 +275,7 @@ pub fn export(
     let mut written = Vec::new();
     for (name, bytes) in [("policy.onnx", model), ("contract.json", text.into_bytes())] {
         let path = out.join(name);
-        crate::rl::checkpoint::write_atomic(&path, &bytes)?;
+        crate::run_folder::write_atomic(&path, &bytes)?;
         written.push((path, bytes.len()));
     }
     Ok(written)

@@ -394,9 +394,6 @@ impl Trajectory {
     }
 }
 
-/// The file beside an `Evaluate` stage's rows that holds its picked replays.
-pub const REPLAYS: &str = "replays.json";
-
 /// A replay a report shows: why, and what to draw.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -410,7 +407,11 @@ pub struct StoredReplay {
 impl StoredReplay {
     /// The GIF's path relative to the run folder.
     pub fn gif_path(&self, stage: &str) -> String {
-        format!("replays/{stage}_trial_{}.gif", self.trajectory.row.index)
+        format!(
+            "{}/{stage}_trial_{}.gif",
+            crate::run_folder::REPLAY_GIFS,
+            self.trajectory.row.index
+        )
     }
 }
 

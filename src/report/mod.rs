@@ -18,6 +18,10 @@ use crate::config::curriculum::{Controller, CurriculumFile};
 use crate::config::{Scenario, Stage};
 use crate::diagnose::Diagnosis;
 use crate::eval::TrialRow;
+use crate::run_folder::{
+    CURRICULUM, CURRICULUM_HASH, EVAL_LOG, LOG, PLOTS, REPLAYS, REPORT, REPORT_JSON, ROWS,
+    RUN_RECORD, RunRecord, SCENARIO, TABLES, stage_folder, stage_result, write_atomic,
+};
 use tables::{CompareStats, EvalStats};
 
 /// A training stage's log, as the report reads it.
@@ -110,27 +114,13 @@ struct TrainSummary<'a> {
     last_success_rate: Option<f64>,
 }
 
-/// The file an `Evaluate`, `Compare` or `Diagnose` stage writes last; its presence marks the
-/// stage done.
-pub const DONE: &str = "rows.json";
-
-/// The resolved scenario an `Evaluate` stage stores beside its rows.
-pub const SCENARIO: &str = "scenario.ron";
-
-/// The stored result `DONE` of the stage `name` in the run folder `dir`.
-pub fn stage_result<T: serde::de::DeserializeOwned>(dir: &Path, name: &str) -> Result<T, String> {
-    let path = crate::config::curriculum::stage_folder(dir, name).join(DONE);
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: malformed: {e}", path.display()))
-}
-
 impl Report {
     /// Loads what the run folder `dir` holds: its resolved curriculum and every finished stage.
     pub fn load(dir: &Path) -> Result<Report, String> {
-        let path = dir.join("curriculum.ron");
+        let path = dir.join(CURRICULUM);
         let source = crate::config::Source::read(&path).map_err(|e| e.to_string())?;
         let curriculum: CurriculumFile = source.parse().map_err(|e| e.to_string())?;
-        let hash_path = dir.join("curriculum.sha256");
+        let hash_path = dir.join(CURRICULUM_HASH);
         let hash = std::fs::read_to_string(&hash_path)
             .map_err(|e| format!("{}: {e}", hash_path.display()))?
             .trim()
@@ -146,10 +136,10 @@ impl Report {
         };
         for stage in &curriculum.stages {
             let name = stage.name();
-            let stage_dir = crate::config::curriculum::stage_folder(dir, name);
+            let stage_dir = stage_folder(dir, name);
             let done = match stage {
-                Stage::Train { .. } => stage_dir.join("log.csv").exists(),
-                _ => stage_dir.join(DONE).exists(),
+                Stage::Train { .. } => stage_dir.join(LOG).exists(),
+                _ => stage_dir.join(ROWS).exists(),
             };
             if !done {
                 report.pending.push((name.to_owned(), stage.kind()));
@@ -174,7 +164,7 @@ impl Report {
                         limit,
                         &rows,
                     );
-                    let replays_path = stage_dir.join(crate::replay::REPLAYS);
+                    let replays_path = stage_dir.join(REPLAYS);
                     let replays = if replays_path.exists() {
                         let text = std::fs::read_to_string(&replays_path)
                             .map_err(|e| format!("{}: {e}", replays_path.display()))?;
@@ -302,19 +292,19 @@ pub fn write(dir: &Path) -> Result<Written, String> {
         if let Some(parent) = path.parent() {
             std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
         }
-        crate::rl::checkpoint::write_atomic(&path, bytes)?;
+        write_atomic(&path, bytes)?;
         files.push(rel);
         Ok(())
     };
     for (name, text) in markdown::csv_tables(&report) {
-        put(Path::new("tables").join(name), text.as_bytes())?;
+        put(Path::new(TABLES).join(name), text.as_bytes())?;
     }
     for p in plot::plots(&report)? {
         put(
-            Path::new("plots").join(format!("{}.svg", p.name)),
+            Path::new(PLOTS).join(format!("{}.svg", p.name)),
             p.svg.as_bytes(),
         )?;
-        put(Path::new("plots").join(format!("{}.png", p.name)), &p.png)?;
+        put(Path::new(PLOTS).join(format!("{}.png", p.name)), &p.png)?;
     }
     for e in &report.evaluations {
         for r in &e.replays {
@@ -322,8 +312,8 @@ pub fn write(dir: &Path) -> Result<Written, String> {
             put(r.gif_path(&e.stats.stage).into(), &gif)?;
         }
     }
-    put("report.json".into(), report.json().as_bytes())?;
-    put("report.md".into(), report.markdown().as_bytes())?;
+    put(REPORT_JSON.into(), report.json().as_bytes())?;
+    put(REPORT.into(), report.markdown().as_bytes())?;
     Ok(Written { files })
 }
 
@@ -339,13 +329,13 @@ fn controller_text(c: &Controller) -> String {
 
 /// The columns the report uses from a training log, and the stage's budget from its record.
 fn read_log(stage: &str, dir: &Path) -> Result<TrainLog, String> {
-    let record_path = dir.join("run.json");
-    let record: crate::train::RunRecord = serde_json::from_str(
+    let record_path = dir.join(RUN_RECORD);
+    let record: RunRecord = serde_json::from_str(
         &std::fs::read_to_string(&record_path)
             .map_err(|e| format!("{}: {e}", record_path.display()))?,
     )
     .map_err(|e| format!("{}: malformed: {e}", record_path.display()))?;
-    let path = dir.join("log.csv");
+    let path = dir.join(LOG);
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
@@ -381,7 +371,7 @@ fn read_log(stage: &str, dir: &Path) -> Result<TrainLog, String> {
         }
     }
     log.episodes = episode_cols.map(|_| episodes);
-    let eval_path = dir.join("eval_log.csv");
+    let eval_path = dir.join(EVAL_LOG);
     if eval_path.is_file() {
         let text = std::fs::read_to_string(&eval_path)
             .map_err(|e| format!("{}: {e}", eval_path.display()))?;

@@ -3,9 +3,9 @@
 //! renamed, so a crash never leaves a half-written checkpoint in place of the last good one.
 //!
 //! Layout: the magic line, then three length-prefixed (u64, little-endian) blocks: a JSON header,
-//! the model (burnpack bytes), the optimiser state (burnpack bytes).
+//! the model (burnpack bytes), the optimiser state (burnpack bytes). The framing is
+//! [`crate::run_folder::checkpoint_file`]'s; this module fills the blocks and reads them back.
 
-use std::io::Write;
 use std::path::Path;
 
 use burn::module::Module;
@@ -19,10 +19,8 @@ use super::policy::Policy;
 use super::ppo::{Counters, Shape, TrainSpec, Trainer};
 use super::task::VecTask;
 use crate::rng::{self, RngState};
+use crate::run_folder::{checkpoint_file, write_atomic};
 use crate::task::layout::PolicyLayout;
-
-/// First bytes of every checkpoint file.
-pub const MAGIC: &[u8] = b"soccer_engine checkpoint v1\n";
 
 /// What a checkpoint says about itself.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -128,71 +126,19 @@ pub fn save<T: VecTask>(
         .optim
         .into_bytes()
         .map_err(|e| format!("cannot serialise the optimiser: {e:?}"))?;
-    let mut out = Vec::with_capacity(MAGIC.len() + json.len() + model.len() + optim.len() + 24);
-    out.extend_from_slice(MAGIC);
-    for block in [&json[..], &model[..], &optim[..]] {
-        out.extend_from_slice(&(block.len() as u64).to_le_bytes());
-        out.extend_from_slice(block);
-    }
-    write_atomic(path, &out)
+    write_atomic(path, &checkpoint_file::frame(&json, &model, &optim))
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let name = path
-        .file_name()
-        .ok_or_else(|| format!("{}: not a file path", path.display()))?;
-    let tmp = path.with_file_name(format!(".{}.tmp", name.to_string_lossy()));
-    let write = || -> std::io::Result<()> {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)?;
-        }
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    };
-    write().map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("{}: cannot write: {e}", path.display())
-    })
-}
-
-/// The largest checkpoint read (a 3 × 512 policy with its Adam state is a few MB).
-pub const MAX_CHECKPOINT_BYTES: u64 = 1 << 30;
-
-/// Reads the checkpoint or policy file at `path` (at most [`MAX_CHECKPOINT_BYTES`]).
+/// Reads the checkpoint or policy file at `path` (at most
+/// [`checkpoint_file::MAX_CHECKPOINT_BYTES`]).
 pub fn read(path: &Path) -> Result<Stored, String> {
-    let at = |what: String| format!("{}: {what}", path.display());
-    let bytes = crate::config::source::read_bounded(path, MAX_CHECKPOINT_BYTES)
-        .map_err(|e| at(format!("cannot be read: it {e}")))?;
-    let rest = bytes
-        .strip_prefix(MAGIC)
-        .ok_or_else(|| at("not a soccer_engine checkpoint (its first line is wrong)".into()))?;
-    let mut blocks = Vec::with_capacity(3);
-    let mut rest = rest;
-    for name in ["header", "model", "optimiser"] {
-        let truncated = || at(format!("truncated in its {name} block"));
-        let (len, tail) = rest.split_at_checked(8).ok_or_else(truncated)?;
-        let len = u64::from_le_bytes(len.try_into().expect("8 bytes")) as usize;
-        let (block, tail) = tail.split_at_checked(len).ok_or_else(truncated)?;
-        blocks.push(block.to_vec());
-        rest = tail;
-    }
-    if !rest.is_empty() {
-        return Err(at(format!(
-            "{} unexpected bytes after the last block",
-            rest.len()
-        )));
-    }
-    let header: Header =
-        serde_json::from_slice(&blocks[0]).map_err(|e| at(format!("malformed header: {e}")))?;
-    let optim = blocks.pop().expect("three");
-    let model = blocks.pop().expect("three");
+    let blocks = checkpoint_file::read(path)?;
+    let header: Header = serde_json::from_slice(&blocks.header)
+        .map_err(|e| checkpoint_file::malformed_header(path, &e))?;
     Ok(Stored {
         header,
-        model,
-        optim,
+        model: blocks.model,
+        optim: blocks.optim,
     })
 }
 
@@ -211,13 +157,7 @@ impl Stored {
             ..self.header.clone()
         };
         let json = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
-        let mut out = Vec::with_capacity(MAGIC.len() + json.len() + self.model.len() + 24);
-        out.extend_from_slice(MAGIC);
-        for block in [&json[..], &self.model[..], &[][..]] {
-            out.extend_from_slice(&(block.len() as u64).to_le_bytes());
-            out.extend_from_slice(block);
-        }
-        write_atomic(path, &out)
+        write_atomic(path, &checkpoint_file::frame(&json, &self.model, &[]))
     }
 
     /// The networks, on `device`.

@@ -143,9 +143,8 @@ impl RobotModel {
             path: path.to_owned(),
             message,
         };
-        let bytes =
-            crate::config::source::read_bounded(path, crate::config::source::MAX_CONFIG_BYTES)
-                .map_err(|e| fail(format!("cannot read the file: it {e}")))?;
+        let bytes = crate::run_folder::read_bounded(path, crate::config::source::MAX_CONFIG_BYTES)
+            .map_err(|e| fail(format!("cannot read the file: it {e}")))?;
         let text = String::from_utf8(bytes)
             .map_err(|_| fail("cannot read the file: it is not UTF-8 text".into()))?;
         let urdf =

@@ -1,0 +1,112 @@
+//! The checkpoint file's framing, below the learner: the magic line, then three length-prefixed
+//! (u64, little-endian) blocks: a JSON header, the model (burnpack bytes), the optimiser state
+//! (burnpack bytes; empty in a file holding a policy alone). What the blocks mean is the
+//! learner's ([`crate::rl::checkpoint`]); here they are bytes, so that a curriculum can check a
+//! checkpoint file it names without the learner.
+
+use std::path::Path;
+
+/// First bytes of every checkpoint file.
+pub const MAGIC: &[u8] = b"soccer_engine checkpoint v1\n";
+
+/// The largest checkpoint read (a 3 × 512 policy with its Adam state is a few MB).
+pub const MAX_CHECKPOINT_BYTES: u64 = 1 << 30;
+
+/// The three blocks of a checkpoint file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Blocks {
+    /// The header, JSON.
+    pub header: Vec<u8>,
+    /// The networks.
+    pub model: Vec<u8>,
+    /// The optimiser state (empty in a policy file).
+    pub optim: Vec<u8>,
+}
+
+/// The bytes of a checkpoint file holding `header`, `model` and `optim`.
+pub fn frame(header: &[u8], model: &[u8], optim: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(MAGIC.len() + header.len() + model.len() + optim.len() + 24);
+    out.extend_from_slice(MAGIC);
+    for block in [header, model, optim] {
+        out.extend_from_slice(&(block.len() as u64).to_le_bytes());
+        out.extend_from_slice(block);
+    }
+    out
+}
+
+/// Reads the blocks of the checkpoint or policy file at `path` (at most
+/// [`MAX_CHECKPOINT_BYTES`]); every error names the file.
+pub fn read(path: &Path) -> Result<Blocks, String> {
+    let at = |what: String| format!("{}: {what}", path.display());
+    let bytes = crate::run_folder::read_bounded(path, MAX_CHECKPOINT_BYTES)
+        .map_err(|e| at(format!("cannot be read: it {e}")))?;
+    let rest = bytes
+        .strip_prefix(MAGIC)
+        .ok_or_else(|| at("not a soccer_engine checkpoint (its first line is wrong)".into()))?;
+    let mut blocks = Vec::with_capacity(3);
+    let mut rest = rest;
+    for name in ["header", "model", "optimiser"] {
+        let truncated = || at(format!("truncated in its {name} block"));
+        let (len, tail) = rest.split_at_checked(8).ok_or_else(truncated)?;
+        let len = u64::from_le_bytes(len.try_into().expect("8 bytes")) as usize;
+        let (block, tail) = tail.split_at_checked(len).ok_or_else(truncated)?;
+        blocks.push(block.to_vec());
+        rest = tail;
+    }
+    if !rest.is_empty() {
+        return Err(at(format!(
+            "{} unexpected bytes after the last block",
+            rest.len()
+        )));
+    }
+    let optim = blocks.pop().expect("three");
+    let model = blocks.pop().expect("three");
+    let header = blocks.pop().expect("three");
+    Ok(Blocks {
+        header,
+        model,
+        optim,
+    })
+}
+
+/// The message of a header block that is not the header it should be.
+pub fn malformed_header(path: &Path, e: &serde_json::Error) -> String {
+    format!("{}: malformed header: {e}", path.display())
+}
+
+/// Checks that `path` is a checkpoint or policy file: readable, framed as above, with a JSON
+/// header (the messages are [`read`]'s and the learner's). Whether the header's fields fit the
+/// learner is the learner's to say when it loads the file.
+pub fn check(path: &Path) -> Result<(), String> {
+    let blocks = read(path)?;
+    serde_json::from_slice::<serde::de::IgnoredAny>(&blocks.header)
+        .map(|_| ())
+        .map_err(|e| malformed_header(path, &e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_framed_file_reads_back_its_blocks_and_a_damaged_one_says_where() {
+        let dir = std::env::temp_dir().join(format!("soccer_ckpt_file_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("c.bin");
+        let bytes = frame(b"{\"a\":1}", b"model", b"");
+        std::fs::write(&path, &bytes).unwrap();
+        let blocks = read(&path).unwrap();
+        assert_eq!(
+            (&blocks.header[..], &blocks.model[..], &blocks.optim[..]),
+            (&b"{\"a\":1}"[..], &b"model"[..], &b""[..])
+        );
+        assert!(check(&path).is_ok());
+        std::fs::write(&path, &bytes[..MAGIC.len() + 8 + 7 + 8 + 2]).unwrap();
+        let e = read(&path).unwrap_err();
+        assert!(e.ends_with("truncated in its model block"), "{e}");
+        std::fs::write(&path, frame(b"not json", b"", b"")).unwrap();
+        let e = check(&path).unwrap_err();
+        assert!(e.contains("malformed header: "), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

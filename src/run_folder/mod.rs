@@ -1,0 +1,178 @@
+//! The run folder: what `engine train` and `engine run` leave on disk, named in one place; and
+//! the one way the engine writes a file (to a temporary name, then renamed) and reads one whole
+//! (bounded).
+//!
+//! A training run folder (`engine train --out DIR`, and each `Train` stage's folder) holds
+//! [`SCENARIO`], [`RUN_RECORD`] ([`RunRecord`]), [`CHECKPOINT`], [`LOG`] and, with a periodic
+//! evaluation, [`EVAL_LOG`]. A curriculum run folder (`engine run`) holds [`CURRICULUM`],
+//! [`CURRICULUM_HASH`], one folder per stage ([`stage_folder`]) and the report ([`REPORT`],
+//! [`REPORT_JSON`], [`TABLES`], [`PLOTS`], [`REPLAY_GIFS`]); an `Evaluate` stage's folder holds
+//! [`SCENARIO`], [`ROWS_CSV`], [`SUMMARY`], [`REPLAYS`] and, written last, [`ROWS`]; `Compare`
+//! and `Diagnose` stages write [`SUMMARY`] and [`ROWS`].
+//!
+//! The checkpoint file's framing sits here too ([`checkpoint_file`]), below the learner, so that
+//! a configuration can check a checkpoint it names without reaching into the learner.
+
+pub mod checkpoint_file;
+mod record;
+
+pub use record::RunRecord;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// A training run's resolved scenario; also the one an `Evaluate` stage played, beside its rows.
+pub const SCENARIO: &str = "scenario.ron";
+/// A training run's settings ([`RunRecord`]).
+pub const RUN_RECORD: &str = "run.json";
+/// A training run's latest checkpoint (every `checkpoint_every` updates and at the end).
+pub const CHECKPOINT: &str = "checkpoint.bin";
+/// A training run's log: one row per update.
+pub const LOG: &str = "log.csv";
+/// A training run's periodic evaluations: one row per evaluation.
+pub const EVAL_LOG: &str = "eval_log.csv";
+
+/// The file an `Evaluate`, `Compare` or `Diagnose` stage writes last; its presence marks the
+/// stage done.
+pub const ROWS: &str = "rows.json";
+/// An `Evaluate` stage's rows as CSV.
+pub const ROWS_CSV: &str = "rows.csv";
+/// A stage's summary, as it printed it.
+pub const SUMMARY: &str = "summary.txt";
+/// The file beside an `Evaluate` stage's rows that holds its picked replays.
+pub const REPLAYS: &str = "replays.json";
+
+/// A curriculum run's resolved curriculum.
+pub const CURRICULUM: &str = "curriculum.ron";
+/// The SHA-256 of a curriculum run's curriculum with its scenarios.
+pub const CURRICULUM_HASH: &str = "curriculum.sha256";
+/// The report.
+pub const REPORT: &str = "report.md";
+/// The report's numbers.
+pub const REPORT_JSON: &str = "report.json";
+/// The report's CSV tables.
+pub const TABLES: &str = "tables";
+/// The report's plots.
+pub const PLOTS: &str = "plots";
+/// The report's replay GIFs.
+pub const REPLAY_GIFS: &str = "replays";
+/// The run folder's entry that holds stage folders run again after an earlier Train stage's
+/// budget grew.
+pub const SUPERSEDED: &str = "superseded";
+
+/// What a run folder holds beside its stage folders (`engine run` and `engine report` write
+/// these): no stage may take one of these names.
+pub const RUN_ENTRIES: [&str; 8] = [
+    CURRICULUM,
+    CURRICULUM_HASH,
+    REPORT,
+    REPORT_JSON,
+    TABLES,
+    PLOTS,
+    REPLAY_GIFS,
+    SUPERSEDED,
+];
+
+/// The folder of stage `stage` inside the run folder `run`: the one way a stage name becomes a
+/// path. The checker refuses any stage name that is not a plain file name at load; this refuses
+/// it again here, so no write can leave the run folder even if a name slipped past the checker.
+pub fn stage_folder(run: &Path, stage: &str) -> PathBuf {
+    let mut parts = Path::new(stage).components();
+    assert!(
+        matches!(
+            (parts.next(), parts.next()),
+            (Some(std::path::Component::Normal(_)), None)
+        ) && !stage.starts_with('.')
+            && !RUN_ENTRIES.iter().any(|e| e.eq_ignore_ascii_case(stage)),
+        "stage name `{stage}` is not a plain name inside the run folder"
+    );
+    run.join(stage)
+}
+
+/// The stored result [`ROWS`] of the stage `name` in the run folder `dir`.
+pub fn stage_result<T: serde::de::DeserializeOwned>(dir: &Path, name: &str) -> Result<T, String> {
+    let path = stage_folder(dir, name).join(ROWS);
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: malformed: {e}", path.display()))
+}
+
+/// Creates the folder `dir` if needed and checks a file can be written there, before any work
+/// is done (a run that cannot save its checkpoints must not start).
+pub fn check_writable(dir: &Path) -> Result<(), String> {
+    let fail = |e: std::io::Error| format!("{}: cannot write the run folder: {e}", dir.display());
+    std::fs::create_dir_all(dir).map_err(fail)?;
+    let probe = dir.join(".write_probe");
+    std::fs::write(&probe, b"").map_err(fail)?;
+    std::fs::remove_file(&probe).map_err(fail)
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    let name = path
+        .file_name()
+        .ok_or_else(|| format!("{}: not a file path", path.display()))?;
+    let tmp = path.with_file_name(format!(".{}.tmp", name.to_string_lossy()));
+    let write = || -> std::io::Result<()> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)?;
+        }
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    };
+    write().map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("{}: cannot write: {e}", path.display())
+    })
+}
+
+/// What keeps `path` from being read as a file: missing, a folder, or not a regular file (a
+/// device, a FIFO, a socket); `None` when it is a regular file.
+pub fn file_problem(path: &Path) -> Option<String> {
+    match std::fs::metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Some("does not exist".into()),
+        Err(e) => Some(format!("cannot be read: {e}")),
+        Ok(m) if m.is_dir() => Some("is a folder, not a file".into()),
+        Ok(m) if !m.is_file() => {
+            Some("is not a regular file (a device, a FIFO or a socket?)".into())
+        }
+        Ok(_) => None,
+    }
+}
+
+/// The bytes of the regular file `path`, at most `limit` of them: anything else (a folder, a
+/// device, a FIFO, a larger file) is refused before reading, with a message saying what it is.
+pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
+    use std::io::Read;
+    if let Some(problem) = file_problem(path) {
+        return Err(problem);
+    }
+    let len = std::fs::metadata(path).map_err(|e| e.to_string())?.len();
+    if len > limit {
+        return Err(format!("is {len} bytes; expected at most {limit}"));
+    }
+    let mut bytes = Vec::with_capacity(len as usize);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > limit {
+        return Err(format!("grew past {limit} bytes while being read"));
+    }
+    Ok(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stage_folder_is_a_direct_child_of_the_run_folder() {
+        let run = Path::new("runs/r");
+        assert_eq!(stage_folder(run, "near_ball"), run.join("near_ball"));
+        for bad in ["..", ".", "a/b", "/etc", "../x", "report.md", ".hidden", ""] {
+            let caught = std::panic::catch_unwind(|| stage_folder(run, bad));
+            assert!(caught.is_err(), "`{bad}` must not become a path");
+        }
+    }
+}
