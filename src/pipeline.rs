@@ -19,7 +19,7 @@ use crate::config::{Curriculum, Stage};
 use crate::error::ConfigError;
 use crate::run_folder::{
     CHECKPOINT, CURRICULUM, CURRICULUM_HASH, REPLAYS, REPORT, ROWS, ROWS_CSV, SCENARIO, SUMMARY,
-    SUPERSEDED, check_writable, stage_folder, stage_result, write_atomic,
+    SUPERSEDED, check_writable, hold, stage_folder, stage_result, write_atomic,
 };
 use crate::train::{self, Overrides, Progress, Start};
 
@@ -44,7 +44,8 @@ pub enum RunError {
         message: String,
     },
     /// Occurs when the run folder cannot be used: a run is already there (without `--resume`),
-    /// the run there was started from another curriculum, or it cannot be created.
+    /// the run there was started from another curriculum, another process is writing it, or it
+    /// cannot be created.
     #[error("{0}")]
     Folder(String),
 }
@@ -89,9 +90,12 @@ pub fn run(
     let folder = RunError::Folder;
     let hash_file = dir.join(CURRICULUM_HASH);
     let hash = curriculum.hash();
+    // Held until the run returns: one process writes the folder at a time.
+    let _held;
     if opts.resume {
         let stored = std::fs::read_to_string(&hash_file)
             .map_err(|e| folder(format!("{}: cannot resume: {e}", hash_file.display())))?;
+        _held = hold(&dir).map_err(|e| folder(e.to_string()))?;
         if stored.trim() == curriculum.hash_with_budgets() {
             // Started before budgets could grow: the same curriculum, stored the old way.
             write_atomic(&hash_file, format!("{hash}\n").as_bytes()).map_err(folder)?;
@@ -112,6 +116,7 @@ pub fn run(
         )));
     } else {
         check_writable(&dir).map_err(folder)?;
+        _held = hold(&dir).map_err(|e| folder(e.to_string()))?;
         write_atomic(&dir.join(CURRICULUM), curriculum.to_ron().as_bytes()).map_err(folder)?;
         write_atomic(&hash_file, format!("{hash}\n").as_bytes()).map_err(folder)?;
     }
@@ -253,7 +258,10 @@ fn run_stages(
             &stage_dir,
             reporter.as_mut(),
         )
-        .map_err(failed)?;
+        .map_err(|e| match e {
+            train::TrainError::Folder(message) => RunError::Folder(message),
+            train::TrainError::Failed(message) => failed(message),
+        })?;
         let (spec, envs, _) = train::settings(scenario, &overrides);
         if trained.updates < spec.total_updates(envs) {
             return Err(RunError::Interrupted {

@@ -7,6 +7,8 @@
 //! - `checkpoint.bin`: the latest checkpoint (every `checkpoint_every` updates and at the end);
 //! - `log.csv`: one row per update.
 //!
+//! One process at a time trains into a folder: a second one is refused ([`TrainError::Folder`]).
+//!
 //! A resumed run truncates the log to the checkpoint's updates and continues both, so a stopped
 //! and resumed run leaves the same files (but for the wall-clock column) as an uninterrupted one.
 
@@ -47,6 +49,33 @@ pub enum Start {
     InitFrom(PathBuf),
     /// Continuing the run in the output folder from its checkpoint.
     Resume,
+}
+
+/// Why a training run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    /// Occurs when another process is writing the run folder (the command exits with status 2,
+    /// as for a curriculum run's `RunError::Folder`).
+    #[error("{0}")]
+    Folder(String),
+    /// Occurs when anything else fails.
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl From<String> for TrainError {
+    fn from(message: String) -> TrainError {
+        TrainError::Failed(message)
+    }
+}
+
+impl From<crate::run_folder::HoldError> for TrainError {
+    fn from(e: crate::run_folder::HoldError) -> TrainError {
+        match e {
+            crate::run_folder::HoldError::InUse { .. } => TrainError::Folder(e.to_string()),
+            crate::run_folder::HoldError::Io { .. } => TrainError::Failed(e.to_string()),
+        }
+    }
 }
 
 /// What a finished run leaves.
@@ -179,7 +208,8 @@ pub fn csv_row(row: &UpdateRow) -> String {
     out
 }
 
-/// Runs (or resumes) training of `scenario` into `out`.
+/// Runs (or resumes) training of `scenario` into `out`, holding the folder for the whole run
+/// ([`crate::run_folder::hold`]).
 pub fn run(
     scenario: &Scenario,
     robot: &Robot,
@@ -187,8 +217,9 @@ pub fn run(
     start: &Start,
     out: &Path,
     progress: &mut dyn Progress,
-) -> Result<Outcome, String> {
+) -> Result<Outcome, TrainError> {
     check_writable(out)?;
+    let _held = crate::run_folder::hold(out)?;
     let record_path = out.join(RUN_RECORD);
     // A resume takes the stored run's settings unless told otherwise.
     let mut o = o.clone();
@@ -224,7 +255,7 @@ pub fn run(
         out,
         periodic: periodic.as_ref(),
     };
-    train_task(scenario, spec, task, &run, progress)
+    Ok(train_task(scenario, spec, task, &run, progress)?)
 }
 
 /// A training run's periodic deterministic evaluation (`training.evaluate`).

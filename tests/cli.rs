@@ -1,4 +1,4 @@
-use crate::util::{display, engine, stderr, stdout};
+use crate::util::{display, engine, log_rows_without_timing, stderr, stdout};
 
 #[test]
 fn validate_prints_ok_for_every_shipped_file() {
@@ -526,27 +526,6 @@ fn protocol_misuse_is_bad_input_with_status_2() {
         "{err}"
     );
     std::fs::remove_dir_all(&dir).ok();
-}
-
-/// The log's rows with the wall-clock columns left out (the only values that differ between
-/// identical runs).
-fn log_rows_without_timing(dir: &std::path::Path) -> Vec<String> {
-    let text = std::fs::read_to_string(dir.join("log.csv")).expect("log");
-    let timing = soccer_engine::train::WALL_CLOCK_COLUMNS;
-    let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
-    text.lines()
-        .map(|l| {
-            let fields: Vec<&str> = l.split(',').collect();
-            assert_eq!(fields.len(), header.len(), "a whole row: {l}");
-            fields
-                .iter()
-                .zip(&header)
-                .filter(|(_, h)| !timing.contains(h))
-                .map(|(v, _)| *v)
-                .collect::<Vec<_>>()
-                .join(",")
-        })
-        .collect()
 }
 
 /// The window of kill moments for a job whose uninterrupted run took `whole`: its first third.

@@ -61,3 +61,6 @@ mod build;
 
 /// The documentation's relative links resolve and the scenarios and curricula it names load.
 mod docs;
+
+/// One writer per run folder: a second writer exits 2, a killed run's lock blocks nothing.
+mod writers;

@@ -53,6 +53,27 @@ pub fn stderr(o: &Output) -> String {
     String::from_utf8(o.stderr.clone()).expect("utf-8 stderr")
 }
 
+/// The log's rows with the wall-clock columns left out (the only values that differ between
+/// identical runs).
+pub fn log_rows_without_timing(dir: &std::path::Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join("log.csv")).expect("log");
+    let timing = soccer_engine::train::WALL_CLOCK_COLUMNS;
+    let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
+    text.lines()
+        .map(|l| {
+            let fields: Vec<&str> = l.split(',').collect();
+            assert_eq!(fields.len(), header.len(), "a whole row: {l}");
+            fields
+                .iter()
+                .zip(&header)
+                .filter(|(_, h)| !timing.contains(h))
+                .map(|(v, _)| *v)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
+}
+
 /// A path relative to the repository root, with `/` separators, for stable snapshot names.
 pub fn display(p: &Path) -> String {
     p.to_string_lossy().replace('\\', "/")

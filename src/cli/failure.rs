@@ -32,6 +32,16 @@ pub enum Failure {
     Io(#[from] io::Error),
 }
 
+/// A run folder in use exits 2, as `engine run`'s does; any other failure of training exits 1.
+impl From<crate::train::TrainError> for Failure {
+    fn from(e: crate::train::TrainError) -> Failure {
+        match e {
+            crate::train::TrainError::Folder(m) => Failure::Usage(m),
+            crate::train::TrainError::Failed(m) => Failure::Failed(m),
+        }
+    }
+}
+
 impl Failure {
     /// The exit status.
     pub fn status(&self) -> u8 {

@@ -108,7 +108,7 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         total: 0,
     };
     let done = crate::train::run(&scenario, &robot, &o, &start, &out, &mut progress)
-        .map_err(Failure::Failed)?;
+        .map_err(Failure::from)?;
     if done.updates < progress.total {
         // Only a stop ends training before its updates: Ctrl-C, at a checkpoint.
         return Err(Failure::Interrupted(format!(

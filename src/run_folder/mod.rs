@@ -1,6 +1,6 @@
-//! The run folder: what `engine train` and `engine run` leave on disk, named in one place; and
-//! the one way the engine writes a file (to a temporary name, then renamed) and reads one whole
-//! (bounded).
+//! The run folder: what `engine train` and `engine run` leave on disk, named in one place; the
+//! one way the engine writes a file (to a temporary name, then renamed) and reads one whole
+//! (bounded); and who may write a run folder (one process at a time, [`hold`]).
 //!
 //! A training run folder (`engine train --out DIR`, and each `Train` stage's folder) holds
 //! [`SCENARIO`], [`RUN_RECORD`] ([`RunRecord`]), [`CHECKPOINT`], [`LOG`] and, with a periodic
@@ -8,7 +8,8 @@
 //! [`CURRICULUM_HASH`], one folder per stage ([`stage_folder`]) and the report ([`REPORT`],
 //! [`REPORT_JSON`], [`TABLES`], [`PLOTS`], [`REPLAY_GIFS`]); an `Evaluate` stage's folder holds
 //! [`SCENARIO`], [`ROWS_CSV`], [`SUMMARY`], [`REPLAYS`] and, written last, [`ROWS`]; `Compare`
-//! and `Diagnose` stages write [`SUMMARY`] and [`ROWS`].
+//! and `Diagnose` stages write [`SUMMARY`] and [`ROWS`]. Every run folder a process writes holds
+//! [`LOCK`] as well.
 //!
 //! The checkpoint file's framing sits here too ([`checkpoint_file`]), below the learner, so that
 //! a configuration can check a checkpoint it names without reaching into the learner.
@@ -72,6 +73,10 @@ pub const RUN_ENTRIES: [&str; 8] = [
     REPLAY_GIFS,
     SUPERSEDED,
 ];
+
+/// The file whose lock marks a run folder in use (see [`hold`]). Its name starts with a `.`, so
+/// no stage folder can take it; the file stays after the run, only the lock on it counts.
+pub const LOCK: &str = ".lock";
 
 /// The folder of stage `stage` inside the run folder `run`: the one way a stage name becomes a
 /// path. The checker refuses any stage name that is not a plain file name at load; this refuses
@@ -162,6 +167,74 @@ pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
     Ok(bytes)
 }
 
+/// A run folder held for writing by this process, for as long as this value lives: an exclusive
+/// advisory lock (`flock` on Linux) on the folder's [`LOCK`] file. The kernel releases it when
+/// the process ends, however it ends, so a `kill -9` leaves nothing stale behind.
+#[derive(Debug)]
+pub struct Held {
+    /// The open lock file; closing it releases the lock.
+    _file: std::fs::File,
+}
+
+/// Why a run folder cannot be held.
+#[derive(Debug, thiserror::Error)]
+pub enum HoldError {
+    /// Occurs when another process holds the folder: a run is writing there now.
+    #[error(
+        "{}: the run folder is in use by another run{}; wait for it to end, or choose another \
+         folder",
+        .dir.display(),
+        .holder.map_or(String::new(), |pid| format!(" (process {pid})"))
+    )]
+    InUse {
+        /// The folder.
+        dir: PathBuf,
+        /// The holder's process id, when its lock file says.
+        holder: Option<u32>,
+    },
+    /// Occurs when the lock file cannot be opened or locked.
+    #[error("{}: cannot lock the run folder: {message}", .dir.display())]
+    Io {
+        /// The folder.
+        dir: PathBuf,
+        /// What failed.
+        message: String,
+    },
+}
+
+/// Holds the existing folder `dir` for writing (see [`Held`]), or says that another process
+/// does. The lock file records the holder's process id, for the message a second writer gets.
+pub fn hold(dir: &Path) -> Result<Held, HoldError> {
+    let path = dir.join(LOCK);
+    let io = |e: std::io::Error| HoldError::Io {
+        dir: dir.to_owned(),
+        message: e.to_string(),
+    };
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        .map_err(io)?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let holder = std::fs::read_to_string(&path)
+                .ok()
+                .and_then(|t| t.trim().parse().ok());
+            return Err(HoldError::InUse {
+                dir: dir.to_owned(),
+                holder,
+            });
+        }
+        Err(std::fs::TryLockError::Error(e)) => return Err(io(e)),
+    }
+    file.set_len(0).map_err(io)?;
+    writeln!(file, "{}", std::process::id()).map_err(io)?;
+    Ok(Held { _file: file })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -174,5 +247,30 @@ mod tests {
             let caught = std::panic::catch_unwind(|| stage_folder(run, bad));
             assert!(caught.is_err(), "`{bad}` must not become a path");
         }
+    }
+
+    #[test]
+    fn a_held_folder_is_refused_to_a_second_writer_until_it_is_let_go() {
+        let dir = std::env::temp_dir().join(format!("soccer_hold_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let first = hold(&dir).expect("a free folder");
+        let second = hold(&dir).expect_err("held by the first");
+        assert!(
+            matches!(&second, HoldError::InUse { holder: Some(pid), .. } if *pid == std::process::id()),
+            "{second}"
+        );
+        let text = second.to_string();
+        assert!(
+            text.contains(&dir.display().to_string()) && text.contains("in use"),
+            "{text}"
+        );
+        drop(first);
+        let again = hold(&dir).expect("let go");
+        drop(again);
+        assert!(
+            dir.join(LOCK).exists(),
+            "the lock file stays; only its lock counts"
+        );
+        std::fs::remove_dir_all(&dir).ok();
     }
 }
