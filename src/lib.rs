@@ -5,6 +5,8 @@
 //!
 //! The modules, from the bottom up:
 //!
+//! - the files: [`run_folder`] (what a run leaves on disk and its names, atomic writes, bounded
+//!   reads, the checkpoint file's framing, one writer per folder);
 //! - the languages: [`config`] (scenario and curriculum files, with errors in [`error`]),
 //!   [`sampling`] (the ball distribution algebra), [`partition`] (spatial partitions), [`rng`]
 //!   (seeded ChaCha streams), [`geometry`];
@@ -16,7 +18,8 @@
 //!   player);
 //! - learning and judging: [`rl`] (PPO over burn), [`train`], [`eval`], [`diagnose`],
 //!   [`stats`] (Wilson intervals, exact McNemar tests), [`pipeline`] (a curriculum run);
-//! - output: [`report`], [`replay`], [`export`] (ONNX and its contract);
+//! - output: [`report`], [`replay`], the drawing both share ([`draw`]), [`export`] (ONNX and its
+//!   contract);
 //! - the `engine` command: [`cli`], with [`bench`] and [`interrupt`].
 
 pub mod baseline;
