@@ -40,7 +40,10 @@ impl Stop {
                     eprintln!("\ninterrupted again: stopping now");
                     std::process::exit(130);
                 }
-                eprintln!("\ninterrupted: {}", WHAT.get().copied().unwrap_or("stopping"));
+                eprintln!(
+                    "\ninterrupted: {}",
+                    WHAT.get().copied().unwrap_or("stopping")
+                );
             });
             if let Err(e) = installed {
                 eprintln!("warning: Ctrl-C will not stop cleanly: {e}");

@@ -304,7 +304,7 @@ fn run_other(
     robot: &crate::robot::Robot,
     stop: &crate::interrupt::Stop,
 ) -> Result<(), String> {
-    use crate::config::curriculum::Controller as C;
+    use crate::config::curriculum::ControllerSpec as C;
     use crate::eval::{Controller, TrialRow, evaluate};
     use crate::report::text::{rows_csv, summary};
     let stage_dir = stage_folder(dir, stage.name());

@@ -20,7 +20,7 @@ use burn::tensor::Device;
 use crate::config::{Scenario, sha256_hex};
 use crate::rl::checkpoint;
 use crate::rl::ppo::{EpisodeMeans, TrainSpec, Trainer, UpdateRow};
-use crate::rl::task::VecTask;
+use crate::rl::vec_task::VecTask;
 use crate::rl::workers::ShootingTask;
 use crate::robot::Robot;
 use crate::run_folder::{

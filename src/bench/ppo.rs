@@ -11,9 +11,9 @@ use rand::RngExt;
 use crate::config::Scenario;
 use crate::rl::config::NetConfig;
 use crate::rl::ppo::{TrainSpec, Trainer, UpdateRow};
-use crate::rl::task::{EpisodeEnd, VecTask};
-use crate::rl::workers::ShootingTask;
 use crate::rl::toy::PointReach;
+use crate::rl::vec_task::{EpisodeEnd, VecTask};
+use crate::rl::workers::ShootingTask;
 use crate::rng;
 use crate::robot::Robot;
 

@@ -43,7 +43,7 @@ pub fn soak(
     decisions: u64,
     seed: u64,
 ) -> Result<SoakFigure, String> {
-    use crate::rl::task::VecTask;
+    use crate::rl::vec_task::VecTask;
     use crate::rl::workers::ShootingTask;
     let mut task = ShootingTask::new(scenario, robot, envs, threads)?;
     let mut rngs = crate::rl::ppo::env_rngs(seed, envs);

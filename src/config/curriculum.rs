@@ -63,7 +63,7 @@ pub enum Stage {
         /// relative to the curriculum file.
         scenario: String,
         /// What plays.
-        controller: Controller,
+        controller: ControllerSpec,
         /// Time limit per trial, seconds; the scenario's `limits.episode_s` when omitted.
         #[serde(default)]
         time_limit_s: Option<Positive>,
@@ -92,7 +92,7 @@ pub enum Stage {
 
 /// What plays in an evaluation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum Controller {
+pub enum ControllerSpec {
     /// The final policy of an earlier `Train` stage, by name.
     Policy(String),
     /// A policy checkpoint file, path relative to the curriculum file.
@@ -325,10 +325,10 @@ impl Checker<'_> {
             } => {
                 let s = self.scenario(&owner, scenario, true)?;
                 match controller {
-                    Controller::Policy(from) => {
+                    ControllerSpec::Policy(from) => {
                         refer(from, "Train")?;
                     }
-                    Controller::Checkpoint(file) => {
+                    ControllerSpec::Checkpoint(file) => {
                         let p = super::relative_to(self.path, file);
                         if let Err(why) = checkpoint_file::check(&p) {
                             return Err(Problem::in_owner(
@@ -339,7 +339,7 @@ impl Checker<'_> {
                             .locate(src));
                         }
                     }
-                    Controller::Baseline | Controller::GaitOnly => {}
+                    ControllerSpec::Baseline | ControllerSpec::GaitOnly => {}
                 }
                 if time_limit_s.is_none() {
                     *time_limit_s = Some(self.scenarios[s.as_str()].spec().limits.episode_s);

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::config::curriculum::{Controller, CurriculumFile};
+use crate::config::curriculum::{ControllerSpec, CurriculumFile};
 use crate::config::{Scenario, Stage};
 use crate::diagnose::Diagnosis;
 use crate::eval::TrialRow;
@@ -318,12 +318,12 @@ pub fn write(dir: &Path) -> Result<Written, String> {
 }
 
 /// The controller as the report names it.
-fn controller_text(c: &Controller) -> String {
+fn controller_text(c: &ControllerSpec) -> String {
     match c {
-        Controller::Policy(stage) => format!("policy of `{stage}`"),
-        Controller::Checkpoint(path) => format!("checkpoint `{}`", text::markdown_cell(path)),
-        Controller::Baseline => "rule-driven baseline".into(),
-        Controller::GaitOnly => "gait prior only".into(),
+        ControllerSpec::Policy(stage) => format!("policy of `{stage}`"),
+        ControllerSpec::Checkpoint(path) => format!("checkpoint `{}`", text::markdown_cell(path)),
+        ControllerSpec::Baseline => "rule-driven baseline".into(),
+        ControllerSpec::GaitOnly => "gait prior only".into(),
     }
 }
 

@@ -17,7 +17,7 @@ use super::net::ActorCritic;
 use super::normalizer::Normalizer;
 use super::policy::Policy;
 use super::ppo::{Counters, Shape, TrainSpec, Trainer};
-use super::task::VecTask;
+use super::vec_task::VecTask;
 use crate::rng::{self, RngState};
 use crate::run_folder::{checkpoint_file, write_atomic};
 use crate::task::layout::PolicyLayout;

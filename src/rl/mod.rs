@@ -4,7 +4,7 @@
 //! - [`config`]: hyper-parameters in RON, paper Table III by default;
 //! - [`net`]: the Gaussian policy and the value network;
 //! - [`normalizer`], [`gae`], [`loss`]: the pieces the update is made of;
-//! - [`task`]: the interface the learner trains on; [`workers`]: the shooting task behind it,
+//! - [`vec_task`]: the interface the learner trains on; [`workers`]: the shooting task behind it,
 //!   its environments stepped on worker threads;
 //! - [`toy`]: a small built-in task with a known solvable return;
 //! - [`policy`]: a trained policy for acting, and the policy edge where its output becomes the
@@ -19,6 +19,6 @@ pub mod net;
 pub mod normalizer;
 pub mod policy;
 pub mod ppo;
-pub mod task;
 pub mod toy;
+pub mod vec_task;
 pub mod workers;

@@ -20,7 +20,7 @@ use super::loss::{clipped_surrogate, value_loss};
 use super::net::{ActorCritic, gaussian_entropy, gaussian_log_prob, matrix, values_of, vector};
 use super::normalizer::Normalizer;
 use super::policy::{Policy, policy_edge};
-use super::task::VecTask;
+use super::vec_task::VecTask;
 use crate::rng::{self, ChaCha8Rng};
 
 /// One N(0, 1) draw by the Box-Muller transform (two uniforms, one normal).
@@ -129,9 +129,9 @@ impl EpisodeMeans {
     ];
 
     /// The means over `ends`, NaN when there are none.
-    pub fn of(ends: &[&super::task::EpisodeStats]) -> EpisodeMeans {
+    pub fn of(ends: &[&super::vec_task::EpisodeStats]) -> EpisodeMeans {
         let n = ends.len() as f64;
-        let mean = |f: &dyn Fn(&super::task::EpisodeStats) -> f64| {
+        let mean = |f: &dyn Fn(&super::vec_task::EpisodeStats) -> f64| {
             ends.iter().map(|e| f(e)).sum::<f64>() / n
         };
         let decisions: u64 = ends.iter().map(|e| e.decisions).sum();
@@ -703,7 +703,7 @@ struct Tally {
     wins: u64,
     physics_resets: u64,
     terms: Vec<f64>,
-    stats: Vec<super::task::EpisodeStats>,
+    stats: Vec<super::vec_task::EpisodeStats>,
 }
 
 /// The loss terms of a gradient step, or their means over an update's minibatches.

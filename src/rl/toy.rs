@@ -12,7 +12,7 @@
 
 use rand::RngExt;
 
-use super::task::{EpisodeEnd, VecTask};
+use super::vec_task::{EpisodeEnd, VecTask};
 use crate::rng::ChaCha8Rng;
 
 /// Steps before a timeout.
@@ -128,7 +128,7 @@ impl VecTask for PointReach {
                     terminal: reached,
                     success: reached,
                     term_sums: self.sums[i].to_vec(),
-                    stats: super::task::EpisodeStats {
+                    stats: super::vec_task::EpisodeStats {
                         decisions: u64::from(self.steps[i]),
                         ..Default::default()
                     },

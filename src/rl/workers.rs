@@ -4,7 +4,7 @@
 
 use std::sync::mpsc;
 
-use super::task::{EpisodeEnd, EpisodeStats, VecTask};
+use super::vec_task::{EpisodeEnd, EpisodeStats, VecTask};
 use crate::config::Scenario;
 use crate::rng::ChaCha8Rng;
 use crate::robot::Robot;

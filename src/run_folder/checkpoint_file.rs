@@ -74,12 +74,27 @@ pub fn malformed_header(path: &Path, e: &serde_json::Error) -> String {
     format!("{}: malformed header: {e}", path.display())
 }
 
+/// The header's required top-level fields (the learner's `Header` without its optional ones),
+/// each left unread: enough for a curriculum to refuse a header that is not one when it loads.
+#[derive(serde::Deserialize)]
+#[expect(dead_code, reason = "the fields are checked for presence, never read")]
+struct HeaderFields {
+    config_hash: String,
+    spec: serde::de::IgnoredAny,
+    shape: serde::de::IgnoredAny,
+    counters: serde::de::IgnoredAny,
+    normalizer: serde::de::IgnoredAny,
+    rng: serde::de::IgnoredAny,
+    env_rngs: serde::de::IgnoredAny,
+}
+
 /// Checks that `path` is a checkpoint or policy file: readable, framed as above, with a JSON
-/// header (the messages are [`read`]'s and the learner's). Whether the header's fields fit the
-/// learner is the learner's to say when it loads the file.
+/// header that has every field a header must have (the messages are [`read`]'s and the
+/// learner's). Whether each field's value fits the learner is the learner's to say when it loads
+/// the file.
 pub fn check(path: &Path) -> Result<(), String> {
     let blocks = read(path)?;
-    serde_json::from_slice::<serde::de::IgnoredAny>(&blocks.header)
+    serde_json::from_slice::<HeaderFields>(&blocks.header)
         .map(|_| ())
         .map_err(|e| malformed_header(path, &e))
 }
@@ -93,20 +108,24 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("soccer_ckpt_file_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("c.bin");
-        let bytes = frame(b"{\"a\":1}", b"model", b"");
+        let header = br#"{"config_hash":"h","spec":{},"shape":{},"counters":{},"normalizer":{},"rng":[],"env_rngs":[]}"#;
+        let bytes = frame(header, b"model", b"");
         std::fs::write(&path, &bytes).unwrap();
         let blocks = read(&path).unwrap();
         assert_eq!(
             (&blocks.header[..], &blocks.model[..], &blocks.optim[..]),
-            (&b"{\"a\":1}"[..], &b"model"[..], &b""[..])
+            (&header[..], &b"model"[..], &b""[..])
         );
         assert!(check(&path).is_ok());
-        std::fs::write(&path, &bytes[..MAGIC.len() + 8 + 7 + 8 + 2]).unwrap();
+        std::fs::write(&path, &bytes[..MAGIC.len() + 8 + header.len() + 8 + 2]).unwrap();
         let e = read(&path).unwrap_err();
         assert!(e.ends_with("truncated in its model block"), "{e}");
         std::fs::write(&path, frame(b"not json", b"", b"")).unwrap();
         let e = check(&path).unwrap_err();
         assert!(e.contains("malformed header: "), "{e}");
+        std::fs::write(&path, frame(br#"{"config_hash":"h"}"#, b"", b"")).unwrap();
+        let e = check(&path).unwrap_err();
+        assert!(e.contains("malformed header: missing field `spec`"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -142,7 +142,7 @@ fn ppo_solves_the_point_task_within_24k_steps() {
 struct Blowing {
     inner: PointReach,
     steps: u64,
-    ends: Vec<Option<crate::rl::task::EpisodeEnd>>,
+    ends: Vec<Option<crate::rl::vec_task::EpisodeEnd>>,
     injected: u64,
     episodes: u64,
 }
@@ -171,11 +171,11 @@ impl VecTask for Blowing {
         self.steps += 1;
         self.ends = self.inner.ends().to_vec();
         if self.steps.is_multiple_of(7) && self.ends[0].is_none() {
-            self.ends[0] = Some(crate::rl::task::EpisodeEnd {
+            self.ends[0] = Some(crate::rl::vec_task::EpisodeEnd {
                 terminal: false,
                 success: false,
                 term_sums: vec![0.0; self.term_names().len()],
-                stats: crate::rl::task::EpisodeStats {
+                stats: crate::rl::vec_task::EpisodeStats {
                     physics_reset: true,
                     ..Default::default()
                 },
@@ -190,7 +190,7 @@ impl VecTask for Blowing {
     fn rewards(&self) -> &[f32] {
         self.inner.rewards()
     }
-    fn ends(&self) -> &[Option<crate::rl::task::EpisodeEnd>] {
+    fn ends(&self) -> &[Option<crate::rl::vec_task::EpisodeEnd>] {
         &self.ends
     }
     fn final_observation(&self, i: usize) -> &[f32] {
