@@ -157,118 +157,147 @@ fn run_stages(
                 stage: stage.name().to_owned(),
             });
         }
-        let (name, scenario, env_steps, init_from, init_checkpoint, ball) = match stage {
-            Stage::Train {
-                name,
-                scenario,
-                env_steps,
-                init_from,
-                init_checkpoint,
-                ball,
-            } => (name, scenario, env_steps, init_from, init_checkpoint, ball),
+        match stage {
+            Stage::Train { .. } => train_stage(curriculum, index, dir, opts, robot, progress)?,
             Stage::Evaluate { name, .. }
             | Stage::Compare { name, .. }
             | Stage::Diagnose { name, .. } => {
-                let stage_dir = stage_folder(dir, name);
-                if !stage_dir.join(ROWS).exists() {
-                    eprintln!("stage `{name}` ({})", stage.kind());
-                    run_other(curriculum, stage, dir, robot, &opts.stop).map_err(|message| {
-                        if opts.stop.requested() {
-                            RunError::Interrupted {
-                                stage: name.clone(),
-                            }
-                        } else {
-                            RunError::Stage {
-                                stage: name.clone(),
-                                message,
-                            }
-                        }
-                    })?;
-                }
-                done.push(name.clone());
-                continue;
+                judging_stage(curriculum, stage, name, dir, opts, robot)?
             }
-        };
-        let failed = |message: String| RunError::Stage {
-            stage: name.clone(),
-            message,
-        };
-        let scenario = curriculum
-            .scenario(scenario)
-            .expect("the checker loaded every scenario");
-        let scenario = match ball {
-            Some(d) => scenario
-                .with_ball(with_chosen(d, dir).map_err(failed)?)
-                .map_err(|e| failed(format!("its ball distribution: {e}")))?,
-            None => scenario.clone(),
-        };
-        let scenario = &scenario;
-        let stage_dir = stage_folder(dir, name);
-        let overrides = Overrides {
-            steps: Some(env_steps.get()),
-            seed: Some(curriculum.file().seed),
-            ..Overrides::default()
-        };
-        let ckpt = stage_dir.join(CHECKPOINT);
-        let start = if ckpt.exists() {
-            let stored = crate::rl::checkpoint::read(&ckpt).map_err(failed)?;
-            let h = &stored.header;
-            let (spec, envs, _) = train::settings(scenario, &overrides);
-            if h.counters.updates >= spec.total_updates(envs) {
-                done.push(name.clone());
-                continue; // finished before the resume
-            }
-            if h.counters.updates >= h.spec.total_updates(envs) {
-                eprintln!(
-                    "stage `{name}`: its budget grew from {} to {} steps; it trains on, and the \
-                     stages after it run again",
-                    h.spec.total_steps, spec.total_steps
-                );
-                // Every later result came from the old policy: moved aside before training on,
-                // so that a stop during the extension leaves no stale result behind.
-                for later in &curriculum.stages()[index + 1..] {
-                    supersede(dir, later.name(), name).map_err(|message| RunError::Stage {
-                        stage: later.name().to_owned(),
-                        message,
-                    })?;
-                }
-            }
-            Start::Resume
-        } else {
-            match (init_from, init_checkpoint) {
-                (Some(from), _) => Start::InitFrom(stage_folder(dir, from).join(CHECKPOINT)),
-                (None, Some(file)) => {
-                    Start::InitFrom(crate::config::relative_to(curriculum.path(), file))
-                }
-                (None, None) => Start::Fresh,
-            }
-        };
-        if matches!(start, Start::Resume) && !opts.resume {
-            return Err(failed(format!(
-                "{}: a run is already there; resume it with --resume",
-                stage_dir.display()
-            )));
         }
-        let mut reporter = progress(name);
-        let trained = train::run(
-            scenario,
-            robot,
-            &overrides,
-            &start,
-            &stage_dir,
-            reporter.as_mut(),
-        )
-        .map_err(|e| match e {
-            train::TrainError::Folder(message) => RunError::Folder(message),
-            train::TrainError::Failed(message) => failed(message),
+        done.push(stage.name().to_owned());
+    }
+    Ok(())
+}
+
+/// Runs the `Evaluate`, `Compare` or `Diagnose` stage `stage` called `name`, unless its result
+/// is already in `dir`.
+fn judging_stage(
+    curriculum: &Curriculum,
+    stage: &Stage,
+    name: &str,
+    dir: &Path,
+    opts: &RunOptions,
+    robot: &crate::robot::Robot,
+) -> Result<(), RunError> {
+    let stage_dir = stage_folder(dir, name);
+    if !stage_dir.join(ROWS).exists() {
+        eprintln!("stage `{name}` ({})", stage.kind());
+        run_other(curriculum, stage, dir, robot, &opts.stop).map_err(|message| {
+            if opts.stop.requested() {
+                RunError::Interrupted {
+                    stage: name.to_owned(),
+                }
+            } else {
+                RunError::Stage {
+                    stage: name.to_owned(),
+                    message,
+                }
+            }
         })?;
+    }
+    Ok(())
+}
+
+/// Runs the `Train` stage at `index` into its folder under `dir`: fresh, from another stage's
+/// or a file's policy, or resumed; a stage whose budget grew trains on and supersedes the later
+/// stages' results.
+fn train_stage(
+    curriculum: &Curriculum,
+    index: usize,
+    dir: &Path,
+    opts: &RunOptions,
+    robot: &crate::robot::Robot,
+    progress: &mut dyn FnMut(&str) -> Box<dyn Progress>,
+) -> Result<(), RunError> {
+    let Stage::Train {
+        name,
+        scenario,
+        env_steps,
+        init_from,
+        init_checkpoint,
+        ball,
+    } = &curriculum.stages()[index]
+    else {
+        unreachable!("a Train stage")
+    };
+    let failed = |message: String| RunError::Stage {
+        stage: name.clone(),
+        message,
+    };
+    let scenario = curriculum
+        .scenario(scenario)
+        .expect("the checker loaded every scenario");
+    let scenario = match ball {
+        Some(d) => scenario
+            .with_ball(with_chosen(d, dir).map_err(failed)?)
+            .map_err(|e| failed(format!("its ball distribution: {e}")))?,
+        None => scenario.clone(),
+    };
+    let scenario = &scenario;
+    let stage_dir = stage_folder(dir, name);
+    let overrides = Overrides {
+        steps: Some(env_steps.get()),
+        seed: Some(curriculum.file().seed),
+        ..Overrides::default()
+    };
+    let ckpt = stage_dir.join(CHECKPOINT);
+    let start = if ckpt.exists() {
+        let stored = crate::rl::checkpoint::read(&ckpt).map_err(failed)?;
+        let h = &stored.header;
         let (spec, envs, _) = train::settings(scenario, &overrides);
-        if trained.updates < spec.total_updates(envs) {
-            return Err(RunError::Interrupted {
-                stage: name.clone(),
-            });
+        if h.counters.updates >= spec.total_updates(envs) {
+            return Ok(()); // finished before the resume
         }
-        done.push(name.clone());
+        if h.counters.updates >= h.spec.total_updates(envs) {
+            eprintln!(
+                "stage `{name}`: its budget grew from {} to {} steps; it trains on, and the \
+                 stages after it run again",
+                h.spec.total_steps, spec.total_steps
+            );
+            // Every later result came from the old policy: moved aside before training on,
+            // so that a stop during the extension leaves no stale result behind.
+            for later in &curriculum.stages()[index + 1..] {
+                supersede(dir, later.name(), name).map_err(|message| RunError::Stage {
+                    stage: later.name().to_owned(),
+                    message,
+                })?;
+            }
+        }
+        Start::Resume
+    } else {
+        match (init_from, init_checkpoint) {
+            (Some(from), _) => Start::InitFrom(stage_folder(dir, from).join(CHECKPOINT)),
+            (None, Some(file)) => {
+                Start::InitFrom(crate::config::relative_to(curriculum.path(), file))
+            }
+            (None, None) => Start::Fresh,
+        }
+    };
+    if matches!(start, Start::Resume) && !opts.resume {
+        return Err(failed(format!(
+            "{}: a run is already there; resume it with --resume",
+            stage_dir.display()
+        )));
+    }
+    let mut reporter = progress(name);
+    let trained = train::run(
+        scenario,
+        robot,
+        &overrides,
+        &start,
+        &stage_dir,
+        reporter.as_mut(),
+    )
+    .map_err(|e| match e {
+        train::TrainError::Folder(message) => RunError::Folder(message),
+        train::TrainError::Failed(message) => failed(message),
+    })?;
+    let (spec, envs, _) = train::settings(scenario, &overrides);
+    if trained.updates < spec.total_updates(envs) {
+        return Err(RunError::Interrupted {
+            stage: name.clone(),
+        });
     }
     Ok(())
 }
@@ -296,7 +325,8 @@ fn supersede(dir: &Path, name: &str, grown: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// Runs an `Evaluate` stage (rows, CSV, summary) or a `Compare` stage (paired counts, McNemar).
+/// Runs an `Evaluate` stage (rows, CSV, summary, replays), a `Compare` stage (paired counts,
+/// McNemar) or a `Diagnose` stage (per-cell results, the chosen cell) into its folder.
 fn run_other(
     curriculum: &Curriculum,
     stage: &Stage,
@@ -304,9 +334,6 @@ fn run_other(
     robot: &crate::robot::Robot,
     stop: &crate::interrupt::Stop,
 ) -> Result<(), String> {
-    use crate::config::curriculum::ControllerSpec as C;
-    use crate::eval::{Controller, TrialRow, evaluate};
-    use crate::report::text::{rows_csv, summary};
     let stage_dir = stage_folder(dir, stage.name());
     std::fs::create_dir_all(&stage_dir).map_err(|e| format!("{}: {e}", stage_dir.display()))?;
     match stage {
@@ -319,105 +346,142 @@ fn run_other(
             let scenario = curriculum
                 .scenario(scenario)
                 .expect("the checker loaded every scenario");
-            let controller = match controller {
-                C::Policy(train) => {
-                    Controller::from_checkpoint(&stage_folder(dir, train).join(CHECKPOINT))?
-                }
-                C::Checkpoint(path) => Controller::from_checkpoint(&crate::config::relative_to(
-                    curriculum.path(),
-                    path,
-                ))?,
-                C::GaitOnly => Controller::GaitOnly,
-                C::Baseline => Controller::Baseline(Box::new(crate::baseline::Baseline::shipped())),
-            };
-            let limit = time_limit_s.map(|t| t.get()).or(match controller {
-                Controller::Baseline(_) => Some(crate::baseline::TIME_LIMIT_S),
-                _ => None,
-            });
-            let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-            let rows = evaluate(scenario, robot, &controller, limit, (64, threads), stop)?;
-            let text = summary(scenario, &rows);
-            write_atomic(&stage_dir.join(SCENARIO), scenario.to_ron().as_bytes())?;
-            eprint!("{text}");
-            write_atomic(
-                &stage_dir.join(ROWS_CSV),
-                rows_csv(scenario, &rows).as_bytes(),
-            )?;
-            write_atomic(&stage_dir.join(SUMMARY), text.as_bytes())?;
-            let replays = crate::replay::record_picks(scenario, robot, &controller, limit, &rows)?;
-            let json = serde_json::to_string(&replays).expect("serialises");
-            write_atomic(&stage_dir.join(REPLAYS), json.as_bytes())?;
-            let json = serde_json::to_string(&rows).expect("serialises");
-            write_atomic(&stage_dir.join(ROWS), json.as_bytes())
-        }
-        Stage::Compare { a, b, .. } => {
-            let (ra, rb): (Vec<TrialRow>, Vec<TrialRow>) =
-                (stage_result(dir, a)?, stage_result(dir, b)?);
-            let pairs = crate::stats::Pairs::of(
-                ra.iter().map(TrialRow::scored),
-                rb.iter().map(TrialRow::scored),
+            let limit = time_limit_s.map(|t| t.get());
+            run_evaluate(
+                curriculum,
+                (scenario, controller, limit),
+                dir,
+                &stage_dir,
+                robot,
+                stop,
             )
-            .ok_or_else(|| format!("`{a}` and `{b}` have different numbers of trials"))?;
-            let text = format!(
-                "{a} vs {b}: both scored {}, only {a} {}, only {b} {}, neither {}; \
-                 two-sided exact McNemar p = {:.4}\n",
-                pairs.both,
-                pairs.only_a,
-                pairs.only_b,
-                pairs.neither,
-                crate::stats::mcnemar_exact(pairs.only_a, pairs.only_b)
-            );
-            eprint!("{text}");
-            write_atomic(&stage_dir.join(SUMMARY), text.as_bytes())?;
-            let json = serde_json::to_string(&pairs).expect("serialises");
-            write_atomic(&stage_dir.join(ROWS), json.as_bytes())
         }
+        Stage::Compare { a, b, .. } => run_compare(a, b, dir, &stage_dir),
         Stage::Diagnose {
             evaluation,
             partition,
             rule,
             ..
-        } => {
-            // The per-cell results of an earlier evaluation on the diagnosed partition.
-            let cells_of = |evaluation: &str| {
-                let Some(Stage::Evaluate { scenario, .. }) =
-                    curriculum.stages().iter().find(|s| s.name() == evaluation)
-                else {
-                    unreachable!("the checker resolved the evaluation")
-                };
-                let scenario = curriculum
-                    .scenario(scenario)
-                    .expect("the checker loaded every scenario");
-                let rows: Vec<TrialRow> = stage_result(dir, evaluation)?;
-                crate::diagnose::cell_results(scenario, &rows, partition)
-            };
-            let cells = cells_of(evaluation)?;
-            let held = match rule {
-                crate::config::curriculum::SelectionRule::ConfirmedOnHoldout {
-                    holdout, ..
-                } => Some((holdout.as_str(), cells_of(holdout)?)),
-                _ => None,
-            };
-            let (chosen, holdout) = crate::diagnose::choose(
-                &cells,
-                rule,
-                held.as_ref().map(|(n, c)| (*n, c.as_slice())),
-            )?;
-            let d = crate::diagnose::Diagnosis {
-                partition: partition.clone(),
-                rule: rule.clone(),
-                chosen,
-                cells,
-                holdout,
-            };
-            let text = crate::diagnose::table(&d);
-            eprint!("{text}");
-            write_atomic(&stage_dir.join(SUMMARY), text.as_bytes())?;
-            let json = serde_json::to_string_pretty(&d).expect("serialises");
-            write_atomic(&stage_dir.join(ROWS), json.as_bytes())
-        }
+        } => run_diagnose(curriculum, (evaluation, partition, rule), dir, &stage_dir),
         Stage::Train { .. } => unreachable!("Train stages run in `run`"),
     }
+}
+
+/// An `Evaluate` stage: `scenario` played by `controller` with its time limit.
+fn run_evaluate(
+    curriculum: &Curriculum,
+    (scenario, controller, time_limit_s): (
+        &crate::config::Scenario,
+        &crate::config::curriculum::ControllerSpec,
+        Option<f64>,
+    ),
+    dir: &Path,
+    stage_dir: &Path,
+    robot: &crate::robot::Robot,
+    stop: &crate::interrupt::Stop,
+) -> Result<(), String> {
+    use crate::config::curriculum::ControllerSpec as C;
+    use crate::eval::{Controller, evaluate};
+    use crate::report::text::{rows_csv, summary};
+    let controller = match controller {
+        C::Policy(train) => {
+            Controller::from_checkpoint(&stage_folder(dir, train).join(CHECKPOINT))?
+        }
+        C::Checkpoint(path) => {
+            Controller::from_checkpoint(&crate::config::relative_to(curriculum.path(), path))?
+        }
+        C::GaitOnly => Controller::GaitOnly,
+        C::Baseline => Controller::Baseline(Box::new(crate::baseline::Baseline::shipped())),
+    };
+    let limit = time_limit_s.or(match controller {
+        Controller::Baseline(_) => Some(crate::baseline::TIME_LIMIT_S),
+        _ => None,
+    });
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let rows = evaluate(scenario, robot, &controller, limit, (64, threads), stop)?;
+    let text = summary(scenario, &rows);
+    write_atomic(&stage_dir.join(SCENARIO), scenario.to_ron().as_bytes())?;
+    eprint!("{text}");
+    write_atomic(
+        &stage_dir.join(ROWS_CSV),
+        rows_csv(scenario, &rows).as_bytes(),
+    )?;
+    write_atomic(&stage_dir.join(SUMMARY), text.as_bytes())?;
+    let replays = crate::replay::record_picks(scenario, robot, &controller, limit, &rows)?;
+    let json = serde_json::to_string(&replays).expect("serialises");
+    write_atomic(&stage_dir.join(REPLAYS), json.as_bytes())?;
+    let json = serde_json::to_string(&rows).expect("serialises");
+    write_atomic(&stage_dir.join(ROWS), json.as_bytes())
+}
+
+/// A `Compare` stage: the paired outcomes of the evaluations `a` and `b` and the exact McNemar
+/// test.
+fn run_compare(a: &str, b: &str, dir: &Path, stage_dir: &Path) -> Result<(), String> {
+    use crate::eval::TrialRow;
+    let (ra, rb): (Vec<TrialRow>, Vec<TrialRow>) = (stage_result(dir, a)?, stage_result(dir, b)?);
+    let pairs = crate::stats::Pairs::of(
+        ra.iter().map(TrialRow::scored),
+        rb.iter().map(TrialRow::scored),
+    )
+    .ok_or_else(|| format!("`{a}` and `{b}` have different numbers of trials"))?;
+    let text = format!(
+        "{a} vs {b}: both scored {}, only {a} {}, only {b} {}, neither {}; \
+         two-sided exact McNemar p = {:.4}\n",
+        pairs.both,
+        pairs.only_a,
+        pairs.only_b,
+        pairs.neither,
+        crate::stats::mcnemar_exact(pairs.only_a, pairs.only_b)
+    );
+    eprint!("{text}");
+    write_atomic(&stage_dir.join(SUMMARY), text.as_bytes())?;
+    let json = serde_json::to_string(&pairs).expect("serialises");
+    write_atomic(&stage_dir.join(ROWS), json.as_bytes())
+}
+
+/// A `Diagnose` stage: the per-cell results of `evaluation` on `partition` and the cell `rule`
+/// chooses.
+fn run_diagnose(
+    curriculum: &Curriculum,
+    (evaluation, partition, rule): (&str, &String, &crate::config::curriculum::SelectionRule),
+    dir: &Path,
+    stage_dir: &Path,
+) -> Result<(), String> {
+    use crate::eval::TrialRow;
+    // The per-cell results of an earlier evaluation on the diagnosed partition.
+    let cells_of = |evaluation: &str| {
+        let Some(Stage::Evaluate { scenario, .. }) =
+            curriculum.stages().iter().find(|s| s.name() == evaluation)
+        else {
+            unreachable!("the checker resolved the evaluation")
+        };
+        let scenario = curriculum
+            .scenario(scenario)
+            .expect("the checker loaded every scenario");
+        let rows: Vec<TrialRow> = stage_result(dir, evaluation)?;
+        crate::diagnose::cell_results(scenario, &rows, partition)
+    };
+    let cells = cells_of(evaluation)?;
+    let held = match rule {
+        crate::config::curriculum::SelectionRule::ConfirmedOnHoldout { holdout, .. } => {
+            Some((holdout.as_str(), cells_of(holdout)?))
+        }
+        _ => None,
+    };
+    let (chosen, holdout) =
+        crate::diagnose::choose(&cells, rule, held.as_ref().map(|(n, c)| (*n, c.as_slice())))?;
+    let d = crate::diagnose::Diagnosis {
+        partition: partition.clone(),
+        rule: rule.clone(),
+        chosen,
+        cells,
+        holdout,
+    };
+    let text = crate::diagnose::table(&d);
+    eprint!("{text}");
+    write_atomic(&stage_dir.join(SUMMARY), text.as_bytes())?;
+    let json = serde_json::to_string_pretty(&d).expect("serialises");
+    write_atomic(&stage_dir.join(ROWS), json.as_bytes())
 }
 
 /// `d` with every `Chosen(diagnosis, share)` replaced by the cells that diagnosis chose (read from

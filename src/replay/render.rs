@@ -7,8 +7,8 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::Trajectory;
 use super::anim::GifWriter;
+use super::{Step, Trajectory};
 use crate::draw::{Area, Drawn, FAILURE, Plot, SUCCESS, err, register_font};
 use crate::task::phases::Phase;
 
@@ -357,8 +357,20 @@ fn draw_robot_view<DB: DrawingBackend>(
 ) -> Drawn {
     let now = &t.steps[k];
     let cam = Camera::new(now.base_pos, panel);
+    draw_ground(area, t, &cam, panel)?;
+    draw_bodies(area, t, now, &cam, panel)?;
+    draw_captions(area, t, k, panel)
+}
+
+/// The ground of the robot's view: a grid every half metre around the robot, then the field's
+/// lines and the goal.
+fn draw_ground<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    t: &Trajectory,
+    cam: &Camera,
+    panel: Panel,
+) -> Drawn {
     let ground = |x: f64, y: f64| cam.project([x, y, 0.0]).0;
-    // The ground: a grid every half metre around the robot, then the field's lines and the goal.
     let grid = RGBColor(225, 225, 225);
     let (cx, cy) = (cam.centre[0], cam.centre[1]);
     let span = 3.0;
@@ -414,7 +426,18 @@ fn draw_robot_view<DB: DrawingBackend>(
             BLACK,
         )?;
     }
-    // The robot's shapes and the ball, sorted far to near.
+    Ok(())
+}
+
+/// The robot's collision shapes and the ball, drawn far to near.
+fn draw_bodies<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    t: &Trajectory,
+    now: &Step,
+    cam: &Camera,
+    panel: Panel,
+) -> Drawn {
+    let f = &t.field;
     let mut pieces: Vec<(f64, Piece)> = Vec::new();
     for wire in &t.wires {
         let pose = now.bodies[wire.body];
@@ -460,7 +483,17 @@ fn draw_robot_view<DB: DrawingBackend>(
             Piece::Disc(..) => {}
         }
     }
-    // Captions: the clock and the phase, the counts, and at the end the outcome.
+    Ok(())
+}
+
+/// The captions of frame `k`: the clock and the phase, the counts, and at the end the outcome.
+fn draw_captions<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    t: &Trajectory,
+    k: usize,
+    panel: Panel,
+) -> Drawn {
+    let now = &t.steps[k];
     let fs = font_px(panel);
     let font = |size: i32, c: RGBColor| (crate::draw::FAMILY, size).into_font().color(&c);
     let x = panel.x + 8;

@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use super::tables::{CompareStats, EvalStats, MeanSd, Rate, p_text, pct, rate_text};
+use super::tables::{CompareStats, EvalStats, MeanSd, Rate, WeakCell, p_text, pct, rate_text};
 use super::{Evaluation, Report};
 
 /// The report as Markdown.
@@ -117,37 +117,7 @@ fn comparison(out: &mut String, r: &Report, c: &CompareStats) {
             "Table IV form"
         }
     );
-    let weak_head = c.weak.as_ref().map_or("Weak region".to_owned(), |w| {
-        format!("Weak region (`{}`)", w.cell)
-    });
-    let _ = writeln!(
-        out,
-        "| Evaluation | Controller | Overall | {weak_head} | Reg. SD | Mean time |\n\
-         | --- | --- | ---: | ---: | ---: | ---: |"
-    );
-    for e in [ea, eb] {
-        // The compared partition's rates, as the evaluation's own table has them.
-        let part = c
-            .partition
-            .as_ref()
-            .and_then(|name| e.stats.partitions.iter().find(|p| &p.partition == name));
-        let weak = c
-            .weak
-            .as_ref()
-            .and_then(|w| part?.cells.iter().find(|x| x.label == w.cell))
-            .map_or("-".to_owned(), |x| pct(x.rate.rate));
-        let sd = part
-            .and_then(|p| p.sd_points)
-            .map_or("-".to_owned(), |v| format!("{v:.2}"));
-        let _ = writeln!(
-            out,
-            "| `{}` | {} | {} | {weak} | {sd} | {} |",
-            e.stats.stage,
-            e.stats.controller,
-            pct(e.stats.overall.rate),
-            time_text(e.stats.success_time_s)
-        );
-    }
+    comparison_table(out, c, [ea, eb]);
     let p = &c.pairs;
     let _ = writeln!(
         out,
@@ -166,32 +136,7 @@ fn comparison(out: &mut String, r: &Report, c: &CompareStats) {
         p_text(c.p)
     );
     if let Some(w) = &c.weak {
-        let (ra, rb) = c
-            .cells
-            .iter()
-            .find(|x| x.cell == w.cell)
-            .map(|x| (x.a, x.b))
-            .unwrap_or((Rate::new(0, 0), Rate::new(0, 0)));
-        let _ = writeln!(
-            out,
-            "\nThe cell `{}` chosen by `{}` went from {}/{} ({}) to {}/{} ({}), paired p = {}. {}",
-            w.cell,
-            w.diagnosis,
-            ra.goals,
-            ra.trials,
-            pct(ra.rate),
-            rb.goals,
-            rb.trials,
-            pct(rb.rate),
-            p_text(w.p),
-            if w.seen_by_diagnosis {
-                "The diagnosis chose it from these same outcomes, so this p-value is \
-                 descriptive post-selection evidence, not independent confirmation."
-            } else {
-                "These positions are a holdout set the diagnosis never saw: this is an \
-                 independent test of the chosen cell."
-            }
-        );
+        weak_cell_text(out, c, w);
     }
     let _ = writeln!(
         out,
@@ -218,32 +163,103 @@ fn comparison(out: &mut String, r: &Report, c: &CompareStats) {
         None => out.push_str("No position was scored by both.\n"),
     }
     if let Some(part) = &c.partition {
-        let _ = writeln!(
-            out,
-            "\n| {part} | `{}` | `{}` | change (points) |\n| --- | ---: | ---: | ---: |",
-            c.a, c.b
-        );
-        for x in &c.cells {
-            let _ = writeln!(
-                out,
-                "| {} | {}/{} ({}) | {}/{} ({}) | {:+.1} |",
-                x.cell,
-                x.a.goals,
-                x.a.trials,
-                pct(x.a.rate),
-                x.b.goals,
-                x.b.trials,
-                pct(x.b.rate),
-                100.0 * (x.b.rate - x.a.rate)
-            );
-        }
-        let _ = writeln!(
-            out,
-            "\n![per-cell success before and after](plots/{}_cells.png)",
-            c.stage
-        );
+        cells_table(out, c, part);
     }
     out.push('\n');
+}
+
+/// The comparison's table: each evaluation's overall rate, its rate in the weak cell, the
+/// regional spread and the mean time to a goal.
+fn comparison_table(out: &mut String, c: &CompareStats, evaluations: [&Evaluation; 2]) {
+    let weak_head = c.weak.as_ref().map_or("Weak region".to_owned(), |w| {
+        format!("Weak region (`{}`)", w.cell)
+    });
+    let _ = writeln!(
+        out,
+        "| Evaluation | Controller | Overall | {weak_head} | Reg. SD | Mean time |\n\
+         | --- | --- | ---: | ---: | ---: | ---: |"
+    );
+    for e in evaluations {
+        // The compared partition's rates, as the evaluation's own table has them.
+        let part = c
+            .partition
+            .as_ref()
+            .and_then(|name| e.stats.partitions.iter().find(|p| &p.partition == name));
+        let weak = c
+            .weak
+            .as_ref()
+            .and_then(|w| part?.cells.iter().find(|x| x.label == w.cell))
+            .map_or("-".to_owned(), |x| pct(x.rate.rate));
+        let sd = part
+            .and_then(|p| p.sd_points)
+            .map_or("-".to_owned(), |v| format!("{v:.2}"));
+        let _ = writeln!(
+            out,
+            "| `{}` | {} | {} | {weak} | {sd} | {} |",
+            e.stats.stage,
+            e.stats.controller,
+            pct(e.stats.overall.rate),
+            time_text(e.stats.success_time_s)
+        );
+    }
+}
+
+/// How the diagnosed cell `w` went between the two evaluations, and what its p-value can claim.
+fn weak_cell_text(out: &mut String, c: &CompareStats, w: &WeakCell) {
+    let (ra, rb) = c
+        .cells
+        .iter()
+        .find(|x| x.cell == w.cell)
+        .map(|x| (x.a, x.b))
+        .unwrap_or((Rate::new(0, 0), Rate::new(0, 0)));
+    let _ = writeln!(
+        out,
+        "\nThe cell `{}` chosen by `{}` went from {}/{} ({}) to {}/{} ({}), paired p = {}. {}",
+        w.cell,
+        w.diagnosis,
+        ra.goals,
+        ra.trials,
+        pct(ra.rate),
+        rb.goals,
+        rb.trials,
+        pct(rb.rate),
+        p_text(w.p),
+        if w.seen_by_diagnosis {
+            "The diagnosis chose it from these same outcomes, so this p-value is \
+             descriptive post-selection evidence, not independent confirmation."
+        } else {
+            "These positions are a holdout set the diagnosis never saw: this is an \
+             independent test of the chosen cell."
+        }
+    );
+}
+
+/// The per-cell table of the compared partition `part`.
+fn cells_table(out: &mut String, c: &CompareStats, part: &str) {
+    let _ = writeln!(
+        out,
+        "\n| {part} | `{}` | `{}` | change (points) |\n| --- | ---: | ---: | ---: |",
+        c.a, c.b
+    );
+    for x in &c.cells {
+        let _ = writeln!(
+            out,
+            "| {} | {}/{} ({}) | {}/{} ({}) | {:+.1} |",
+            x.cell,
+            x.a.goals,
+            x.a.trials,
+            pct(x.a.rate),
+            x.b.goals,
+            x.b.trials,
+            pct(x.b.rate),
+            100.0 * (x.b.rate - x.a.rate)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\n![per-cell success before and after](plots/{}_cells.png)",
+        c.stage
+    );
 }
 
 /// Table V and VI: every evaluation of a fixed set of positions, grouped by scenario.
@@ -377,6 +393,21 @@ fn evaluation(out: &mut String, e: &Evaluation) {
 
 /// The CSV tables, by file name.
 pub fn csv_tables(r: &Report) -> Vec<(String, String)> {
+    let (evals, cells, positions) = evaluation_csvs(r);
+    vec![
+        ("evaluations.csv".into(), evals),
+        ("cells.csv".into(), cells),
+        ("positions.csv".into(), positions),
+        ("comparisons.csv".into(), comparisons_csv(r)),
+        ("diagnoses.csv".into(), diagnoses_csv(r)),
+        ("training.csv".into(), training_csv(r)),
+        ("trials.csv".into(), trials_csv(r)),
+    ]
+}
+
+/// `evaluations.csv`, `cells.csv` and `positions.csv`: one row per evaluation, per cell of each
+/// of its partitions, per fixed position.
+fn evaluation_csvs(r: &Report) -> (String, String, String) {
     let mut evals = String::from(
         "stage,controller,scenario,time_limit_s,trials,goals,rate,wilson_lo,wilson_hi,falls,\
          timeouts,failures,success_time_mean_s,success_time_sd_s\n",
@@ -430,6 +461,11 @@ pub fn csv_tables(r: &Report) -> Vec<(String, String)> {
             );
         }
     }
+    (evals, cells, positions)
+}
+
+/// `comparisons.csv`: one row per comparison.
+fn comparisons_csv(r: &Report) -> String {
     let mut cmps = String::from(
         "stage,a,b,both,only_a,only_b,neither,mcnemar_p,weak_cell,weak_only_a,weak_only_b,\
          weak_p,weak_seen_by_diagnosis\n",
@@ -448,6 +484,11 @@ pub fn csv_tables(r: &Report) -> Vec<(String, String)> {
             c.stage, c.a, c.b, p.both, p.only_a, p.only_b, p.neither, c.p
         );
     }
+    cmps
+}
+
+/// `diagnoses.csv`: one row per diagnosed cell.
+fn diagnoses_csv(r: &Report) -> String {
     let mut diag =
         String::from("stage,evaluation,partition,cell,goals,trials,wilson_lo,wilson_hi,chosen\n");
     for d in &r.diagnoses {
@@ -467,6 +508,11 @@ pub fn csv_tables(r: &Report) -> Vec<(String, String)> {
             );
         }
     }
+    diag
+}
+
+/// `training.csv`: one row per training update.
+fn training_csv(r: &Report) -> String {
     let mut train = String::from("stage,update,env_steps,mean_return,success_rate\n");
     for t in &r.training {
         for k in 0..t.env_steps.len() {
@@ -481,6 +527,11 @@ pub fn csv_tables(r: &Report) -> Vec<(String, String)> {
             );
         }
     }
+    train
+}
+
+/// `trials.csv`: one row per evaluation trial.
+fn trials_csv(r: &Report) -> String {
     let mut outcomes = String::from("stage,index,x,y,outcome,time_s\n");
     for e in &r.evaluations {
         for row in &e.rows {
@@ -496,15 +547,7 @@ pub fn csv_tables(r: &Report) -> Vec<(String, String)> {
             );
         }
     }
-    vec![
-        ("evaluations.csv".into(), evals),
-        ("cells.csv".into(), cells),
-        ("positions.csv".into(), positions),
-        ("comparisons.csv".into(), cmps),
-        ("diagnoses.csv".into(), diag),
-        ("training.csv".into(), train),
-        ("trials.csv".into(), outcomes),
-    ]
+    outcomes
 }
 
 use super::text::csv_field as quote;
