@@ -1,7 +1,7 @@
 //! `engine bench physics`: environment-steps per second of the physics world.
 //!
 //! One environment-step is one physics step (`dt`) of one environment. Two loads: the robot held
-//! at its nominal pose (ankle gain raised to 300 N·m/rad so that it stands; see the README), and
+//! at its nominal pose (ankle gain raised to 300 N·m/rad so that it stands; see docs/guide/robot-and-physics.md), and
 //! the robot driven by random joint targets (r1.md gains; a fallen robot is reset). With several
 //! threads, each thread steps its own world of `envs / threads` environments.
 

@@ -216,7 +216,7 @@ pub struct PhysicsSpec {
     pub dt_s: Positive,
     /// Substeps per physics step.
     pub substeps: NonZeroUsize,
-    /// Solver iterations per substep (1 measured fastest and stable; see the README).
+    /// Solver iterations per substep (1 measured fastest and stable; see docs/guide/robot-and-physics.md).
     pub solver_iterations: NonZeroUsize,
     /// How the robot's multibody assembles and factorises its mass matrix; default `Dense`.
     #[serde(default, skip_serializing_if = "Option::is_none")]

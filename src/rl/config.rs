@@ -53,7 +53,7 @@ impl Default for NetConfig {
         NetConfig {
             hidden: vec![512, 512, 512],
             // Measured (`engine bench ppo`): Swish, ML-Agents' choice, doubles the learner's time
-            // on the CPU backend (its exp is the cost); see the README.
+            // on the CPU backend (its exp is the cost); see docs/results/performance.md.
             activation: Activation::Relu,
             init: Init::FanInUniform {
                 gain: 1.0,

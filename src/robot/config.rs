@@ -130,7 +130,8 @@ impl Robot {
     }
 
     /// This robot with the position gain of every ankle joint (name containing "ankle") set to
-    /// `kp`: the R1 stands on its PD drives with ankle Kp 300 but not with r1.md's 40 (README).
+    /// `kp`: the R1 stands on its PD drives with ankle Kp 300 but not with r1.md's 40
+    /// (docs/guide/robot-and-physics.md, "Standing on the r1 gains").
     pub fn with_ankle_kp(&self, kp: f64) -> Robot {
         let mut r = self.clone();
         for (k, &j) in self.model.actuated.iter().enumerate() {
