@@ -23,8 +23,11 @@ mod mutate;
 /// Snapshots of the resolved scenarios, their first points and the resolved curricula.
 mod snapshots;
 
-/// The `engine` command: exit statuses, `sample` output, `--resolved` round trips, kills and resumes.
+/// The `engine` command: exit statuses, `sample` output, `--resolved` round trips, resumes.
 mod cli;
+
+/// Kills at random moments that resume to the uninterrupted run, and Ctrl-C with status 130.
+mod stops;
 
 /// Command-line numbers: each bad flag exits 2 naming itself; a rounded one says so.
 mod flags;
