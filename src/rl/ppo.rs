@@ -402,9 +402,8 @@ impl<T: VecTask> Trainer<T> {
     /// (the sample is stored; the task gets it at the policy edge), and records what came back.
     /// Values are filled in afterwards ([`Trainer::bootstrap`]).
     fn rollout(&mut self, policy: &Policy) -> Result<Rollout, String> {
-        let ppo = self.spec.ppo.clone();
         let (n, d, a_dim) = (self.task.envs(), self.task.obs_dim(), self.task.act_dim());
-        let t_len = ppo.rollout_len(n);
+        let t_len = self.spec.ppo.rollout_len(n);
         let std: Vec<f32> = values_of(policy.model.log_std.val().exp());
         let mut r = Rollout {
             obs: vec![0.0f32; t_len * n * d],

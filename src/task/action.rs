@@ -147,7 +147,7 @@ impl Drive {
         match &a.prior {
             control::Prior::Gait => Drive::CosineGait(CosineGait::new(a, robot)),
             control::Prior::Walk(w) => Drive::Walking {
-                agents: Drive::agents(&crate::baseline::Baseline::shipped(), robot, n, dt),
+                agents: vec![Agent::new(&crate::baseline::Baseline::shipped(), robot, dt); n],
                 policy: Some(WalkSkill::new(a, w)),
             },
         }
@@ -156,22 +156,13 @@ impl Drive {
     /// The rule-driven baseline alone.
     pub fn rules(baseline: &crate::baseline::Baseline, robot: &Robot, n: usize, dt: f64) -> Drive {
         Drive::Walking {
-            agents: Drive::agents(baseline, robot, n, dt),
+            agents: vec![Agent::new(baseline, robot, dt); n],
             policy: None,
         }
     }
 
-    fn agents(
-        baseline: &crate::baseline::Baseline,
-        robot: &Robot,
-        n: usize,
-        dt: f64,
-    ) -> Vec<Agent> {
-        vec![Agent::new(baseline, robot, dt); n]
-    }
-
     /// The walking skill's agents, where the walking skill plays.
-    pub fn agents_now(&self) -> Option<&[Agent]> {
+    pub fn agents(&self) -> Option<&[Agent]> {
         match self {
             Drive::CosineGait(_) => None,
             Drive::Walking { agents, .. } => Some(agents),

@@ -14,6 +14,7 @@ use super::phases::{Aim, Phase, PhaseChange, PhaseInput, PhaseMachine};
 use super::rewards::{End, StepView, reward};
 use crate::config::Scenario;
 use crate::config::scenario::RobotOffset;
+use crate::config::scenario::ScenarioSpec;
 use crate::control::{self, LEG_JOINTS, ObsExtra};
 use crate::geometry::{Point, heading};
 use crate::robot::Robot;
@@ -271,7 +272,7 @@ impl VecEnv {
 
     /// The baseline's agent in environment `i`, when the baseline plays.
     pub fn baseline_agent(&self, i: usize) -> Option<&crate::baseline::Agent> {
-        self.drive.agents_now().map(|a| &a[i])
+        self.drive.agents().map(|a| &a[i])
     }
 
     /// Every environment's joint targets for this physics step, from its smoothed action through
@@ -528,8 +529,11 @@ impl VecEnv {
         for _ in 0..period {
             self.physics_step();
         }
+        let scenario = std::sync::Arc::clone(&self.scenario);
+        let spec = scenario.spec();
+        let rules = self.end_rules(spec);
         for (i, &b) in before.iter().enumerate() {
-            if let Err(e) = self.finish(i, b, rngs) {
+            if let Err(e) = self.finish(i, b, (spec, &rules), rngs) {
                 // Only this error path allocates: the buffer is rebuilt.
                 self.before = vec![(0.0, 0.0, 0.0, 0.0); self.envs.len()];
                 return Err(e);
@@ -579,10 +583,9 @@ impl VecEnv {
         &mut self,
         i: usize,
         before: Distances,
+        (spec, rules): (&ScenarioSpec, &EndRules<'_>),
         rngs: &mut [R],
     ) -> Result<(), SampleError> {
-        let scenario = std::sync::Arc::clone(&self.scenario);
-        let spec = scenario.spec();
         let dt = self.dt;
         let period = spec.task.actions.decision_period.get();
         let t = self.envs[i].steps as f64 * dt;
@@ -600,7 +603,7 @@ impl VecEnv {
             self.envs[i].phases.push(change);
         }
         let first_touch = self.envs[i].machine.touches > touched_before;
-        let end = episode_end(&self.world.states, i, &self.end_rules(spec), t);
+        let end = episode_end(&self.world.states, i, rules, t);
         let after = self.distances(i, &input);
         let s = &self.world.states;
         let v = s.ball_vel[i];
@@ -640,7 +643,7 @@ impl VecEnv {
     }
 
     /// The rules an episode ends by: training's own fall rule where a training scenario sets one.
-    fn end_rules<'a>(&self, spec: &'a crate::config::scenario::ScenarioSpec) -> EndRules<'a> {
+    fn end_rules<'a>(&self, spec: &'a ScenarioSpec) -> EndRules<'a> {
         let training = matches!(
             spec.protocol,
             crate::config::scenario::Protocol::Training { .. }
