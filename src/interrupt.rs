@@ -28,22 +28,18 @@ impl Stop {
     }
 
     /// As [`Stop::ctrl_c`], the first press printing `interrupted: {what}` (what stopping means
-    /// for the command that listens).
+    /// for the command that listens). The handler is installed once: the first call's `what`
+    /// stands for the process.
     pub fn ctrl_c_saying(what: &'static str) -> Stop {
-        static WHAT: OnceLock<&'static str> = OnceLock::new();
-        let _ = WHAT.set(what);
         let flag = ctrl_c_flag();
         static ONCE: std::sync::Once = std::sync::Once::new();
         ONCE.call_once(|| {
-            let installed = ctrlc::set_handler(|| {
+            let installed = ctrlc::set_handler(move || {
                 if ctrl_c_flag().0.swap(true, Ordering::SeqCst) {
                     eprintln!("\ninterrupted again: stopping now");
                     std::process::exit(130);
                 }
-                eprintln!(
-                    "\ninterrupted: {}",
-                    WHAT.get().copied().unwrap_or("stopping")
-                );
+                eprintln!("\ninterrupted: {what}");
             });
             if let Err(e) = installed {
                 eprintln!("warning: Ctrl-C will not stop cleanly: {e}");
