@@ -218,9 +218,11 @@ pub struct PhysicsSpec {
     pub substeps: NonZeroUsize,
     /// Solver iterations per substep (1 measured fastest and stable; see docs/guide/robot-and-physics.md).
     pub solver_iterations: NonZeroUsize,
-    /// How the robot's multibody assembles and factorises its mass matrix; default `Dense`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub mass_matrix: Option<MassMatrix>,
+    /// How the robot's multibody assembles and factorises its mass matrix; default
+    /// `TreeSparse`. Always written in the resolved scenario, so that its hash (and so a resume)
+    /// tells runs made under the two assemblies apart.
+    #[serde(default)]
+    pub mass_matrix: MassMatrix,
     /// The ball.
     pub ball: BallSpec,
 }
@@ -232,11 +234,13 @@ pub struct PhysicsSpec {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum MassMatrix {
     /// Rapier's own: one dense product per link over all 18 degrees of freedom, then dense LU
-    /// factorisations. The default: every shipped result was measured with it.
-    #[default]
+    /// factorisations. The reference the tree-sparse assembly is tested against, and the
+    /// dynamics of every result the engine shipped before the tree-sparse one became the default.
     Dense,
     /// Each link's products on the degrees of freedom it depends on, and a factorisation along
-    /// the kinematic tree without fill-in: about 1.5× fewer instructions per physics step.
+    /// the kinematic tree without fill-in: about 1.5× fewer instructions per physics step. The
+    /// default: every shipped result is measured with it.
+    #[default]
     TreeSparse,
 }
 

@@ -99,7 +99,7 @@ impl Default for SimParams {
             dt: 0.01,
             substeps: 1,
             joint_model: JointModel::Multibody,
-            mass_matrix: MassMatrix::Dense,
+            mass_matrix: MassMatrix::TreeSparse,
             gravity_z: -9.81,
             solver_iterations: 1,
             ground_friction: 1.0,
@@ -134,7 +134,7 @@ impl SimParams {
             dt: p.dt_s.get() as f32,
             substeps: p.substeps.get(),
             solver_iterations: p.solver_iterations.get(),
-            mass_matrix: p.mass_matrix.unwrap_or_default(),
+            mass_matrix: p.mass_matrix,
             ball: BallPhysics {
                 radius_m: b.radius_m.get() as f32,
                 mass_kg: b.mass_kg.get() as f32,
