@@ -34,6 +34,7 @@ pub mod eval;
 pub mod export;
 pub mod geometry;
 pub mod interrupt;
+pub mod locomotion;
 pub mod partition;
 pub mod pipeline;
 pub mod replay;

@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 
 use burn::tensor::Device;
 
+use crate::config::locomotion::Locomotion;
 use crate::config::{Scenario, sha256_hex};
 use crate::rl::checkpoint;
 use crate::rl::ppo::{EpisodeMeans, TrainSpec, Trainer, UpdateRow};
@@ -91,10 +92,58 @@ pub struct Outcome {
     pub updates: u64,
 }
 
+/// What a run trains on: a shooting scenario or a locomotion task.
+#[derive(Clone, Copy, Debug)]
+pub enum Target<'a> {
+    /// A shooting scenario.
+    Shooting(&'a Scenario),
+    /// A locomotion task.
+    Locomotion(&'a Locomotion),
+}
+
+impl Target<'_> {
+    /// The training settings.
+    pub fn training(&self) -> &crate::config::scenario::TrainingSpec {
+        match self {
+            Target::Shooting(s) => &s.spec().training,
+            Target::Locomotion(l) => &l.spec().training,
+        }
+    }
+
+    /// The protocol's seed.
+    fn seed(&self) -> u64 {
+        match self {
+            Target::Shooting(s) => s.spec().protocol.seed(),
+            Target::Locomotion(l) => l.spec().protocol.seed(),
+        }
+    }
+
+    /// The label.
+    pub fn name(&self) -> &str {
+        match self {
+            Target::Shooting(s) => &s.spec().name,
+            Target::Locomotion(l) => &l.spec().name,
+        }
+    }
+
+    /// The resolved file as RON (the run folder's `scenario.ron`).
+    pub fn to_ron(&self) -> String {
+        match self {
+            Target::Shooting(s) => s.to_ron(),
+            Target::Locomotion(l) => l.to_ron(),
+        }
+    }
+}
+
 /// The settings of a run of `scenario` with `o`, and the number of environments and threads.
 pub fn settings(scenario: &Scenario, o: &Overrides) -> (TrainSpec, usize, usize) {
-    let t = &scenario.spec().training;
-    let seed = o.seed.unwrap_or_else(|| scenario.spec().protocol.seed());
+    target_settings(Target::Shooting(scenario), o)
+}
+
+/// As [`settings`], for any target.
+pub fn target_settings(target: Target<'_>, o: &Overrides) -> (TrainSpec, usize, usize) {
+    let t = target.training();
+    let seed = o.seed.unwrap_or_else(|| target.seed());
     let spec = TrainSpec {
         ppo: t.ppo.clone(),
         net: t.net.clone(),
@@ -113,17 +162,35 @@ pub fn settings(scenario: &Scenario, o: &Overrides) -> (TrainSpec, usize, usize)
 /// settings and the number of environments, all but the step budget: a run resumes to a larger
 /// budget (`--resume DIR --steps N`), any other change is refused.
 pub fn config_hash(scenario: &Scenario, spec: &TrainSpec, envs: usize) -> String {
-    let mut resolved = scenario.spec().clone();
-    resolved.training.threads = 0;
-    resolved.training.envs = envs;
-    resolved.training.steps = 0;
+    target_hash(Target::Shooting(scenario), spec, envs)
+}
+
+/// As [`config_hash`], for any target.
+pub fn target_hash(target: Target<'_>, spec: &TrainSpec, envs: usize) -> String {
+    let neutral = |t: &mut crate::config::scenario::TrainingSpec| {
+        t.threads = 0;
+        t.envs = envs;
+        t.steps = 0;
+    };
+    let resolved = match target {
+        Target::Shooting(s) => {
+            let mut r = s.spec().clone();
+            neutral(&mut r.training);
+            crate::config::to_ron("", &r)
+        }
+        Target::Locomotion(l) => {
+            let mut r = l.spec().clone();
+            neutral(&mut r.training);
+            crate::config::to_ron("", &r)
+        }
+    };
     let spec = TrainSpec {
         total_steps: 0,
         ..spec.clone()
     };
     let text = format!(
         "{}\n{}",
-        crate::config::to_ron("", &resolved),
+        resolved,
         serde_json::to_string(&spec).expect("serialises")
     );
     sha256_hex(&text)
@@ -218,6 +285,18 @@ pub fn run(
     out: &Path,
     progress: &mut dyn Progress,
 ) -> Result<Outcome, TrainError> {
+    run_target(Target::Shooting(scenario), robot, o, start, out, progress)
+}
+
+/// As [`run`], for any target.
+pub fn run_target(
+    target: Target<'_>,
+    robot: &Robot,
+    o: &Overrides,
+    start: &Start,
+    out: &Path,
+    progress: &mut dyn Progress,
+) -> Result<Outcome, TrainError> {
     check_writable(out)?;
     let _held = crate::run_folder::hold(out)?;
     let record_path = out.join(RUN_RECORD);
@@ -232,9 +311,23 @@ pub fn run(
         o.seed = o.seed.or(Some(stored.spec.seed));
         o.envs = o.envs.or(Some(stored.envs));
     }
-    let (spec, envs, threads) = settings(scenario, &o);
+    let (spec, envs, threads) = target_settings(target, &o);
     spec.ppo.check(envs)?;
-    let hash = config_hash(scenario, &spec, envs);
+    let hash = target_hash(target, &spec, envs);
+    let scenario = match target {
+        Target::Shooting(s) => s,
+        Target::Locomotion(l) => {
+            let task = ShootingTask::locomotion(l, robot, envs, threads)?;
+            let run = RunParts {
+                threads,
+                hash: &hash,
+                start,
+                out,
+                periodic: None,
+            };
+            return Ok(train_task(target, spec, task, &run, progress)?);
+        }
+    };
     let periodic = match scenario.training_evaluation() {
         Some(loaded) => {
             let (eval, every, limit) = loaded.map_err(|e| e.to_string())?;
@@ -255,7 +348,7 @@ pub fn run(
         out,
         periodic: periodic.as_ref(),
     };
-    Ok(train_task(scenario, spec, task, &run, progress)?)
+    Ok(train_task(target, spec, task, &run, progress)?)
 }
 
 /// A training run's periodic deterministic evaluation (`training.evaluate`).
@@ -325,7 +418,7 @@ fn periodic_row<T: VecTask>(
 
 /// As [`run`], over any task (the built-in one in tests).
 pub fn train_task<T: VecTask>(
-    scenario: &Scenario,
+    target: Target<'_>,
     spec: TrainSpec,
     task: T,
     parts: &RunParts<'_>,
@@ -347,7 +440,7 @@ pub fn train_task<T: VecTask>(
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let record = RunRecord {
         config_hash: hash.to_owned(),
-        scenario: scenario.spec().name.clone(),
+        scenario: target.name().to_owned(),
         spec: trainer.spec.clone(),
         envs,
         threads,
@@ -357,7 +450,7 @@ pub fn train_task<T: VecTask>(
         },
     };
     if !matches!(start, Start::Resume) {
-        write_atomic(&out.join(SCENARIO), scenario.to_ron().as_bytes())?;
+        write_atomic(&out.join(SCENARIO), target.to_ron().as_bytes())?;
         let json = serde_json::to_string_pretty(&record).expect("serialises");
         write_atomic(&out.join(RUN_RECORD), json.as_bytes())?;
     }
@@ -721,7 +814,7 @@ mod tests {
                 out: dir,
                 periodic: None,
             };
-            train_task(&scenario, s.clone(), toy(), &parts, p)
+            train_task(Target::Shooting(&scenario), s.clone(), toy(), &parts, p)
         };
         let done = run(&whole, &Start::Fresh, &mut Silent).unwrap();
         assert_eq!(done.updates, 7);

@@ -65,5 +65,9 @@ mod build;
 /// The documentation's relative links resolve and the scenarios and curricula it names load.
 mod docs;
 
+/// The locomotion task: validation, training and exact resume, seeded pushes and commands, the
+/// walking bench on scripted commands.
+mod locomotion;
+
 /// One writer per run folder: a second writer exits 2, a killed run's lock blocks nothing.
 mod writers;

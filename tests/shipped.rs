@@ -5,8 +5,12 @@ use crate::util::{display, ron_files};
 #[test]
 fn every_shipped_scenario_loads() {
     for path in ron_files("scenarios") {
-        let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        assert!(!s.spec().rewards.is_empty(), "{}", display(&path));
+        let rewards = match ConfigFile::load(&path).unwrap_or_else(|e| panic!("{e}")) {
+            ConfigFile::Scenario(s) => s.spec().rewards.len(),
+            ConfigFile::Locomotion(l) => l.spec().rewards.len(),
+            ConfigFile::Curriculum(_) => panic!("{}: a curriculum", display(&path)),
+        };
+        assert!(rewards > 0, "{}", display(&path));
     }
 }
 

@@ -1,6 +1,7 @@
 use std::fmt::Write;
 
-use soccer_engine::config::{Curriculum, Scenario};
+use soccer_engine::config::locomotion::Locomotion;
+use soccer_engine::config::{ConfigFile, Curriculum, Scenario};
 use soccer_engine::rng;
 
 /// Points shown per scenario snapshot.
@@ -9,6 +10,11 @@ const FIRST_POINTS: usize = 12;
 #[test]
 fn resolved_scenarios_and_their_first_points() {
     insta::glob!("../scenarios", "**/*.ron", |path| {
+        if let ConfigFile::Locomotion(l) = ConfigFile::load(path).unwrap_or_else(|e| panic!("{e}"))
+        {
+            insta::assert_snapshot!(locomotion_text(&l));
+            return;
+        }
         let s = Scenario::load(path).unwrap_or_else(|e| panic!("{e}"));
         let mut text = s.to_ron();
         let seed = s.spec().protocol.seed();
@@ -31,6 +37,23 @@ fn resolved_scenarios_and_their_first_points() {
         }
         insta::assert_snapshot!(text);
     });
+}
+
+/// A locomotion task resolved, and the first commands its first environment draws.
+fn locomotion_text(l: &Locomotion) -> String {
+    let mut text = l.to_ron();
+    let seed = l.spec().protocol.seed();
+    let mut stream = rng::env_stream(seed, rng::BALL_STREAM, 0);
+    writeln!(
+        text,
+        "\n// first {FIRST_POINTS} commands of environment 0, seed {seed}: vx, vy, yaw rate"
+    )
+    .unwrap();
+    for _ in 0..FIRST_POINTS {
+        let c = soccer_engine::locomotion::env::draw_command(&l.spec().commands, &mut stream);
+        writeln!(text, "{:.4}, {:.4}, {:.4}", c[0], c[1], c[2]).unwrap();
+    }
+    text
 }
 
 #[test]

@@ -9,7 +9,6 @@ use clap::{Subcommand, ValueEnum};
 
 use super::failure::Failure;
 use super::num;
-use super::walk::WalkWorld;
 use crate::config::Scenario;
 
 /// The arguments of `engine bench`.
@@ -19,6 +18,7 @@ Examples:
   engine bench physics                       # N = 1 and N = 64, one thread
   engine bench physics --envs 64 --threads 2 --seconds 5
   engine bench walk --commands 100
+  engine bench walk --skill policies/walk_skill.bin --vx -0.5,1 --vy -0.5,0.5 --yaw -1.5,1.5 --pushes 0.5,4
   engine bench soak --decisions 1000000      # zero non-finite values reach the learner")]
 pub struct Args {
     /// What to measure.
@@ -29,8 +29,10 @@ pub struct Args {
 /// What `engine bench` measures.
 #[derive(Debug, Subcommand)]
 pub enum Kind {
-    /// The baseline's walking skill: random commands (uniform over the gains' ranges, seeded),
-    /// each held from standing; speed-tracking error after the first seconds, and falls.
+    /// A walking skill (the hand-written walker, or a learned one with --skill): random commands
+    /// (uniform over ranges, seeded; a share of stands), each held from standing, with optional
+    /// pushes; per command family the speed and yaw-rate tracking errors after the first second,
+    /// the distance covered and the falls.
     Walk(WalkArgs),
     /// The learner: a PPO gradient step on a minibatch (forward, backward, Adam) and batched
     /// inference, for the scenario's networks; then one full training update on the shooting task
@@ -52,21 +54,51 @@ pub enum Kind {
 #[derive(Debug, clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct WalkArgs {
+    /// A learned walking skill (a checkpoint or policy file of a locomotion task); without it,
+    /// the hand-written walker of --gains.
+    #[arg(long)]
+    skill: Option<PathBuf>,
+    /// The hand-written walker's gains (without --skill).
+    #[arg(long, default_value = "assets/walking/r1_walk.ron")]
+    gains: PathBuf,
     /// Commands.
-    #[arg(long, default_value_t = 100, value_parser = num::count::<usize>)]
+    #[arg(long, default_value_t = 200, value_parser = num::count::<usize>)]
     commands: usize,
     /// Seconds each command is held.
     #[arg(long, default_value_t = 10.0, value_parser = num::positive)]
     seconds: f64,
-    /// Seconds at the start left out of the tracking error (the command ramps up).
-    #[arg(long, default_value_t = 2.0, value_parser = num::non_negative)]
+    /// Seconds at the start left out of the tracking figures.
+    #[arg(long, default_value_t = 1.0, value_parser = num::non_negative)]
     settle: f64,
-    /// Seed of the command draws.
+    /// Forward speed range `min,max`, m/s (default: the range the skill was trained on, or the
+    /// walker's).
+    #[arg(long, value_parser = num::range)]
+    vx: Option<crate::config::num::Bounds>,
+    /// Lateral speed range `min,max`, m/s.
+    #[arg(long, value_parser = num::range)]
+    vy: Option<crate::config::num::Bounds>,
+    /// Yaw-rate range `min,max`, rad/s.
+    #[arg(long, value_parser = num::range)]
+    yaw: Option<crate::config::num::Bounds>,
+    /// Share of commands that are a stand.
+    #[arg(long, default_value_t = 0.1, value_parser = num::share)]
+    stand_share: f64,
+    /// Pushes `speed,every`: the base's horizontal velocity kicked by `speed` m/s in a random
+    /// direction every `every` seconds.
+    #[arg(long, value_parser = num::push)]
+    pushes: Option<(f64, f64)>,
+    /// Seed of the command draws and the push directions.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// The walking skill and where it walks.
-    #[command(flatten)]
-    world: WalkWorld,
+    /// Threads the waves of 64 commands are shared over (results do not depend on it).
+    #[arg(long, default_value_t = 2, value_parser = num::count::<usize>)]
+    threads: usize,
+    /// Print one line per command as well.
+    #[arg(long)]
+    each: bool,
+    /// The robot's drive file.
+    #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+    robot: PathBuf,
 }
 
 /// The arguments of `engine bench ppo`.
@@ -281,58 +313,139 @@ fn physics(a: PhysicsArgs) -> Result<ExitCode, Failure> {
 }
 
 fn walk(a: WalkArgs) -> Result<ExitCode, Failure> {
-    use crate::bench::walk::WalkSetup;
-    let WalkArgs {
-        commands,
-        seconds,
-        settle,
-        seed,
-        world,
-    } = a;
-    let (scenario, robot, gains) = world.load()?;
-    if settle >= seconds {
+    use crate::bench::walk::{Family, Summary, WalkSetup};
+    use crate::locomotion::Skill;
+    if a.settle >= a.seconds {
         return Err(Failure::Usage(format!(
-            "--settle ({settle}) must lie in [0, --seconds ({seconds}))"
+            "--settle ({}) must lie in [0, --seconds ({}))",
+            a.settle, a.seconds
         )));
     }
-    let mut out = io::stdout().lock();
-    writeln!(
-        out,
-        "{:>4} {:>6} {:>6} {:>6} | {:>6} {:>6} {:>6} | fell",
-        "#", "vx", "vy", "yaw", "got vx", "vy", "yaw"
-    )?;
-    let setup = WalkSetup {
-        commands,
-        seconds,
-        settle,
-        seed,
+    let robot = crate::robot::Robot::load(&a.robot)?;
+    let (skill, trained) = match &a.skill {
+        Some(p) => {
+            let (skill, commands) = Skill::load(p).map_err(Failure::Usage)?;
+            let trained = commands.map(|c| {
+                ([c.vx_m_s, c.vy_m_s, c.yaw_rate_rad_s], "the range it was trained on")
+            });
+            (skill, trained)
+        }
+        None => {
+            let g = crate::walk::WalkGains::load(&a.gains)?;
+            let b = |(lo, hi): (f64, f64)| crate::config::num::Bounds::new(lo, hi);
+            let r = &g.ranges;
+            let ranges = match (b(r.vx), b(r.vy), b(r.yaw_rate)) {
+                (Ok(x), Ok(y), Ok(w)) => Some(([x, y, w], "the walker's range, where it clamps")),
+                _ => None,
+            };
+            (Skill::Walker(g), ranges)
+        }
     };
-    let f = crate::bench::walk::walk(&scenario, &robot, &gains, setup, |k, command, t| {
+    let default = trained.as_ref().map(|t| t.0).ok_or_else(|| {
+        Failure::Usage("give the command ranges with --vx, --vy and --yaw".into())
+    })?;
+    let ranges = [
+        a.vx.unwrap_or(default[0]),
+        a.vy.unwrap_or(default[1]),
+        a.yaw.unwrap_or(default[2]),
+    ];
+    let mut err = io::stderr().lock();
+    if let Some((have, what)) = &trained {
+        for ((name, want), have) in ["--vx", "--vy", "--yaw"].iter().zip(&ranges).zip(have) {
+            if want.lo() < have.lo() - 1e-9 || want.hi() > have.hi() + 1e-9 {
+                writeln!(
+                    err,
+                    "note: {name} {},{} reaches outside {what} ({}, {}): figures there are \
+                     beyond the skill",
+                    want.lo(),
+                    want.hi(),
+                    have.lo(),
+                    have.hi()
+                )?;
+            }
+        }
+    }
+    let setup = WalkSetup {
+        commands: a.commands,
+        seconds: a.seconds,
+        settle: a.settle,
+        seed: a.seed,
+        ranges,
+        stand_share: a.stand_share,
+        pushes: a.pushes,
+    };
+    let commands = crate::bench::walk::draw_commands(&setup);
+    let start = std::time::Instant::now();
+    let trials = crate::bench::walk::walk(&skill, &robot, &setup, &commands, a.threads);
+    let wall = start.elapsed().as_secs_f64();
+    let mut out = io::stdout().lock();
+    if a.each {
         writeln!(
             out,
-            "{k:>4} {:>+6.2} {:>+6.2} {:>+6.2} | {:>+6.2} {:>+6.2} {:>+6.2} | {}",
-            command.vx,
-            command.vy,
-            command.yaw_rate,
-            t.speed.0,
-            t.speed.1,
-            t.yaw_rate,
-            if t.fell { "yes" } else { "no" }
-        )
-    })?;
+            "{:>4} {:>6} {:>6} {:>6} | {:>6} {:>6} {:>6} | {:>6} | {:<8} | fell",
+            "#", "vx", "vy", "yaw", "got vx", "vy", "yaw", "dist", "family"
+        )?;
+        for (k, t) in trials.iter().enumerate() {
+            let c = t.command;
+            writeln!(
+                out,
+                "{k:>4} {:>+6.2} {:>+6.2} {:>+6.2} | {:>+6.2} {:>+6.2} {:>+6.2} | {:>6.2} | {:<8} | {}",
+                c[0],
+                c[1],
+                c[2],
+                t.speed.0,
+                t.speed.1,
+                t.yaw_rate,
+                t.distance,
+                format!("{:?}", t.family),
+                t.fell_at.map_or("no".to_owned(), |s| format!("at {s:.2} s"))
+            )?;
+        }
+    }
+    let r = |b: crate::config::num::Bounds| format!("[{}, {}]", b.lo(), b.hi());
     writeln!(
         out,
-        "falls {}/{commands} ({:.1} %) within {seconds} s",
-        f.falls,
-        100.0 * f.falls as f64 / commands.max(1) as f64
+        "{} commands of {} s (seed {}): vx {} m/s, vy {} m/s, yaw rate {} rad/s, {:.0} % stands; \
+         pushes {}; tracking after the first {} s",
+        a.commands,
+        a.seconds,
+        a.seed,
+        r(ranges[0]),
+        r(ranges[1]),
+        r(ranges[2]),
+        100.0 * a.stand_share,
+        a.pushes.map_or("none".to_owned(), |(s, e)| format!("{s} m/s every {e} s")),
+        a.settle
     )?;
-    if f.up > 0 {
+    writeln!(
+        out,
+        "{:<9} {:>8} {:>7} {:>14} {:>16} {:>12}",
+        "family", "commands", "falls", "speed err m/s", "yaw err rad/s", "distance m"
+    )?;
+    let row = |out: &mut io::StdoutLock<'_>, name: &str, s: Summary| {
         writeln!(
             out,
-            "over the {} walks that stayed up: mean speed error |v - v_cmd| {:.3} m/s, mean yaw-rate error {:.3} rad/s",
-            f.up, f.speed_error, f.yaw_rate_error
-        )?;
+            "{name:<9} {:>8} {:>7} {:>14.3} {:>16.3} {:>12.2}",
+            s.trials, s.falls, s.speed_error, s.yaw_rate_error, s.distance
+        )
+    };
+    for f in Family::ALL {
+        let s = Summary::of(trials.iter().filter(|t| t.family == f));
+        if s.trials > 0 {
+            row(&mut out, &format!("{f:?}").to_lowercase(), s)?;
+        }
     }
+    let all = Summary::of(&trials);
+    row(&mut out, "all", all)?;
+    writeln!(
+        out,
+        "falls {}/{} ({:.1} %); {:.1} s wall, {:.0} simulated s per wall s",
+        all.falls,
+        all.trials,
+        100.0 * all.falls as f64 / all.trials.max(1) as f64,
+        wall,
+        a.commands as f64 * a.seconds / wall.max(1e-9)
+    )?;
     Ok(ExitCode::SUCCESS)
 }
 

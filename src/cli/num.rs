@@ -34,6 +34,11 @@ pub fn non_negative(s: &str) -> Result<f64, String> {
     NonNegative::new(number(s)?).map(NonNegative::get)
 }
 
+/// A number in [0, 1]: a share.
+pub fn share(s: &str) -> Result<f64, String> {
+    crate::config::num::Share::new(number(s)?).map(crate::config::num::Share::get)
+}
+
 /// A finite number: a speed or a turn rate of either sign.
 pub fn finite(s: &str) -> Result<f64, String> {
     Finite::new(number(s)?).map(Finite::get)
@@ -48,6 +53,26 @@ where
         Ok(n) if n != T::default() => Ok(n),
         _ => Err(format!("expected a whole number of 1 or more, found `{s}`")),
     }
+}
+
+/// Two numbers `a,b`, each checked by `each`.
+fn pair(s: &str, each: fn(&str) -> Result<f64, String>) -> Result<(f64, f64), String> {
+    let (a, b) = s
+        .split_once(',')
+        .ok_or_else(|| format!("expected two numbers `a,b`, found `{s}`"))?;
+    Ok((each(a)?, each(b)?))
+}
+
+/// A range `min,max` of finite numbers with min < max (a command range).
+pub fn range(s: &str) -> Result<crate::config::num::Bounds, String> {
+    let (lo, hi) = pair(s, finite)?;
+    crate::config::num::Bounds::new(lo, hi)
+}
+
+/// A push `speed,every`: a speed of 0 or more (m/s) and a positive period (s).
+pub fn push(s: &str) -> Result<(f64, f64), String> {
+    let (speed, every) = pair(s, non_negative)?;
+    Positive::new(every).map(|e| (speed, e.get()))
 }
 
 #[cfg(test)]
@@ -75,5 +100,9 @@ mod tests {
                 .unwrap_err()
                 .contains("1 or more, found `0`")
         );
+        assert_eq!(range("-0.5,1").map(|b| (b.lo(), b.hi())), Ok((-0.5, 1.0)));
+        assert!(range("1,1").is_err() && range("0.5").is_err() && range("nan,1").is_err());
+        assert_eq!(push("0.5,4"), Ok((0.5, 4.0)));
+        assert!(push("0.5,0").is_err() && push("-1,4").is_err());
     }
 }

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use super::failure::Failure;
 use super::num;
 use crate::config::Scenario;
+use crate::train::Target;
 use crate::rl::ppo::UpdateRow;
 use crate::train::Progress;
 
@@ -24,7 +25,7 @@ Examples:
   engine train scenarios/full_region.ron --init-from runs/near_ball/checkpoint.bin --out runs/full")]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
-    /// The training scenario.
+    /// The training scenario (a shooting `Scenario(..)` or a `Locomotion(..)` task).
     scenario: PathBuf,
     /// Environment steps (default: the scenario's `training.steps`).
     #[arg(long, value_parser = num::count::<u64>)]
@@ -65,13 +66,30 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         resume,
         robot,
     } = args;
-    let scenario = Scenario::load(&scenario)?;
+    let file = match crate::config::ConfigFile::load(&scenario)? {
+        crate::config::ConfigFile::Scenario(s) => Loaded::Shooting(*s),
+        crate::config::ConfigFile::Locomotion(l) => Loaded::Locomotion(*l),
+        crate::config::ConfigFile::Curriculum(_) => {
+            return Err(Failure::Usage(format!(
+                "{}: a curriculum: run it with `engine run`",
+                scenario.display()
+            )));
+        }
+    };
     let robot = crate::robot::Robot::load(&robot)?;
-    if scenario.evaluation_trials().is_some() {
+    let target = file.target();
+    let evaluation = match target {
+        Target::Shooting(s) => s.evaluation_trials().is_some(),
+        Target::Locomotion(l) => matches!(
+            l.spec().protocol,
+            crate::config::scenario::Protocol::Evaluation { .. }
+        ),
+    };
+    if evaluation {
         return Err(Failure::Usage(format!(
             "{}: an evaluation scenario (its protocol is Evaluation): train on a training \
              scenario, and play this one with `engine eval`",
-            scenario.spec().name
+            target.name()
         )));
     }
     if let Some(p) = &init_from {
@@ -79,12 +97,12 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
     }
     if let Some(n) = envs {
         // As many environments as the buffer holds steps of, and a rollout fills a minibatch.
-        let ppo = &scenario.spec().training.ppo;
+        let ppo = &target.training().ppo;
         ppo.check(n)
             .map_err(|why| Failure::Usage(format!("--envs {n}: {why}")))?;
     }
     if let Some(n) = steps {
-        note_rounding(&scenario, n, envs);
+        note_rounding(target, n, envs);
     }
     let o = crate::train::Overrides {
         steps,
@@ -98,7 +116,7 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         (None, None) => (crate::train::Start::Fresh, out.unwrap_or_default()),
     };
     let out = if out.as_os_str().is_empty() {
-        PathBuf::from("runs").join(&scenario.spec().name)
+        PathBuf::from("runs").join(target.name())
     } else {
         out
     };
@@ -107,7 +125,7 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         console: crate::train::Console::new(),
         total: 0,
     };
-    let done = crate::train::run(&scenario, &robot, &o, &start, &out, &mut progress)
+    let done = crate::train::run_target(target, &robot, &o, &start, &out, &mut progress)
         .map_err(Failure::from)?;
     if done.updates < progress.total {
         // Only a stop ends training before its updates: Ctrl-C, at a checkpoint.
@@ -129,8 +147,8 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
 }
 
 /// Training runs whole updates: says so on standard error when `--steps n` is rounded up.
-fn note_rounding(scenario: &Scenario, n: u64, envs: Option<usize>) {
-    let t = &scenario.spec().training;
+fn note_rounding(target: Target<'_>, n: u64, envs: Option<usize>) {
+    let t = target.training();
     let envs = envs.unwrap_or(t.envs).max(1);
     let per = (t.ppo.rollout_len(envs) * envs) as u64;
     if n % per != 0 {
@@ -141,6 +159,21 @@ fn note_rounding(scenario: &Scenario, n: u64, envs: Option<usize>) {
             n.div_ceil(per) * per,
             t.ppo.buffer_size
         );
+    }
+}
+
+/// The file `engine train` was given.
+enum Loaded {
+    Shooting(Scenario),
+    Locomotion(crate::config::locomotion::Locomotion),
+}
+
+impl Loaded {
+    fn target(&self) -> Target<'_> {
+        match self {
+            Loaded::Shooting(s) => Target::Shooting(s),
+            Loaded::Locomotion(l) => Target::Locomotion(l),
+        }
     }
 }
 

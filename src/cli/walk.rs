@@ -1,4 +1,5 @@
-//! `engine walk`: walk the robot alone on command with the baseline's walking skill.
+//! `engine walk`: walk the robot alone on command with the baseline's walking skill, or with a
+//! learned one (`--skill`).
 
 use std::io::{self, Write};
 use std::path::PathBuf;
@@ -11,13 +12,15 @@ use crate::config::Scenario;
 /// The arguments of `engine walk`.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
-The robot starts standing at the scenario's start pose, holds the command for --seconds, then
-stands for --stand seconds. The command is clamped to the ranges of the gains file. Exit status 1
-if the robot fell.
+The robot starts standing at the scenario's start pose (with --skill: at the origin facing +x),
+holds the command for --seconds, then stands for --stand seconds. The hand-written walker clamps
+the command to the ranges of its gains file; a command outside them (or outside the range a
+--skill was trained on) is reported on standard error. Exit status 1 if the robot fell.
 
 Examples:
   engine walk --vx 0.3 --yaw-rate 0.2 --seconds 10
-  engine walk --vy -0.2 --seconds 5 --every 0.5")]
+  engine walk --vy -0.2 --seconds 5 --every 0.5
+  engine walk --skill policies/walk_skill.bin --vx 1.0 --seconds 8")]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Forward speed, m/s.
@@ -38,6 +41,10 @@ pub struct Args {
     /// Seconds between printed samples of the path.
     #[arg(long, default_value_t = 1.0, value_parser = num::positive)]
     every: f64,
+    /// A learned walking skill (a checkpoint or policy file of a locomotion task) instead of
+    /// the hand-written walker.
+    #[arg(long)]
+    skill: Option<PathBuf>,
     /// The walking skill and where it walks.
     #[command(flatten)]
     world: WalkWorld,
@@ -78,23 +85,11 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         seconds,
         stand,
         every,
+        skill,
         world,
     } = args;
-    let (scenario, robot, gains) = world.load()?;
-    let command = crate::walk::WalkCommand { vx, vy, yaw_rate };
-    walk(&scenario, &robot, &gains, command, seconds, stand, every)
-}
-
-fn walk(
-    scenario: &Scenario,
-    robot: &crate::robot::Robot,
-    gains: &crate::walk::WalkGains,
-    command: crate::walk::WalkCommand,
-    seconds: f64,
-    stand: f64,
-    every: f64,
-) -> Result<ExitCode, Failure> {
     use crate::walk::{Segment, WalkCommand};
+    let command = WalkCommand { vx, vy, yaw_rate };
     let segments = [
         Segment { command, seconds },
         Segment {
@@ -102,7 +97,44 @@ fn walk(
             seconds: stand,
         },
     ];
-    let w = crate::walk::walk(scenario, robot, gains, &segments);
+    let w = match skill {
+        Some(p) => {
+            let robot = crate::robot::Robot::load(&world.robot)?;
+            let (skill, trained) = crate::locomotion::Skill::load(&p).map_err(Failure::Usage)?;
+            if let Some(c) = trained {
+                let r = |b: crate::config::num::Bounds| (b.lo(), b.hi());
+                let ranges = [r(c.vx_m_s), r(c.vy_m_s), r(c.yaw_rate_rad_s)];
+                report_outside(command, ranges, "the range the skill was trained on");
+            }
+            crate::locomotion::skill::walk(&skill, &robot, &segments)
+        }
+        None => {
+            let (scenario, robot, gains) = world.load()?;
+            let r = &gains.ranges;
+            report_outside(command, [r.vx, r.vy, r.yaw_rate], "the walker's range, where it clamps");
+            crate::walk::walk(&scenario, &robot, &gains, &segments)
+        }
+    };
+    print_walk(&w, seconds, stand, every)
+}
+
+/// Says on standard error which parts of `command` lie outside `ranges` ((vx, vy, yaw rate)
+/// bounds), and where: `what`.
+fn report_outside(command: crate::walk::WalkCommand, ranges: [(f64, f64); 3], what: &str) {
+    let parts = [
+        ("--vx", command.vx),
+        ("--vy", command.vy),
+        ("--yaw-rate", command.yaw_rate),
+    ];
+    for ((flag, v), (lo, hi)) in parts.into_iter().zip(ranges) {
+        if v < lo - 1e-9 || v > hi + 1e-9 {
+            eprintln!("note: {flag} {v} lies outside {what} ({lo}, {hi})");
+        }
+    }
+}
+
+/// Prints the path of `w` every `every` seconds, what it walked, and whether it stayed up.
+fn print_walk(w: &crate::walk::Walk, seconds: f64, stand: f64, every: f64) -> Result<ExitCode, Failure> {
     let mut out = io::stdout().lock();
     writeln!(
         out,

@@ -3,6 +3,7 @@
 //! (names to references, ranges, regions and stage order checked), in the manner of a compiler.
 
 pub mod curriculum;
+pub mod locomotion;
 pub mod num;
 pub mod scenario;
 pub mod source;
@@ -25,15 +26,21 @@ pub enum ConfigFile {
     Scenario(Box<Scenario>),
     /// A `Curriculum(..)` file.
     Curriculum(Box<Curriculum>),
+    /// A `Locomotion(..)` file.
+    Locomotion(Box<locomotion::Locomotion>),
 }
 
 impl ConfigFile {
-    /// Loads `path` as a scenario or a curriculum, by the name of its top-level value.
+    /// Loads `path` as a scenario, a curriculum or a locomotion task, by the name of its top-level
+    /// value.
     pub fn load(path: &Path) -> Result<ConfigFile, ConfigError> {
         let source = Source::read(path)?;
         match source.top_level_name().as_deref() {
             Some("Scenario") => Ok(ConfigFile::Scenario(Box::new(Scenario::load(path)?))),
             Some("Curriculum") => Ok(ConfigFile::Curriculum(Box::new(Curriculum::load(path)?))),
+            Some("Locomotion") => Ok(ConfigFile::Locomotion(Box::new(
+                locomotion::Locomotion::from_source(&source)?,
+            ))),
             found => Err(source.error(
                 found
                     .and_then(|n| source.locate(n, 0))
@@ -41,7 +48,7 @@ impl ConfigFile {
                 ErrorKind::UnknownName {
                     what: "file kind".into(),
                     found: found.unwrap_or("(none)").to_owned(),
-                    known: vec!["Scenario".into(), "Curriculum".into()],
+                    known: vec!["Scenario".into(), "Curriculum".into(), "Locomotion".into()],
                 },
             )),
         }
@@ -52,6 +59,7 @@ impl ConfigFile {
         match self {
             ConfigFile::Scenario(s) => s.to_ron(),
             ConfigFile::Curriculum(c) => c.to_ron(),
+            ConfigFile::Locomotion(l) => l.to_ron(),
         }
     }
 }

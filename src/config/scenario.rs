@@ -20,7 +20,7 @@ use crate::partition::{Partition, PartitionSpec};
 use crate::sampling::{BallSampler, Distribution, SamplingContext};
 use crate::task::rewards::RewardEntry;
 
-mod checks;
+pub(super) mod checks;
 
 /// A scenario file as written: `Scenario(name: .., base: .., field: .., ..)`.
 #[derive(Clone, Debug, Deserialize)]

@@ -20,6 +20,7 @@ use super::ppo::{Counters, Shape, TrainSpec, Trainer};
 use super::vec_task::VecTask;
 use crate::rng::{self, RngState};
 use crate::run_folder::{checkpoint_file, write_atomic};
+use crate::config::locomotion::LocoLayout;
 use crate::task::layout::PolicyLayout;
 
 /// What a checkpoint says about itself.
@@ -44,6 +45,13 @@ pub struct Header {
     /// the paper's 59 observations and 12 residuals on the gait prior).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub layout: Option<PolicyLayout>,
+    /// The locomotion layout a locomotion policy is bound to (absent for other tasks).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub locomotion_layout: Option<LocoLayout>,
+    /// The commands a locomotion policy was trained on: the range it is known to cover (not
+    /// checked on resume or `--init-from`, so that a curriculum may widen it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub locomotion_commands: Option<crate::config::locomotion::CommandSpec>,
     /// The running statistics of the discounted return, in runs with `normalize_returns` (the
     /// critic's values are in its units).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -61,6 +69,33 @@ fn check_layout(stored: Option<&PolicyLayout>, task: Option<&PolicyLayout>) -> R
         )),
         _ => Ok(()),
     }
+}
+
+/// Refuses a task of another kind or locomotion layout than the stored policy's: a locomotion
+/// policy plays only the locomotion layout it was trained with, and no other task plays it.
+fn check_locomotion(stored: Option<&LocoLayout>, task: Option<&LocoLayout>) -> Result<(), String> {
+    let text = |l: Option<&LocoLayout>| match l {
+        Some(l) => format!(
+            "locomotion, {} observations {:?}, actions {}",
+            l.observation_len(),
+            l.observation,
+            crate::config::to_ron("", &l.action)
+                .replace('\n', " ")
+                .chars()
+                .take(200)
+                .collect::<String>()
+        ),
+        None => "not a locomotion layout".to_owned(),
+    };
+    if stored == task {
+        return Ok(());
+    }
+    Err(format!(
+        "the stored policy's layout ({}) differs from this run's ({}): a policy is bound to \
+         the observation and action layout it was trained with",
+        text(stored),
+        text(task)
+    ))
 }
 
 /// A layout in one line: sizes, prior and extras.
@@ -109,6 +144,8 @@ pub fn save<T: VecTask>(
         rng: RngState::of(&trainer.rng),
         env_rngs: trainer.boundary_rngs.iter().map(RngState::of).collect(),
         layout: trainer.task.layout(),
+        locomotion_layout: trainer.task.locomotion_layout(),
+        locomotion_commands: trainer.task.locomotion_commands(),
         return_normalizer: trainer
             .spec
             .ppo
@@ -225,6 +262,11 @@ pub fn resume<T: VecTask>(
         )));
     }
     check_layout(h.layout.as_ref(), task.layout().as_ref()).map_err(at)?;
+    check_locomotion(
+        h.locomotion_layout.as_ref(),
+        task.locomotion_layout().as_ref(),
+    )
+    .map_err(at)?;
     let ad = device.clone().autodiff();
     let model = stored.model(&ad).map_err(at)?;
     let optim = super::ppo::optimizer(&h.spec.ppo)
@@ -281,6 +323,11 @@ pub fn init_from<T: VecTask>(
         )));
     }
     check_layout(stored.header.layout.as_ref(), task.layout().as_ref()).map_err(at)?;
+    check_locomotion(
+        stored.header.locomotion_layout.as_ref(),
+        task.locomotion_layout().as_ref(),
+    )
+    .map_err(at)?;
     let model = stored.model(&device.clone().autodiff()).map_err(at)?;
     let mut t = Trainer::new(spec, task, device)?;
     t.model = model;

@@ -1,9 +1,7 @@
 //! What the learner trains on: N environments behind one small interface, with flat `f32`
-//! buffers. The shooting task ([`super::workers::ShootingTask`], over [`VecEnv`] shards stepped
-//! on their own threads) and the built-in point-mass task ([`super::toy::PointReach`])
+//! buffers. The shooting and locomotion tasks ([`super::workers::ShardedTask`], over shards
+//! stepped on their own threads) and the built-in point-mass task ([`super::toy::PointReach`])
 //! implement it.
-//!
-//! [`VecEnv`]: crate::task::env::VecEnv
 
 use crate::rng::ChaCha8Rng;
 use crate::task::layout::PolicyLayout;
@@ -66,6 +64,14 @@ pub trait VecTask: Send {
     /// The observation and action layout a policy of this task is bound to (none for tasks
     /// other than the shooting task).
     fn layout(&self) -> Option<PolicyLayout> {
+        None
+    }
+    /// The locomotion layout a policy of this task is bound to (none for other tasks).
+    fn locomotion_layout(&self) -> Option<crate::config::locomotion::LocoLayout> {
+        None
+    }
+    /// The commands a locomotion task draws (none for other tasks).
+    fn locomotion_commands(&self) -> Option<crate::config::locomotion::CommandSpec> {
         None
     }
 }

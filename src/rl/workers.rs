@@ -1,22 +1,77 @@
-//! The shooting task as the learner sees it: [`ShootingTask`], a [`VecTask`] over [`VecEnv`]
-//! shards, each on its own worker thread (the Bevy app inside cannot move between threads),
-//! stepped at the same time and driven over channels.
+//! The learner's tasks over shards: each shard (a [`VecEnv`] of the shooting task, or a
+//! [`LocoEnv`] of the locomotion task) lives on its own worker thread (the Bevy app inside cannot
+//! move between threads); [`ShardedTask`] steps them at the same time over channels and is the
+//! [`VecTask`] the learner sees.
 
 use std::sync::mpsc;
 
 use super::vec_task::{EpisodeEnd, EpisodeStats, VecTask};
 use crate::config::Scenario;
+use crate::config::locomotion::{CommandSpec, LocoLayout, Locomotion};
+use crate::locomotion::LocoEnv;
 use crate::rng::ChaCha8Rng;
 use crate::robot::Robot;
 use crate::task::env::{EpisodeInfo, VecEnv};
 use crate::task::layout::PolicyLayout;
 use crate::task::rewards::End;
 
+/// What a shard does for its worker thread: N environments with flat buffers.
+pub trait Shard {
+    /// Observation values per environment.
+    fn obs_len(&self) -> usize;
+    /// Action values per environment.
+    fn act_len(&self) -> usize;
+    /// Applies one action per environment; an environment whose episode ends restarts at once,
+    /// drawing from its stream.
+    fn step_each(&mut self, actions: &[&[f32]], rngs: &mut [ChaCha8Rng]) -> Result<(), String>;
+    /// Starts a new episode everywhere.
+    fn reset_all(&mut self, rngs: &mut [ChaCha8Rng]) -> Result<(), String>;
+    /// Environment `k`'s observation.
+    fn observation(&self, k: usize) -> &[f32];
+    /// Rewards of the last step.
+    fn rewards(&self) -> &[f32];
+    /// Environment `k`'s episode end in the last step, once, with its final observation.
+    fn take_end(&mut self, k: usize) -> Option<(EpisodeEnd, &[f32])>;
+}
+
+impl Shard for VecEnv {
+    fn obs_len(&self) -> usize {
+        VecEnv::obs_len(self)
+    }
+
+    fn act_len(&self) -> usize {
+        VecEnv::act_len(self)
+    }
+
+    fn step_each(&mut self, actions: &[&[f32]], rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
+        VecEnv::step_each(self, actions, rngs).map_err(|e| e.to_string())
+    }
+
+    fn reset_all(&mut self, rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
+        let r = VecEnv::reset_all(self, rngs).map_err(|e| e.to_string());
+        self.infos.iter_mut().for_each(|i| *i = None);
+        r
+    }
+
+    fn observation(&self, k: usize) -> &[f32] {
+        &self.obs[k]
+    }
+
+    fn rewards(&self) -> &[f32] {
+        &self.rewards
+    }
+
+    fn take_end(&mut self, k: usize) -> Option<(EpisodeEnd, &[f32])> {
+        let info = self.infos[k].take()?;
+        Some((end_of(info), &self.final_obs[k]))
+    }
+}
+
 /// What a shard's worker thread is asked to do.
 enum Command {
-    /// Step with these actions (12 per environment) and ball streams.
+    /// Step with these actions and streams.
     Step(Vec<f32>, Vec<ChaCha8Rng>),
-    /// Start new episodes everywhere from these streams.
+    /// Start new episodes everywhere from these streams, in a fresh world.
     Reset(Vec<ChaCha8Rng>),
 }
 
@@ -30,8 +85,7 @@ struct Reply {
     error: Option<String>,
 }
 
-/// One shard: a [`VecEnv`] living on its own thread (the Bevy app inside cannot move between
-/// threads), driven over channels.
+/// One shard on its own thread, driven over channels.
 struct Worker {
     envs: usize,
     commands: Option<mpsc::Sender<Command>>,
@@ -40,23 +94,26 @@ struct Worker {
 }
 
 impl Worker {
-    fn spawn(scenario: &Scenario, robot: &Robot, envs: usize) -> Result<Worker, String> {
+    /// Starts a thread that builds its shard of `envs` environments with `build` (and again at
+    /// every reset).
+    fn spawn<S, B>(build: B, envs: usize) -> Result<Worker, String>
+    where
+        S: Shard,
+        B: Fn() -> Result<S, String> + Send + 'static,
+    {
         let (cmd_tx, cmd_rx) = mpsc::channel::<Command>();
         let (reply_tx, reply_rx) = mpsc::channel::<Reply>();
         let (ready_tx, ready_rx) = mpsc::channel::<Result<(), String>>();
-        let (scenario, robot) = (scenario.clone(), robot.clone());
         let thread = std::thread::Builder::new()
-            .name("shooting-shard".into())
+            .name("task-shard".into())
             .spawn(move || {
-                // The first balls are drawn again by the learner's first reset.
-                let mut scratch = crate::rng::stream(0, "unused");
-                let mut env = match VecEnv::new(&scenario, &robot, envs, &mut scratch) {
+                let mut env = match build() {
                     Ok(env) => {
                         let _ = ready_tx.send(Ok(()));
                         env
                     }
                     Err(e) => {
-                        let _ = ready_tx.send(Err(e.to_string()));
+                        let _ = ready_tx.send(Err(e));
                         return;
                     }
                 };
@@ -71,29 +128,28 @@ impl Worker {
                             // A fresh physics world: rapier keeps contact and warm-start state
                             // across a reset, so only a new world makes the episodes after a
                             // checkpoint the same in a resumed run as in the run that went on.
-                            let r = VecEnv::new(&scenario, &robot, envs, &mut scratch).and_then(
-                                |fresh| {
-                                    env = fresh;
-                                    env.reset_all(&mut rngs)
-                                },
-                            );
-                            env.infos.iter_mut().for_each(|i| *i = None);
+                            let r = build().and_then(|fresh| {
+                                env = fresh;
+                                env.reset_all(&mut rngs)
+                            });
                             (r, rngs)
                         }
                     };
                     let mut reply = Reply {
-                        obs: env.obs.iter().flatten().copied().collect(),
+                        obs: (0..envs)
+                            .flat_map(|k| env.observation(k).iter().copied())
+                            .collect(),
                         final_obs: vec![0.0; envs * obs_len],
-                        rewards: env.rewards.clone(),
+                        rewards: env.rewards().to_vec(),
                         ends: vec![None; envs],
                         rngs: std::mem::take(&mut rngs),
-                        error: result.err().map(|e| e.to_string()),
+                        error: result.err(),
                     };
                     for k in 0..envs {
-                        if let Some(info) = env.infos[k].take() {
+                        if let Some((end, fin)) = env.take_end(k) {
                             let row = k * obs_len..(k + 1) * obs_len;
-                            reply.final_obs[row].copy_from_slice(&env.final_obs[k]);
-                            reply.ends[k] = Some(end_of(info));
+                            reply.final_obs[row].copy_from_slice(fin);
+                            reply.ends[k] = Some(end);
                         }
                     }
                     if reply_tx.send(reply).is_err() {
@@ -149,13 +205,16 @@ fn end_of(info: EpisodeInfo) -> EpisodeEnd {
     }
 }
 
-/// The shooting task over `threads` [`VecEnv`] shards, each on its own thread, stepped at the
-/// same time. Environment `i` draws its balls from `rngs[i]` whatever the sharding, and the
-/// physics of one environment does not depend on its slot, so results do not depend on the number
-/// of threads.
-pub struct ShootingTask {
+/// A task over `threads` shards, each on its own thread, stepped at the same time. Environment
+/// `i` draws from `rngs[i]` whatever the sharding, and the physics of one environment does not
+/// depend on its slot, so results do not depend on the number of threads.
+pub struct ShardedTask {
     workers: Vec<Worker>,
-    layout: PolicyLayout,
+    obs_len: usize,
+    act_len: usize,
+    layout: Option<PolicyLayout>,
+    loco_layout: Option<LocoLayout>,
+    loco_commands: Option<CommandSpec>,
     term_names: Vec<String>,
     obs: Vec<f32>,
     final_obs: Vec<f32>,
@@ -163,22 +222,40 @@ pub struct ShootingTask {
     ends: Vec<Option<EpisodeEnd>>,
 }
 
-impl ShootingTask {
-    /// `envs` environments of `scenario` over `threads` shards.
+/// The shooting task as the learner sees it.
+pub type ShootingTask = ShardedTask;
+
+/// `envs` split into at most `threads` shards of nearly equal size.
+fn shard_sizes(envs: usize, threads: usize) -> Vec<usize> {
+    let threads = threads.clamp(1, envs.max(1));
+    let per = envs.div_ceil(threads);
+    let mut sizes = Vec::with_capacity(threads);
+    let mut left = envs;
+    while left > 0 {
+        let n = per.min(left);
+        sizes.push(n);
+        left -= n;
+    }
+    sizes
+}
+
+impl ShardedTask {
+    /// `envs` environments of the shooting `scenario` over `threads` shards.
     pub fn new(
         scenario: &Scenario,
         robot: &Robot,
         envs: usize,
         threads: usize,
-    ) -> Result<ShootingTask, String> {
-        let threads = threads.clamp(1, envs.max(1));
-        let per = envs.div_ceil(threads);
-        let mut workers = Vec::with_capacity(threads);
-        let mut left = envs;
-        while left > 0 {
-            let n = per.min(left);
-            workers.push(Worker::spawn(scenario, robot, n)?);
-            left -= n;
+    ) -> Result<ShardedTask, String> {
+        let mut workers = Vec::new();
+        for n in shard_sizes(envs, threads) {
+            let (scenario, robot) = (scenario.clone(), robot.clone());
+            let build = move || {
+                // The first balls are drawn again by the learner's first reset.
+                let mut scratch = crate::rng::stream(0, "unused");
+                VecEnv::new(&scenario, &robot, n, &mut scratch).map_err(|e| e.to_string())
+            };
+            workers.push(Worker::spawn(build, n)?);
         }
         let term_names = scenario
             .spec()
@@ -187,16 +264,51 @@ impl ShootingTask {
             .map(|e| e.name.clone())
             .collect();
         let layout = scenario.spec().task.policy_layout();
-        let obs_len = layout.observation_len();
-        Ok(ShootingTask {
+        let (obs_len, act_len) = (layout.observation_len(), layout.action_len());
+        Ok(ShardedTask::of(workers, (obs_len, act_len), Some(layout), None, term_names))
+    }
+
+    /// `envs` environments of the locomotion task `task` over `threads` shards.
+    pub fn locomotion(
+        task: &Locomotion,
+        robot: &Robot,
+        envs: usize,
+        threads: usize,
+    ) -> Result<ShardedTask, String> {
+        let mut workers = Vec::new();
+        for n in shard_sizes(envs, threads) {
+            let (task, robot) = (task.clone(), robot.clone());
+            workers.push(Worker::spawn(move || Ok(LocoEnv::new(&task, &robot, n)), n)?);
+        }
+        let term_names = task.spec().rewards.iter().map(|e| e.name.clone()).collect();
+        let layout = task.layout();
+        let (obs_len, act_len) = (layout.observation_len(), layout.action_len());
+        let mut t = ShardedTask::of(workers, (obs_len, act_len), None, Some(layout), term_names);
+        t.loco_commands = Some(task.spec().commands.clone());
+        Ok(t)
+    }
+
+    fn of(
+        workers: Vec<Worker>,
+        (obs_len, act_len): (usize, usize),
+        layout: Option<PolicyLayout>,
+        loco_layout: Option<LocoLayout>,
+        term_names: Vec<String>,
+    ) -> ShardedTask {
+        let envs: usize = workers.iter().map(|w| w.envs).sum();
+        ShardedTask {
             workers,
+            obs_len,
+            act_len,
             layout,
+            loco_layout,
+            loco_commands: None,
             term_names,
             obs: vec![0.0; envs * obs_len],
             final_obs: vec![0.0; envs * obs_len],
             rewards: vec![0.0; envs],
             ends: vec![None; envs],
-        })
+        }
     }
 
     /// Sends one command per shard (built from the shard's first environment and size), then
@@ -219,7 +331,7 @@ impl ShootingTask {
                 .replies
                 .recv()
                 .map_err(|_| "a shard thread stopped".to_owned())?;
-            let d = self.layout.observation_len();
+            let d = self.obs_len;
             let rows = first * d..(first + w.envs) * d;
             self.obs[rows.clone()].copy_from_slice(&reply.obs);
             self.final_obs[rows].copy_from_slice(&reply.final_obs);
@@ -235,17 +347,17 @@ impl ShootingTask {
     }
 }
 
-impl VecTask for ShootingTask {
+impl VecTask for ShardedTask {
     fn envs(&self) -> usize {
         self.rewards.len()
     }
 
     fn obs_dim(&self) -> usize {
-        self.layout.observation_len()
+        self.obs_len
     }
 
     fn act_dim(&self) -> usize {
-        self.layout.action_len()
+        self.act_len
     }
 
     fn term_names(&self) -> Vec<String> {
@@ -263,7 +375,7 @@ impl VecTask for ShootingTask {
     }
 
     fn step(&mut self, actions: &[f32], rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
-        let a = self.layout.action_len();
+        let a = self.act_len;
         self.round(rngs, |first, n, r| {
             Command::Step(actions[first * a..(first + n) * a].to_vec(), r)
         })
@@ -278,11 +390,19 @@ impl VecTask for ShootingTask {
     }
 
     fn final_observation(&self, i: usize) -> &[f32] {
-        let d = self.layout.observation_len();
+        let d = self.obs_len;
         &self.final_obs[i * d..(i + 1) * d]
     }
 
     fn layout(&self) -> Option<PolicyLayout> {
-        Some(self.layout.clone())
+        self.layout.clone()
+    }
+
+    fn locomotion_layout(&self) -> Option<LocoLayout> {
+        self.loco_layout.clone()
+    }
+
+    fn locomotion_commands(&self) -> Option<CommandSpec> {
+        self.loco_commands.clone()
     }
 }

@@ -452,6 +452,33 @@ impl SimWorld {
         self.read_env(env);
     }
 
+    /// A push: every body of environment `env`'s robot gains the velocity `dv` (m/s, field
+    /// frame), as from an impulse through the centre of mass (no spin). With multibody joints
+    /// the root's generalized velocity carries it to the whole tree.
+    pub fn push_robot(&mut self, env: usize, dv: Vec3) {
+        let h = &self.envs[env];
+        let mut query = self
+            .app
+            .world_mut()
+            .query::<(&mut RapierRigidBodySet, &mut RapierContextJoints)>();
+        let (mut bodies, mut joints) = query
+            .get_mut(self.app.world_mut(), h.context)
+            .expect("context");
+        if let Some(first) = h.joints.first() {
+            let (mb, _) = joints.multibody_joints.get_mut(*first).expect("multibody");
+            let mut v = mb.generalized_velocity_mut();
+            for k in 0..3 {
+                v[k] += dv[k];
+            }
+        }
+        for handle in &h.bodies {
+            let rb = bodies.bodies.get_mut(*handle).expect("body");
+            let v = rb.linvel();
+            rb.set_linvel(v + dv, true);
+        }
+        self.read_env(env);
+    }
+
     /// Compares environment `env`'s multibody dynamics at its current state with the dense
     /// reference the patched rapier keeps (`vendor/rapier3d`, see `vendor/README.md`): the mass
     /// matrices, the joint-space accelerations of one velocity update and an `M⁻¹` solve, as

@@ -95,18 +95,24 @@ pub fn walk(scenario: &Scenario, robot: &Robot, gains: &WalkGains, segments: &[S
 }
 
 fn sample(world: &SimWorld, t: f64, prev_yaw: f64) -> Sample {
-    let s = &world.states;
-    let q = s.base_quat[0];
-    let rot = bevy::math::Quat::from_xyzw(q[0], q[1], q[2], q[3]);
-    let yaw = f64::from(crate::geometry::heading(rot));
-    let p = s.base_pos[0];
-    Sample {
-        t,
-        x: f64::from(p[0]),
-        y: f64::from(p[1]),
-        yaw: prev_yaw + crate::geometry::wrap_angle(yaw - prev_yaw),
-        height: f64::from(s.base_height[0]),
-        tilt: f64::from(s.tilt[0]),
+    Sample::of(&world.states, 0, t, prev_yaw)
+}
+
+impl Sample {
+    /// Environment `i`'s pose in `s` at time `t`, its yaw unwrapped from `prev_yaw`.
+    pub fn of(s: &crate::sim::States, i: usize, t: f64, prev_yaw: f64) -> Sample {
+        let q = s.base_quat[i];
+        let rot = bevy::math::Quat::from_xyzw(q[0], q[1], q[2], q[3]);
+        let yaw = f64::from(crate::geometry::heading(rot));
+        let p = s.base_pos[i];
+        Sample {
+            t,
+            x: f64::from(p[0]),
+            y: f64::from(p[1]),
+            yaw: prev_yaw + crate::geometry::wrap_angle(yaw - prev_yaw),
+            height: f64::from(s.base_height[i]),
+            tilt: f64::from(s.tilt[i]),
+        }
     }
 }
 

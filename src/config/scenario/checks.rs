@@ -172,24 +172,7 @@ fn limits(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
 /// evaluation's file.
 fn training(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
     let t = &spec.training;
-    if t.threads == 0 || t.checkpoint_every == 0 || t.steps == 0 {
-        return Err(Problem::new(ErrorKind::Invalid(
-            "training needs at least 1 step, 1 thread and checkpoint_every of at least 1".into(),
-        ))
-        .or_near("training:")
-        .locate(o.at(o.training)));
-    }
-    t.net.check().map_err(|why| {
-        Problem::new(ErrorKind::Invalid(format!("training: net: {why}")))
-            .or_near("net:")
-            .or_near("training:")
-            .locate(o.at(o.training))
-    })?;
-    t.ppo.check(t.envs).map_err(|why| {
-        Problem::new(ErrorKind::Invalid(format!("training: {why}")))
-            .or_near("training:")
-            .locate(o.at(o.training))
-    })?;
+    training_settings(t).map_err(|p| p.locate(o.at(o.training)))?;
     if let Some(e) = &t.evaluate {
         let file = crate::config::relative_to(&o.at(o.training).path, &e.scenario);
         if !file.is_file() {
@@ -204,6 +187,27 @@ fn training(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
         }
     }
     Ok(())
+}
+
+/// The budget, threads, checkpoints, networks and PPO settings of a `training` section (of a
+/// scenario or a locomotion task).
+pub(in crate::config) fn training_settings(
+    t: &crate::config::scenario::TrainingSpec,
+) -> Result<(), Problem> {
+    if t.threads == 0 || t.checkpoint_every == 0 || t.steps == 0 {
+        return Err(Problem::new(ErrorKind::Invalid(
+            "training needs at least 1 step, 1 thread and checkpoint_every of at least 1".into(),
+        ))
+        .or_near("training:"));
+    }
+    t.net.check().map_err(|why| {
+        Problem::new(ErrorKind::Invalid(format!("training: net: {why}")))
+            .or_near("net:")
+            .or_near("training:")
+    })?;
+    t.ppo.check(t.envs).map_err(|why| {
+        Problem::new(ErrorKind::Invalid(format!("training: {why}"))).or_near("training:")
+    })
 }
 
 /// Partitions: unique names, each resolved against the field.

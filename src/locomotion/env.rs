@@ -1,0 +1,620 @@
+//! `LocoEnv`: N locomotion environments over the physics world. Each decision applies one action
+//! per environment for `decision_period` physics steps (joint targets about the standing pose,
+//! or residuals on the hand-written walker walking the command), pushes the robots whose push is
+//! due, draws new commands whose time has come, and returns observations, rewards and episode
+//! ends; an ended episode restarts at once.
+//!
+//! Every draw (commands, push directions and speeds) comes from the environment's own stream, in
+//! the order the episode meets them, so a run is reproducible whatever the sharding.
+
+use bevy::math::{Quat, Vec3};
+use rand::RngExt;
+
+use super::terms::{self, TermView};
+use crate::config::locomotion::{LayoutAction, LocoLayout, LocoObs, LocoTerm, Locomotion};
+use crate::control::{LEG_JOINTS, smooth_actions};
+use crate::rl::vec_task::{EpisodeEnd, EpisodeStats};
+use crate::rng::ChaCha8Rng;
+use crate::robot::Robot;
+use crate::sim::{GoalGeometry, SimParams, SimWorld, States};
+use crate::walk::{Body, WalkCommand, Walker};
+
+/// A foot counts as on the ground while its link origin is less than this above where it rests
+/// when the robot stands, metres.
+pub const CONTACT_MARGIN_M: f32 = 0.015;
+
+/// How a locomotion episode went.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LocoEpisode {
+    /// Whether it ended in a fall.
+    pub fell: bool,
+    /// Seconds of simulated time.
+    pub time_s: f64,
+    /// Decisions taken.
+    pub decisions: u64,
+    /// Per-term reward sums, in the file's order.
+    pub term_sums: Vec<f64>,
+    /// Pushes received.
+    pub pushes: u32,
+    /// Whether a physics blow-up cut it.
+    pub physics_reset: bool,
+}
+
+struct State {
+    command: [f32; 3],
+    /// The smoothed action (Eq. 1).
+    u: [f32; LEG_JOINTS],
+    /// The previous decision's action.
+    last: [f32; LEG_JOINTS],
+    steps: u64,
+    decisions: u64,
+    air_s: [f32; 2],
+    contact: [bool; 2],
+    sums: Vec<f64>,
+    pushes: u32,
+}
+
+/// N locomotion environments.
+pub struct LocoEnv {
+    world: SimWorld,
+    task: Locomotion,
+    layout: LocoLayout,
+    walkers: Option<Vec<Walker>>,
+    /// Radians per unit of action, per joint.
+    scale: [f32; LEG_JOINTS],
+    nominal: [f32; LEG_JOINTS],
+    /// Each joint's free band: centre and half width (`JointLimits`).
+    bands: [(f32, f32); LEG_JOINTS],
+    envs: Vec<State>,
+    obs: Vec<Vec<f32>>,
+    final_obs: Vec<Vec<f32>>,
+    rewards: Vec<f32>,
+    ends: Vec<Option<LocoEpisode>>,
+    dt: f32,
+    standing_height: f32,
+    /// Height of a resting foot's link origin, metres.
+    foot_rest_z: f32,
+    /// Commands come from [`LocoEnv::set_command`] only (no draws).
+    scripted: bool,
+    episode_s: f64,
+}
+
+/// The goal of a locomotion field: far away, out of the robot's path.
+fn far_goal() -> GoalGeometry {
+    GoalGeometry {
+        centre: Vec3::new(1000.0, 0.0, 0.0),
+        facing_rad: std::f32::consts::PI,
+        width: 2.6,
+        height: 1.2,
+        depth: 0.6,
+    }
+}
+
+/// Where the ball waits, out of the robot's way (well inside the sane distance,
+/// [`crate::sim::MAX_SANE_DISTANCE_M`]).
+const PARKED_BALL: (f32, f32) = (0.0, 500.0);
+
+/// A command drawn from `spec`: a stand with its share, else uniform in each range.
+pub fn draw_command(
+    spec: &crate::config::locomotion::CommandSpec,
+    rng: &mut ChaCha8Rng,
+) -> [f32; 3] {
+    let stand = rng.random::<f64>() < spec.stand_share.get();
+    let mut u = |b: crate::config::num::Bounds| rng.random_range(b.lo()..b.hi()) as f32;
+    let c = [u(spec.vx_m_s), u(spec.vy_m_s), u(spec.yaw_rate_rad_s)];
+    if stand { [0.0; 3] } else { c }
+}
+
+impl LocoEnv {
+    /// `n` environments of `task` with `robot`, each at its start (standing, no command: the
+    /// first reset draws the commands).
+    pub fn new(task: &Locomotion, robot: &Robot, n: usize) -> LocoEnv {
+        let spec = task.spec();
+        let p = &spec.physics;
+        let params = SimParams {
+            dt: p.dt_s.get() as f32,
+            substeps: p.substeps.get(),
+            solver_iterations: p.solver_iterations.get(),
+            mass_matrix: p.mass_matrix,
+            robot_xy: (spec.robot.x_m.get(), spec.robot.y_m.get()),
+            robot_yaw_rad: spec.robot.yaw_deg.get().to_radians(),
+            ..SimParams::default()
+        };
+        let dt = params.dt;
+        let mut world = SimWorld::new(robot, far_goal(), params, n);
+        for i in 0..n {
+            world.reset(i, PARKED_BALL, Vec3::ZERO);
+        }
+        let foot_rest_z = world.states.feet_pos[0][0][2].min(world.states.feet_pos[0][1][2]);
+        let layout = task.layout();
+        let (scale, walkers) = match &layout.action {
+            LayoutAction::JointTargets { scale_deg } => {
+                ([scale_deg.get().to_radians() as f32; LEG_JOINTS], None)
+            }
+            LayoutAction::WalkerResiduals {
+                residual_scale_deg,
+                walker,
+            } => {
+                let k = residual_scale_deg.radians();
+                let walkers = (0..n)
+                    .map(|_| Walker::new((**walker).clone(), robot, f64::from(dt)))
+                    .collect();
+                (std::array::from_fn(|j| k[j % 6]), Some(walkers))
+            }
+        };
+        let nominal: [f32; LEG_JOINTS] = std::array::from_fn(|k| robot.nominal[k] as f32);
+        let margin = spec
+            .rewards
+            .iter()
+            .find_map(|e| match e.term {
+                LocoTerm::JointLimits { margin_share } => Some(margin_share.get() as f32),
+                _ => None,
+            })
+            .unwrap_or(1.0);
+        let bands = std::array::from_fn(|k| {
+            let (lo, hi) = robot.model.joints[robot.model.actuated[k]].limits;
+            (((lo + hi) / 2.0) as f32, ((hi - lo) / 2.0) as f32 * margin)
+        });
+        let obs_len = layout.observation_len();
+        let mut env = LocoEnv {
+            world,
+            task: task.clone(),
+            walkers,
+            scale,
+            nominal,
+            bands,
+            envs: (0..n).map(|_| Self::fresh(spec.rewards.len())).collect(),
+            obs: vec![vec![0.0; obs_len]; n],
+            final_obs: vec![vec![0.0; obs_len]; n],
+            rewards: vec![0.0; n],
+            ends: vec![None; n],
+            dt,
+            standing_height: robot.standing_root_height() as f32,
+            foot_rest_z,
+            scripted: false,
+            episode_s: spec.limits.episode_s.get(),
+            layout,
+        };
+        for i in 0..n {
+            env.write_obs(i, false);
+        }
+        env
+    }
+
+    fn fresh(terms: usize) -> State {
+        State {
+            command: [0.0; 3],
+            u: [0.0; LEG_JOINTS],
+            last: [0.0; LEG_JOINTS],
+            steps: 0,
+            decisions: 0,
+            air_s: [0.0; 2],
+            contact: [true; 2],
+            sums: vec![0.0; terms],
+            pushes: 0,
+        }
+    }
+
+    /// Number of environments.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Whether there are no environments.
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// The policy layout.
+    pub fn layout(&self) -> &LocoLayout {
+        &self.layout
+    }
+
+    /// From now on commands change only by [`LocoEnv::set_command`] (a scripted sequence).
+    pub fn script_commands(&mut self) {
+        self.scripted = true;
+    }
+
+    /// Sets environment `i`'s command (vx, vy, yaw rate) and its observation.
+    pub fn set_command(&mut self, i: usize, command: [f32; 3]) {
+        self.envs[i].command = command;
+        self.write_obs(i, false);
+    }
+
+    /// Environment `i`'s command.
+    pub fn command(&self, i: usize) -> [f32; 3] {
+        self.envs[i].command
+    }
+
+    /// Sets the episode time limit, seconds.
+    pub fn set_time_limit(&mut self, seconds: f64) {
+        self.episode_s = seconds;
+    }
+
+    /// The physics world (for read-back).
+    pub fn world(&self) -> &SimWorld {
+        &self.world
+    }
+
+    /// Environment `i`'s observation.
+    pub fn observation(&self, i: usize) -> &[f32] {
+        &self.obs[i]
+    }
+
+    /// Rewards of the last decision.
+    pub fn rewards(&self) -> &[f32] {
+        &self.rewards
+    }
+
+    /// Environment `i`'s episode that ended in the last decision, once.
+    pub fn take_episode(&mut self, i: usize) -> Option<LocoEpisode> {
+        self.ends[i].take()
+    }
+
+    /// Environment `i`'s observation at the end of its last episode, before the restart.
+    pub fn final_observation(&self, i: usize) -> &[f32] {
+        &self.final_obs[i]
+    }
+
+    /// Starts a new episode everywhere, environment `i` drawing from `rngs[i]`.
+    pub fn reset_all(&mut self, rngs: &mut [ChaCha8Rng]) {
+        for i in 0..self.len() {
+            self.restart(i, &mut rngs[i]);
+        }
+        self.ends.iter_mut().for_each(|e| *e = None);
+    }
+
+    fn restart(&mut self, i: usize, rng: &mut ChaCha8Rng) {
+        self.world.reset(i, PARKED_BALL, Vec3::ZERO);
+        if let Some(w) = &mut self.walkers {
+            w[i].reset();
+        }
+        self.envs[i] = Self::fresh(self.task.spec().rewards.len());
+        if !self.scripted {
+            self.envs[i].command = draw_command(&self.task.spec().commands, rng);
+        }
+        self.write_obs(i, false);
+    }
+
+    /// One decision: `actions[i]` (12 values in the action box) for environment `i`.
+    pub fn step_each(&mut self, actions: &[&[f32]], rngs: &mut [ChaCha8Rng]) {
+        let spec = self.task.spec();
+        let alpha = spec.actions.smoothing_alpha.get() as f32;
+        let mut rate = vec![0.0f32; self.len()];
+        for ((env, a), r) in self.envs.iter_mut().zip(actions).zip(&mut rate) {
+            assert_eq!(a.len(), LEG_JOINTS, "one value per joint");
+            *r = a.iter().zip(&env.last).map(|(x, y)| (x - y) * (x - y)).sum();
+            smooth_actions(&mut env.u, a, alpha);
+            env.last.copy_from_slice(a);
+            env.decisions += 1;
+        }
+        let period = spec.actions.decision_period.get();
+        let n = self.len();
+        let mut touchdown = vec![[0.0f32; 2]; n];
+        let mut slip = vec![0.0f32; n];
+        for _ in 0..period {
+            self.physics_step(&mut touchdown, &mut slip);
+            self.events(rngs);
+        }
+        for i in 0..n {
+            self.finish(i, touchdown[i], slip[i] / period as f32, rate[i], rngs);
+        }
+    }
+
+    /// Every environment's joint targets, then one physics step; contacts and air times after.
+    fn physics_step(&mut self, touchdown: &mut [[f32; 2]], slip: &mut [f32]) {
+        let n = self.len();
+        for i in 0..n {
+            let env = &self.envs[i];
+            let mut targets = [0.0f32; LEG_JOINTS];
+            match &mut self.walkers {
+                None => {
+                    for k in 0..LEG_JOINTS {
+                        targets[k] = self.nominal[k] + self.scale[k] * env.u[k];
+                    }
+                }
+                Some(walkers) => {
+                    let c = env.command;
+                    let want = WalkCommand {
+                        vx: f64::from(c[0]),
+                        vy: f64::from(c[1]),
+                        yaw_rate: f64::from(c[2]),
+                    };
+                    let residual: [f32; LEG_JOINTS] =
+                        std::array::from_fn(|k| self.scale[k] * env.u[k]);
+                    let body = Body::of(&self.world.states, i);
+                    targets = walkers[i].targets_with(&body, &want, &residual);
+                }
+            }
+            self.world.set_targets(i, &targets);
+        }
+        let before: Vec<[[f32; 3]; 2]> = self.world.states.feet_pos.clone();
+        self.world.step();
+        let dt = self.dt;
+        let s = &self.world.states;
+        for i in 0..n {
+            let env = &mut self.envs[i];
+            env.steps += 1;
+            for f in 0..2 {
+                let p = s.feet_pos[i][f];
+                let down = p[2] < self.foot_rest_z + CONTACT_MARGIN_M;
+                if down && !env.contact[f] {
+                    touchdown[i][f] = env.air_s[f];
+                }
+                if down {
+                    let (dx, dy) = (p[0] - before[i][f][0], p[1] - before[i][f][1]);
+                    slip[i] += (dx * dx + dy * dy) / (dt * dt);
+                    env.air_s[f] = 0.0;
+                } else {
+                    env.air_s[f] += dt;
+                }
+                env.contact[f] = down;
+            }
+        }
+    }
+
+    /// Pushes and command draws due after the physics step just taken.
+    fn events(&mut self, rngs: &mut [ChaCha8Rng]) {
+        let spec = self.task.spec();
+        let dt = f64::from(self.dt);
+        let due = |steps: u64, every: f64| {
+            let k = (every / dt).round().max(1.0) as u64;
+            steps.is_multiple_of(k)
+        };
+        for i in 0..self.len() {
+            let steps = self.envs[i].steps;
+            if let Some(p) = &spec.pushes
+                && due(steps, p.every_s.get())
+            {
+                let rng = &mut rngs[i];
+                let angle = rng.random_range(0.0..std::f64::consts::TAU);
+                let speed = if p.speed_m_s.hi > p.speed_m_s.lo {
+                    rng.random_range(p.speed_m_s.lo..p.speed_m_s.hi)
+                } else {
+                    p.speed_m_s.lo
+                };
+                let dv = Vec3::new(
+                    (speed * angle.cos()) as f32,
+                    (speed * angle.sin()) as f32,
+                    0.0,
+                );
+                self.world.push_robot(i, dv);
+                self.envs[i].pushes += 1;
+            }
+            if !self.scripted && due(steps, spec.commands.resample_s.get()) {
+                self.envs[i].command = draw_command(&spec.commands, &mut rngs[i]);
+            }
+        }
+    }
+
+    /// The end of a decision in environment `i`: its fall and time limit, reward and
+    /// observation; an ended episode restarts.
+    fn finish(
+        &mut self,
+        i: usize,
+        touchdown: [f32; 2],
+        slip: f32,
+        action_rate: f32,
+        rngs: &mut [ChaCha8Rng],
+    ) {
+        let spec = self.task.spec();
+        let t = self.envs[i].steps as f64 * f64::from(self.dt);
+        let sane = self.world.states.is_sane(i, self.world.joints());
+        let s = &self.world.states;
+        let fall = &spec.fall;
+        let fell = sane
+            && (s.base_height[i] < fall.height_share.get() as f32 * self.standing_height
+                || s.tilt[i] > fall.tilt_deg.get().to_radians() as f32);
+        let timeout = t >= self.episode_s - 1e-9;
+        let decision_s = spec.actions.decision_period.get() as f32 * self.dt;
+        self.rewards[i] = 0.0;
+        if sane {
+            let view = self.view(i, touchdown, slip, action_rate, fell);
+            let env = &mut self.envs[i];
+            let mut total = 0.0f64;
+            for (entry, sum) in spec.rewards.iter().zip(&mut env.sums) {
+                let r = f64::from(terms::value(&entry.term, &view) * decision_s)
+                    * entry.weight.get();
+                *sum += r;
+                total += r;
+            }
+            self.rewards[i] = total as f32;
+        }
+        if sane && !fell && !timeout {
+            self.write_obs(i, false);
+            return;
+        }
+        if sane {
+            self.write_obs(i, true);
+        } else {
+            let (obs, fin) = (&self.obs[i], &mut self.final_obs[i]);
+            fin.clone_from(obs);
+        }
+        let env = &self.envs[i];
+        self.ends[i] = Some(LocoEpisode {
+            fell,
+            time_s: t,
+            decisions: env.decisions,
+            term_sums: env.sums.clone(),
+            pushes: env.pushes,
+            physics_reset: !sane,
+        });
+        self.restart(i, &mut rngs[i]);
+    }
+
+    /// What the reward terms read of environment `i` now.
+    fn view(&self, i: usize, touchdown: [f32; 2], slip: f32, rate: f32, fell: bool) -> TermView {
+        let s = &self.world.states;
+        let env = &self.envs[i];
+        let frame = Frame::of(s, i);
+        let n = LEG_JOINTS;
+        let q = &s.q[i * n..(i + 1) * n];
+        let qd = &s.qd[i * n..(i + 1) * n];
+        let mut excess = 0.0;
+        let mut pose = 0.0;
+        for k in 0..n {
+            let (mid, half) = self.bands[k];
+            excess += ((q[k] - mid).abs() - half).max(0.0);
+            pose += (q[k] - self.nominal[k]).powi(2);
+        }
+        let wanted = match self.task.spec().rewards.iter().find_map(|e| match e.term {
+            LocoTerm::GaitContact { stance_share } => Some(stance_share.get() as f32),
+            _ => None,
+        }) {
+            Some(share) if env.command != [0.0; 3] => {
+                let [l, r] = self.leg_shares(i);
+                [
+                    terms::stance_wanted(l, share),
+                    terms::stance_wanted(r, share),
+                ]
+            }
+            _ => [true, true],
+        };
+        TermView {
+            command: env.command,
+            velocity: frame.heading_velocity,
+            vertical_speed: s.base_linvel[i][2],
+            yaw_rate: s.base_angvel[i][2],
+            roll_pitch_rate: [frame.body_angvel.x, frame.body_angvel.y],
+            gravity_xy: [frame.gravity.x, frame.gravity.y],
+            height: s.base_height[i],
+            touchdown_air_s: touchdown,
+            contact: env.contact,
+            stance_wanted: wanted,
+            foot_slip: slip,
+            action_rate: rate,
+            limit_excess: excess,
+            joint_speed_sq: qd.iter().map(|v| v * v).sum(),
+            pose_error_sq: pose,
+            fell,
+        }
+    }
+
+    /// The gait clock's share of the cycle of the left and the right leg, in [0, 1).
+    fn leg_shares(&self, i: usize) -> [f32; 2] {
+        let period = self.task.spec().actions.gait_period_s.get() as f32;
+        let t = self.envs[i].steps as f32 * self.dt;
+        let left = (t / period).fract();
+        [left, (left + 0.5).fract()]
+    }
+
+    /// The gait clock's angle: the walker's own cycle with walker residuals (`None` while it
+    /// stands), else the left leg's share of the clock.
+    fn clock_angle(&self, i: usize) -> Option<f32> {
+        match &self.walkers {
+            Some(w) => w[i].cycle_angle(),
+            None => Some(std::f32::consts::TAU * self.leg_shares(i)[0]),
+        }
+    }
+
+    /// Writes environment `i`'s observation into its row of `obs` (or of `final_obs`).
+    fn write_obs(&mut self, i: usize, fin: bool) {
+        let mut row = std::mem::take(if fin {
+            &mut self.final_obs[i]
+        } else {
+            &mut self.obs[i]
+        });
+        row.clear();
+        let s = &self.world.states;
+        let env = &self.envs[i];
+        let frame = Frame::of(s, i);
+        let n = LEG_JOINTS;
+        for block in &self.layout.observation {
+            match block {
+                LocoObs::BaseLinearVelocity => row.extend(frame.body_linvel.to_array()),
+                LocoObs::BaseAngularVelocity => row.extend(frame.body_angvel.to_array()),
+                LocoObs::ProjectedGravity => row.extend(frame.gravity.to_array()),
+                LocoObs::Command => row.extend(env.command),
+                LocoObs::JointPositions => row.extend(
+                    s.q[i * n..(i + 1) * n]
+                        .iter()
+                        .zip(&self.nominal)
+                        .map(|(q, q0)| q - q0),
+                ),
+                LocoObs::JointVelocities => row.extend_from_slice(&s.qd[i * n..(i + 1) * n]),
+                LocoObs::LastAction => row.extend(env.last),
+                LocoObs::GaitClock => {
+                    let (sin, cos) = self.clock_angle(i).map_or((0.0, 0.0), f32::sin_cos);
+                    row.extend([sin, cos]);
+                }
+                LocoObs::BaseHeight => row.push(s.base_height[i]),
+            }
+        }
+        *(if fin {
+            &mut self.final_obs[i]
+        } else {
+            &mut self.obs[i]
+        }) = row;
+    }
+}
+
+/// Environment `i`'s base motion in the frames the task reads.
+struct Frame {
+    body_linvel: Vec3,
+    body_angvel: Vec3,
+    gravity: Vec3,
+    /// Forward and leftward speed in the heading frame.
+    heading_velocity: [f32; 2],
+}
+
+impl Frame {
+    fn of(s: &States, i: usize) -> Frame {
+        let q = s.base_quat[i];
+        let rot = Quat::from_xyzw(q[0], q[1], q[2], q[3]);
+        let inv = rot.inverse();
+        let v = Vec3::from_array(s.base_linvel[i]);
+        let yaw = crate::geometry::heading(rot);
+        let (sin, cos) = yaw.sin_cos();
+        Frame {
+            body_linvel: inv * v,
+            body_angvel: inv * Vec3::from_array(s.base_angvel[i]),
+            gravity: inv * Vec3::NEG_Z,
+            heading_velocity: [cos * v.x + sin * v.y, -sin * v.x + cos * v.y],
+        }
+    }
+}
+
+impl crate::rl::workers::Shard for LocoEnv {
+    fn obs_len(&self) -> usize {
+        self.layout.observation_len()
+    }
+
+    fn act_len(&self) -> usize {
+        self.layout.action_len()
+    }
+
+    fn step_each(&mut self, actions: &[&[f32]], rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
+        LocoEnv::step_each(self, actions, rngs);
+        Ok(())
+    }
+
+    fn reset_all(&mut self, rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
+        LocoEnv::reset_all(self, rngs);
+        Ok(())
+    }
+
+    fn observation(&self, k: usize) -> &[f32] {
+        &self.obs[k]
+    }
+
+    fn rewards(&self) -> &[f32] {
+        &self.rewards
+    }
+
+    fn take_end(&mut self, k: usize) -> Option<(EpisodeEnd, &[f32])> {
+        let e = self.ends[k].take()?;
+        let end = EpisodeEnd {
+            // A blow-up is no outcome of the policy's: cut like a timeout.
+            terminal: e.fell,
+            success: !e.fell && !e.physics_reset,
+            term_sums: e.term_sums,
+            stats: EpisodeStats {
+                decisions: e.decisions,
+                fell: e.fell,
+                physics_reset: e.physics_reset,
+                ..EpisodeStats::default()
+            },
+        };
+        Some((end, &self.final_obs[k]))
+    }
+}

@@ -1,0 +1,170 @@
+use soccer_engine::bench::walk::{Family, Summary, WalkSetup, walk};
+use soccer_engine::config::locomotion::Locomotion;
+use soccer_engine::config::num::Bounds;
+use soccer_engine::config::source::Source;
+use soccer_engine::locomotion::{LocoEnv, Skill};
+use soccer_engine::rng;
+use soccer_engine::robot::Robot;
+use soccer_engine::walk::WalkGains;
+
+use crate::util::{display, engine, log_rows_without_timing, stderr, stdout};
+
+const TINY: &str = "tests/fixtures/locomotion/tiny.ron";
+
+fn r1() -> Robot {
+    Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("robot")
+}
+
+fn tiny() -> Locomotion {
+    Locomotion::load(TINY.as_ref()).expect("loads")
+}
+
+/// The fixture with `old` replaced by `new` in its text.
+fn tiny_with(old: &str, new: &str) -> Locomotion {
+    let text = std::fs::read_to_string(TINY).expect("fixture");
+    assert!(text.contains(old), "{old}");
+    Locomotion::from_source(&Source::from_text(TINY, text.replace(old, new))).expect("loads")
+}
+
+#[test]
+fn a_locomotion_task_validates_trains_two_updates_and_resumes_exactly() {
+    let ok = engine(&["validate", TINY]);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    assert_eq!(stdout(&ok).trim(), format!("ok {TINY}"));
+    let base = std::env::temp_dir().join(format!("soccer_loco_{}", std::process::id()));
+    let (whole, split) = (base.join("whole"), base.join("split"));
+    let (w, s) = (display(&whole), display(&split));
+    let out = engine(&["train", TINY, "--out", &w]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stdout(&out).contains("trained 2 updates"), "{}", stdout(&out));
+    let first = engine(&["train", TINY, "--out", &s, "--steps", "64"]);
+    assert!(first.status.success(), "{}", stderr(&first));
+    let rest = engine(&["train", TINY, "--resume", &s, "--steps", "128"]);
+    assert!(rest.status.success(), "{}", stderr(&rest));
+    let rows = log_rows_without_timing(&whole);
+    assert_eq!(rows.len(), 3, "header and two updates");
+    assert!(rows[0].contains("term_track_lin_vel") && rows[0].contains("term_fall"));
+    assert_eq!(
+        rows,
+        log_rows_without_timing(&split),
+        "one update, a resume and another: the log of the run that went on"
+    );
+    // The policy is bound to its locomotion layout: the shooting task refuses it.
+    let shooting = engine(&[
+        "train",
+        "tests/fixtures/train/tiny.ron",
+        "--init-from",
+        &display(&whole.join("checkpoint.bin")),
+        "--out",
+        &display(&base.join("shooting")),
+    ]);
+    assert!(!shooting.status.success());
+    assert!(
+        stderr(&shooting).contains("the stored policy"),
+        "{}",
+        stderr(&shooting)
+    );
+    // It walks on command, and bench walk measures it.
+    let ckpt = display(&whole.join("checkpoint.bin"));
+    let walked = engine(&["walk", "--skill", &ckpt, "--vx", "0.9", "--seconds", "0.5"]);
+    assert!(
+        stderr(&walked).contains("--vx 0.9 lies outside the range the skill was trained on"),
+        "{}",
+        stderr(&walked)
+    );
+    assert!(stdout(&walked).contains("m ahead"), "{}", stdout(&walked));
+    let bench = engine(&[
+        "bench", "walk", "--skill", &ckpt, "--commands", "3", "--seconds", "1", "--settle", "0.5",
+        "--pushes", "0.3,0.5",
+    ]);
+    assert!(bench.status.success(), "{}", stderr(&bench));
+    assert!(stdout(&bench).contains("falls "), "{}", stdout(&bench));
+    std::fs::remove_dir_all(&base).ok();
+}
+
+/// Every environment's base position and command after each of `decisions` decisions of zero
+/// actions, environment `i` drawing from the stream of `seed` and `i`.
+fn trace(task: &Locomotion, seed: u64, decisions: usize) -> Vec<([f32; 3], [f32; 3])> {
+    let mut env = LocoEnv::new(task, &r1(), 2);
+    let mut rngs: Vec<_> = (0..2)
+        .map(|i| rng::env_stream(seed, rng::BALL_STREAM, i))
+        .collect();
+    env.reset_all(&mut rngs);
+    let zero = [0.0f32; 12];
+    let mut out = Vec::new();
+    for _ in 0..decisions {
+        env.step_each(&[&zero, &zero], &mut rngs);
+        for i in 0..2 {
+            out.push((env.world().states.base_pos[i], env.command(i)));
+        }
+    }
+    out
+}
+
+#[test]
+fn pushes_and_command_draws_are_seeded_and_reproducible() {
+    let task = tiny();
+    let a = trace(&task, 5, 40);
+    assert_eq!(a, trace(&task, 5, 40), "the same seed, the same walk");
+    assert_ne!(a, trace(&task, 6, 40), "another seed, other draws");
+    // A command lasts 0.1 s (5 decisions): many commands in 0.8 s, the same in both runs.
+    let commands: std::collections::BTreeSet<String> =
+        a.iter().map(|(_, c)| format!("{c:?}")).collect();
+    assert!(commands.len() >= 8, "{commands:?}");
+    // A push of exactly 1 m/s: the base's horizontal velocity jumps by it in the step it comes.
+    let pushed = tiny_with("speed_m_s: (0.2, 0.4)", "speed_m_s: (1.0, 1.0)");
+    let calm = tiny_with("every_s: 0.1,", "every_s: 100.0,");
+    let first_step = |task: &Locomotion| {
+        let mut env = LocoEnv::new(task, &r1(), 1);
+        env.script_commands();
+        let mut rngs = vec![rng::env_stream(9, rng::BALL_STREAM, 0)];
+        env.reset_all(&mut rngs);
+        let zero = [0.0f32; 12];
+        // 0.1 s is five decisions of two physics steps: the push comes after the tenth step.
+        for _ in 0..5 {
+            env.step_each(&[&zero], &mut rngs);
+        }
+        let v = env.world().states.base_linvel[0];
+        (v[0], v[1])
+    };
+    let (p, c) = (first_step(&pushed), first_step(&calm));
+    let jump = (p.0 - c.0).hypot(p.1 - c.1);
+    assert!((jump - 1.0).abs() < 0.05, "a 1 m/s push changed the speed by {jump} m/s");
+}
+
+#[test]
+fn a_scripted_command_sequence_is_tracked_within_its_figures() {
+    // The hand-written walker on four scripted commands of 6 s, measured after 2 s: forward,
+    // sideways, a turn in place and a stand.
+    let gains = WalkGains::load("assets/walking/r1_walk.ron".as_ref()).expect("gains");
+    let b = |lo, hi| Bounds::new(lo, hi).expect("range");
+    let setup = WalkSetup {
+        commands: 4,
+        seconds: 6.0,
+        settle: 2.0,
+        seed: 1,
+        ranges: [b(-0.3, 0.5), b(-0.3, 0.3), b(-1.0, 1.0)],
+        stand_share: 0.0,
+        pushes: None,
+    };
+    let commands = [[0.3, 0.0, 0.0], [0.0, 0.2, 0.0], [0.0, 0.0, 0.5], [0.0; 3]];
+    let trials = walk(&Skill::Walker(gains), &r1(), &setup, &commands, 2);
+    let families: Vec<Family> = trials.iter().map(|t| t.family).collect();
+    assert_eq!(
+        families,
+        [Family::Forward, Family::Side, Family::Turn, Family::Stand]
+    );
+    for t in &trials {
+        assert!(t.fell_at.is_none(), "{t:?}");
+        // The walker drifts on a turn in place: about 0.13 m/s.
+        assert!(t.speed_error() < 0.15, "speed error {:.3} m/s: {t:?}", t.speed_error());
+        assert!(t.yaw_rate_error() < 0.15, "yaw error {:.3}: {t:?}", t.yaw_rate_error());
+    }
+    assert!(trials[0].ahead > 1.3, "0.3 m/s for 6 s: {:?}", trials[0]);
+    assert!(trials[2].turned > 2.0, "0.5 rad/s for 6 s: {:?}", trials[2]);
+    let all = Summary::of(&trials);
+    assert_eq!((all.trials, all.falls), (4, 0));
+    // The same commands on one thread give the same figures.
+    let gains = WalkGains::load("assets/walking/r1_walk.ron".as_ref()).expect("gains");
+    assert_eq!(walk(&Skill::Walker(gains), &r1(), &setup, &commands, 1), trials);
+}
