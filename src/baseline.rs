@@ -27,6 +27,7 @@ use crate::geometry::{Point, wrap_angle};
 use crate::robot::Robot;
 use crate::task::behind_ball_target;
 use crate::task::phases::{Aim, Phase};
+use crate::sim::States;
 use crate::walk::{Body, WalkCommand, WalkGains, Walker};
 
 /// The chasing and contact rules' settings.
@@ -92,10 +93,45 @@ pub const TIME_LIMIT_S: f64 = 80.0;
 /// The baseline's settings: its walking skill and its rules.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Baseline {
-    /// The walking skill.
+    /// The hand-written walking skill (the gait clock of the walk prior's observation, and the
+    /// legs unless a learned skill walks them).
     pub walk: WalkGains,
     /// The chasing and contact rules.
     pub rules: Rules,
+    /// A learned walking skill that walks the rules' commands instead of the hand-written one.
+    pub skill: Option<LearnedSkill>,
+}
+
+/// A learned walking skill read from a locomotion policy file.
+#[derive(Clone, Debug)]
+pub struct LearnedSkill {
+    /// The file it was read from.
+    pub path: std::path::PathBuf,
+    /// The policy.
+    pub policy: std::sync::Arc<crate::rl::policy::Policy>,
+    /// Its layout.
+    pub layout: crate::config::locomotion::LocoLayout,
+}
+
+impl PartialEq for LearnedSkill {
+    /// The same file of the same layout.
+    fn eq(&self, other: &Self) -> bool {
+        self.path == other.path && self.layout == other.layout
+    }
+}
+
+impl LearnedSkill {
+    /// Reads the skill of a locomotion checkpoint or policy file.
+    pub fn load(path: &Path) -> Result<LearnedSkill, String> {
+        match crate::locomotion::Skill::load(path)?.0 {
+            crate::locomotion::Skill::Learned(policy, layout) => Ok(LearnedSkill {
+                path: path.to_owned(),
+                policy: std::sync::Arc::new(*policy),
+                layout: *layout,
+            }),
+            crate::locomotion::Skill::Walker(_) => unreachable!("a file holds a learned skill"),
+        }
+    }
 }
 
 impl Baseline {
@@ -104,6 +140,7 @@ impl Baseline {
         Baseline {
             walk: WalkGains::r1(),
             rules: Rules::shipped(),
+            skill: None,
         }
     }
 }
@@ -127,6 +164,8 @@ pub struct View {
 #[derive(Clone, Debug)]
 pub struct Agent {
     walker: Walker,
+    /// The learned skill walking the commands, when there is one.
+    skill: Option<crate::locomotion::SkillPlayer>,
     rules: Rules,
     /// The filtered heading, radians.
     heading: Option<f64>,
@@ -141,6 +180,9 @@ impl Agent {
     pub fn new(baseline: &Baseline, robot: &Robot, dt: f64) -> Agent {
         Agent {
             walker: Walker::new(baseline.walk.clone(), robot, dt),
+            skill: baseline.skill.as_ref().map(|s| {
+                crate::locomotion::SkillPlayer::new(s.policy.clone(), &s.layout, robot, dt as f32)
+            }),
             rules: baseline.rules.clone(),
             heading: None,
             memory: Memory::default(),
@@ -157,14 +199,25 @@ impl Agent {
     /// Back to standing for a new episode.
     pub fn reset(&mut self) {
         self.walker.reset();
+        if let Some(s) = &mut self.skill {
+            s.reset();
+        }
         self.heading = None;
         self.memory = Memory::default();
         self.command = WalkCommand::STAND;
     }
 
-    /// The joint targets for this physics step.
-    pub fn targets(&mut self, body: &Body<'_>, view: &View, aim: &Aim) -> [f32; LEG_JOINTS] {
-        self.targets_with(body, view, aim, [1.0; 3], &[0.0; LEG_JOINTS])
+    /// The joint targets for this physics step of environment `i` of `s`.
+    pub fn targets(&mut self, (s, i): (&States, usize), view: &View, aim: &Aim) -> [f32; LEG_JOINTS] {
+        self.targets_with((s, i), view, aim, [1.0; 3], &[0.0; LEG_JOINTS])
+    }
+
+    /// The gait cycle's angle of whatever walks: the learned skill's, else the walker's.
+    pub fn cycle_angle(&self) -> Option<f32> {
+        match &self.skill {
+            Some(s) => s.cycle_angle(),
+            None => self.walker.cycle_angle(),
+        }
     }
 
     /// As [`Agent::targets`], with the rules' command scaled component by component by `scale`
@@ -173,7 +226,7 @@ impl Agent {
     /// zero residuals play exactly the baseline.
     pub fn targets_with(
         &mut self,
-        body: &Body<'_>,
+        (s, i): (&States, usize),
         view: &View,
         aim: &Aim,
         scale: [f64; 3],
@@ -189,7 +242,17 @@ impl Agent {
             vy: c.vy * scale[1],
             yaw_rate: c.yaw_rate * scale[2],
         };
-        self.walker.targets_with(body, &self.command, residual)
+        match &mut self.skill {
+            None => self.walker.targets_with(&Body::of(s, i), &self.command, residual),
+            Some(skill) => {
+                let c = self.command;
+                let mut t = skill.targets(s, i, [c.vx as f32, c.vy as f32, c.yaw_rate as f32]);
+                for (t, r) in t.iter_mut().zip(residual) {
+                    *t += r;
+                }
+                t
+            }
+        }
     }
 }
 

@@ -79,6 +79,31 @@ fn a_locomotion_task_validates_trains_two_updates_and_resumes_exactly() {
     ]);
     assert!(bench.status.success(), "{}", stderr(&bench));
     assert!(stdout(&bench).contains("falls "), "{}", stdout(&bench));
+    // The rule-driven baseline walks on it: its rules command, the skill walks.
+    let rules = engine(&[
+        "eval",
+        "scenarios/fixed_positions.ron",
+        "--baseline",
+        "--walk-skill",
+        &ckpt,
+        "--time-limit",
+        "0.5",
+    ]);
+    assert!(rules.status.success(), "{}", stderr(&rules));
+    assert_eq!(stdout(&rules).lines().count(), 1 + 40, "{}", stdout(&rules));
+    let not_a_skill = engine(&[
+        "eval",
+        "scenarios/fixed_positions.ron",
+        "--baseline",
+        "--walk-skill",
+        "policies/walk_prior.bin",
+    ]);
+    assert_eq!(not_a_skill.status.code(), Some(2));
+    assert!(
+        stderr(&not_a_skill).contains("not a locomotion policy"),
+        "{}",
+        stderr(&not_a_skill)
+    );
     std::fs::remove_dir_all(&base).ok();
 }
 

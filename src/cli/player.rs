@@ -24,6 +24,10 @@ pub struct Player {
     /// The baseline's chasing and contact rules.
     #[arg(long, default_value = "assets/walking/baseline_rules.ron")]
     rules: PathBuf,
+    /// A learned walking skill (a locomotion policy file) that walks the baseline's commands in
+    /// place of the hand-written walker.
+    #[arg(long, requires = "baseline")]
+    walk_skill: Option<PathBuf>,
 }
 
 /// What `engine eval` and `engine replay` play: the evaluation scenario, the robot, the
@@ -69,6 +73,12 @@ impl Player {
                 let b = crate::baseline::Baseline {
                     walk: crate::walk::WalkGains::load(&self.walk_gains)?,
                     rules: crate::baseline::Rules::load(&self.rules)?,
+                    skill: match &self.walk_skill {
+                        Some(p) => Some(
+                            crate::baseline::LearnedSkill::load(p).map_err(Failure::Usage)?,
+                        ),
+                        None => None,
+                    },
                 };
                 (
                     Controller::Baseline(Box::new(b)),

@@ -7,17 +7,17 @@
 //! Every draw (commands, push directions and speeds) comes from the environment's own stream, in
 //! the order the episode meets them, so a run is reproducible whatever the sharding.
 
-use bevy::math::{Quat, Vec3};
+use bevy::math::Vec3;
 use rand::RngExt;
 
+use super::body::{Frame, SkillBody};
 use super::terms::{self, TermView};
-use crate::config::locomotion::{LayoutAction, LocoLayout, LocoObs, LocoTerm, Locomotion};
-use crate::control::{LEG_JOINTS, smooth_actions};
+use crate::config::locomotion::{LocoLayout, LocoTerm, Locomotion};
+use crate::control::LEG_JOINTS;
 use crate::rl::vec_task::{EpisodeEnd, EpisodeStats};
 use crate::rng::ChaCha8Rng;
 use crate::robot::Robot;
-use crate::sim::{GoalGeometry, SimParams, SimWorld, States};
-use crate::walk::{Body, WalkCommand, Walker};
+use crate::sim::{GoalGeometry, SimParams, SimWorld};
 
 /// A foot counts as on the ground while its link origin is less than this above where it rests
 /// when the robot stands, metres.
@@ -42,10 +42,6 @@ pub struct LocoEpisode {
 
 struct State {
     command: [f32; 3],
-    /// The smoothed action (Eq. 1).
-    u: [f32; LEG_JOINTS],
-    /// The previous decision's action.
-    last: [f32; LEG_JOINTS],
     steps: u64,
     decisions: u64,
     air_s: [f32; 2],
@@ -59,9 +55,8 @@ pub struct LocoEnv {
     world: SimWorld,
     task: Locomotion,
     layout: LocoLayout,
-    walkers: Option<Vec<Walker>>,
-    /// Radians per unit of action, per joint.
-    scale: [f32; LEG_JOINTS],
+    /// Each environment's action path and observation.
+    bodies: Vec<SkillBody>,
     nominal: [f32; LEG_JOINTS],
     /// Each joint's free band: centre and half width (`JointLimits`).
     bands: [(f32, f32); LEG_JOINTS],
@@ -127,21 +122,7 @@ impl LocoEnv {
         }
         let foot_rest_z = world.states.feet_pos[0][0][2].min(world.states.feet_pos[0][1][2]);
         let layout = task.layout();
-        let (scale, walkers) = match &layout.action {
-            LayoutAction::JointTargets { scale_deg } => {
-                ([scale_deg.get().to_radians() as f32; LEG_JOINTS], None)
-            }
-            LayoutAction::WalkerResiduals {
-                residual_scale_deg,
-                walker,
-            } => {
-                let k = residual_scale_deg.radians();
-                let walkers = (0..n)
-                    .map(|_| Walker::new((**walker).clone(), robot, f64::from(dt)))
-                    .collect();
-                (std::array::from_fn(|j| k[j % 6]), Some(walkers))
-            }
-        };
+        let bodies = vec![SkillBody::new(&layout, robot, dt); n];
         let nominal: [f32; LEG_JOINTS] = std::array::from_fn(|k| robot.nominal[k] as f32);
         let margin = spec
             .rewards
@@ -159,8 +140,7 @@ impl LocoEnv {
         let mut env = LocoEnv {
             world,
             task: task.clone(),
-            walkers,
-            scale,
+            bodies,
             nominal,
             bands,
             envs: (0..n).map(|_| Self::fresh(spec.rewards.len())).collect(),
@@ -184,8 +164,6 @@ impl LocoEnv {
     fn fresh(terms: usize) -> State {
         State {
             command: [0.0; 3],
-            u: [0.0; LEG_JOINTS],
-            last: [0.0; LEG_JOINTS],
             steps: 0,
             decisions: 0,
             air_s: [0.0; 2],
@@ -266,9 +244,7 @@ impl LocoEnv {
 
     fn restart(&mut self, i: usize, rng: &mut ChaCha8Rng) {
         self.world.reset(i, PARKED_BALL, Vec3::ZERO);
-        if let Some(w) = &mut self.walkers {
-            w[i].reset();
-        }
+        self.bodies[i].reset();
         self.envs[i] = Self::fresh(self.task.spec().rewards.len());
         if !self.scripted {
             self.envs[i].command = draw_command(&self.task.spec().commands, rng);
@@ -278,17 +254,18 @@ impl LocoEnv {
 
     /// One decision: `actions[i]` (12 values in the action box) for environment `i`.
     pub fn step_each(&mut self, actions: &[&[f32]], rngs: &mut [ChaCha8Rng]) {
-        let spec = self.task.spec();
-        let alpha = spec.actions.smoothing_alpha.get() as f32;
         let mut rate = vec![0.0f32; self.len()];
-        for ((env, a), r) in self.envs.iter_mut().zip(actions).zip(&mut rate) {
-            assert_eq!(a.len(), LEG_JOINTS, "one value per joint");
-            *r = a.iter().zip(&env.last).map(|(x, y)| (x - y) * (x - y)).sum();
-            smooth_actions(&mut env.u, a, alpha);
-            env.last.copy_from_slice(a);
+        for (((env, body), a), r) in self
+            .envs
+            .iter_mut()
+            .zip(&mut self.bodies)
+            .zip(actions)
+            .zip(&mut rate)
+        {
+            *r = body.act(a);
             env.decisions += 1;
         }
-        let period = spec.actions.decision_period.get();
+        let period = self.task.spec().actions.decision_period.get();
         let n = self.len();
         let mut touchdown = vec![[0.0f32; 2]; n];
         let mut slip = vec![0.0f32; n];
@@ -305,27 +282,7 @@ impl LocoEnv {
     fn physics_step(&mut self, touchdown: &mut [[f32; 2]], slip: &mut [f32]) {
         let n = self.len();
         for i in 0..n {
-            let env = &self.envs[i];
-            let mut targets = [0.0f32; LEG_JOINTS];
-            match &mut self.walkers {
-                None => {
-                    for k in 0..LEG_JOINTS {
-                        targets[k] = self.nominal[k] + self.scale[k] * env.u[k];
-                    }
-                }
-                Some(walkers) => {
-                    let c = env.command;
-                    let want = WalkCommand {
-                        vx: f64::from(c[0]),
-                        vy: f64::from(c[1]),
-                        yaw_rate: f64::from(c[2]),
-                    };
-                    let residual: [f32; LEG_JOINTS] =
-                        std::array::from_fn(|k| self.scale[k] * env.u[k]);
-                    let body = Body::of(&self.world.states, i);
-                    targets = walkers[i].targets_with(&body, &want, &residual);
-                }
-            }
+            let targets = self.bodies[i].targets(&self.world.states, i, self.envs[i].command);
             self.world.set_targets(i, &targets);
         }
         let before: Vec<[[f32; 3]; 2]> = self.world.states.feet_pos.clone();
@@ -462,7 +419,7 @@ impl LocoEnv {
             _ => None,
         }) {
             Some(share) if env.command != [0.0; 3] => {
-                let [l, r] = self.leg_shares(i);
+                let [l, r] = self.bodies[i].leg_shares();
                 [
                     terms::stance_wanted(l, share),
                     terms::stance_wanted(r, share),
@@ -490,87 +447,14 @@ impl LocoEnv {
         }
     }
 
-    /// The gait clock's share of the cycle of the left and the right leg, in [0, 1).
-    fn leg_shares(&self, i: usize) -> [f32; 2] {
-        let period = self.task.spec().actions.gait_period_s.get() as f32;
-        let t = self.envs[i].steps as f32 * self.dt;
-        let left = (t / period).fract();
-        [left, (left + 0.5).fract()]
-    }
-
-    /// The gait clock's angle: the walker's own cycle with walker residuals (`None` while it
-    /// stands), else the left leg's share of the clock.
-    fn clock_angle(&self, i: usize) -> Option<f32> {
-        match &self.walkers {
-            Some(w) => w[i].cycle_angle(),
-            None => Some(std::f32::consts::TAU * self.leg_shares(i)[0]),
-        }
-    }
-
     /// Writes environment `i`'s observation into its row of `obs` (or of `final_obs`).
     fn write_obs(&mut self, i: usize, fin: bool) {
-        let mut row = std::mem::take(if fin {
-            &mut self.final_obs[i]
+        let rows = if fin {
+            &mut self.final_obs
         } else {
-            &mut self.obs[i]
-        });
-        row.clear();
-        let s = &self.world.states;
-        let env = &self.envs[i];
-        let frame = Frame::of(s, i);
-        let n = LEG_JOINTS;
-        for block in &self.layout.observation {
-            match block {
-                LocoObs::BaseLinearVelocity => row.extend(frame.body_linvel.to_array()),
-                LocoObs::BaseAngularVelocity => row.extend(frame.body_angvel.to_array()),
-                LocoObs::ProjectedGravity => row.extend(frame.gravity.to_array()),
-                LocoObs::Command => row.extend(env.command),
-                LocoObs::JointPositions => row.extend(
-                    s.q[i * n..(i + 1) * n]
-                        .iter()
-                        .zip(&self.nominal)
-                        .map(|(q, q0)| q - q0),
-                ),
-                LocoObs::JointVelocities => row.extend_from_slice(&s.qd[i * n..(i + 1) * n]),
-                LocoObs::LastAction => row.extend(env.last),
-                LocoObs::GaitClock => {
-                    let (sin, cos) = self.clock_angle(i).map_or((0.0, 0.0), f32::sin_cos);
-                    row.extend([sin, cos]);
-                }
-                LocoObs::BaseHeight => row.push(s.base_height[i]),
-            }
-        }
-        *(if fin {
-            &mut self.final_obs[i]
-        } else {
-            &mut self.obs[i]
-        }) = row;
-    }
-}
-
-/// Environment `i`'s base motion in the frames the task reads.
-struct Frame {
-    body_linvel: Vec3,
-    body_angvel: Vec3,
-    gravity: Vec3,
-    /// Forward and leftward speed in the heading frame.
-    heading_velocity: [f32; 2],
-}
-
-impl Frame {
-    fn of(s: &States, i: usize) -> Frame {
-        let q = s.base_quat[i];
-        let rot = Quat::from_xyzw(q[0], q[1], q[2], q[3]);
-        let inv = rot.inverse();
-        let v = Vec3::from_array(s.base_linvel[i]);
-        let yaw = crate::geometry::heading(rot);
-        let (sin, cos) = yaw.sin_cos();
-        Frame {
-            body_linvel: inv * v,
-            body_angvel: inv * Vec3::from_array(s.base_angvel[i]),
-            gravity: inv * Vec3::NEG_Z,
-            heading_velocity: [cos * v.x + sin * v.y, -sin * v.x + cos * v.y],
-        }
+            &mut self.obs
+        };
+        self.bodies[i].observe(&self.world.states, i, self.envs[i].command, &mut rows[i]);
     }
 }
 

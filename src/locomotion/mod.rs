@@ -3,9 +3,11 @@
 //! ([`crate::config::locomotion`]). [`LocoEnv`] holds N environments; the learner trains on them
 //! through [`crate::rl::workers::ShardedTask::locomotion`].
 
+pub mod body;
 pub mod env;
 pub mod skill;
 pub mod terms;
 
+pub use body::{SkillBody, SkillPlayer};
 pub use env::{LocoEnv, LocoEpisode};
 pub use skill::Skill;

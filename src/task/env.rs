@@ -301,8 +301,8 @@ impl VecEnv {
                         Some(p) => p.inputs(&env.u, machine.phase),
                         None => ([1.0; 3], [0.0; LEG_JOINTS]),
                     };
-                    let body = crate::walk::Body::of(&self.world.states, i);
-                    self.targets[i] = agent.targets_with(&body, &view, &self.aim, scale, &residual);
+                    let at = (&self.world.states, i);
+                    self.targets[i] = agent.targets_with(at, &view, &self.aim, scale, &residual);
                 }
             }
         }
@@ -455,7 +455,7 @@ impl VecEnv {
             match extra {
                 ObsExtra::GaitClock => {
                     let angle = match &self.drive {
-                        Drive::Walking { agents, .. } => agents[i].walker().cycle_angle(),
+                        Drive::Walking { agents, .. } => agents[i].cycle_angle(),
                         Drive::CosineGait(prior) => Some(
                             std::f32::consts::PI * (env.gait_t as f32 / prior.gait().period_steps),
                         ),
