@@ -72,13 +72,13 @@ pub struct WalkArgs {
     settle: f64,
     /// Forward speed range `min,max`, m/s (default: the range the skill was trained on, or the
     /// walker's).
-    #[arg(long, value_parser = num::range)]
+    #[arg(long, allow_hyphen_values = true, value_parser = num::range)]
     vx: Option<crate::config::num::Bounds>,
     /// Lateral speed range `min,max`, m/s.
-    #[arg(long, value_parser = num::range)]
+    #[arg(long, allow_hyphen_values = true, value_parser = num::range)]
     vy: Option<crate::config::num::Bounds>,
     /// Yaw-rate range `min,max`, rad/s.
-    #[arg(long, value_parser = num::range)]
+    #[arg(long, allow_hyphen_values = true, value_parser = num::range)]
     yaw: Option<crate::config::num::Bounds>,
     /// Share of commands that are a stand.
     #[arg(long, default_value_t = 0.1, value_parser = num::share)]
