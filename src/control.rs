@@ -105,6 +105,14 @@ pub struct WalkPrior {
     pub vy_gain: NonNegative,
     /// Gain on the yaw rate.
     pub yaw_rate_gain: NonNegative,
+    /// A learned walking skill (a locomotion policy file, relative to the scenario file that
+    /// gives this task section) that walks the rules' commands in place of the hand-written
+    /// walker; the residuals are added to its joint targets. None by default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub skill: Option<String>,
+    /// The chase rules' file (relative as `skill`); the shipped `baseline_rules.ron` by default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rules: Option<String>,
 }
 
 /// A value appended after the paper's 59 observation values (a scenario's

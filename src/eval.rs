@@ -214,7 +214,7 @@ fn run_wave(
     let played;
     let scenario = match controller {
         Controller::Policy(_, Some(layout)) => {
-            played = scenario.with_policy_layout(layout);
+            played = scenario.with_policy_layout(layout)?;
             &played
         }
         _ => scenario,

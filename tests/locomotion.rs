@@ -104,6 +104,30 @@ fn a_locomotion_task_validates_trains_two_updates_and_resumes_exactly() {
         "{}",
         stderr(&not_a_skill)
     );
+    // A shooter trains on it: the walk prior's agents walk on the skill, and its policy plays.
+    let root = env!("CARGO_MANIFEST_DIR");
+    let shooter = base.join("on_skill.ron");
+    std::fs::write(
+        &shooter,
+        std::fs::read_to_string("tests/fixtures/train/tiny_on_skill.ron")
+            .expect("fixture")
+            .replace("ROOT", root)
+            .replace("SKILL", &display(&whole.join("checkpoint.bin"))),
+    )
+    .expect("write");
+    let trained = engine(&["train", &display(&shooter), "--out", &display(&base.join("sh"))]);
+    assert!(trained.status.success(), "{}", stderr(&trained));
+    let played = engine(&[
+        "eval",
+        "scenarios/fixed_positions.ron",
+        "--policy",
+        &display(&base.join("sh/checkpoint.bin")),
+        "--time-limit",
+        "0.5",
+    ]);
+    assert!(played.status.success(), "{}", stderr(&played));
+    let resolved = std::fs::read_to_string(base.join("sh/scenario.ron")).expect("resolved");
+    assert!(resolved.contains("skill:"), "{resolved}");
     std::fs::remove_dir_all(&base).ok();
 }
 

@@ -428,6 +428,9 @@ pub struct Scenario {
     files: Vec<PathBuf>,
     /// The file of the chain that gave the `training` section (paths in it are relative to it).
     training_file: PathBuf,
+    /// The baseline the walking prior's agents play (its rules, and the learned skill they walk
+    /// on), resolved from the task section's `prior: Walk(..)`; the shipped one otherwise.
+    walk_prior: Option<Arc<crate::baseline::Baseline>>,
 }
 
 /// Which file of the `base` chain each section came from.
@@ -635,16 +638,31 @@ impl Scenario {
             sampler,
             files: self.files.clone(),
             training_file: self.training_file.clone(),
+            walk_prior: self.walk_prior.clone(),
         })
     }
 
     /// The same scenario played with a policy's layout: its action path and observation extras
-    /// replace this scenario's (an evaluation plays a stored policy the way it was trained).
-    pub fn with_policy_layout(&self, layout: &crate::task::layout::PolicyLayout) -> Scenario {
+    /// replace this scenario's (an evaluation plays a stored policy the way it was trained);
+    /// `Err` when the layout's walking skill or rules file cannot be read.
+    pub fn with_policy_layout(
+        &self,
+        layout: &crate::task::layout::PolicyLayout,
+    ) -> Result<Scenario, String> {
         let mut s = self.clone();
         s.spec.task.actions = layout.actions.clone();
         s.spec.task.observation_extras = layout.observation_extras.clone();
-        s
+        s.walk_prior = checks::walk_prior_as_written(&layout.actions.prior)?;
+        Ok(s)
+    }
+
+    /// The baseline the walking prior's agents play: its rules, and the learned skill they walk
+    /// on, as the task section's `prior: Walk(..)` names them (the shipped baseline otherwise).
+    pub fn walk_baseline(&self) -> crate::baseline::Baseline {
+        match &self.walk_prior {
+            Some(b) => (**b).clone(),
+            None => crate::baseline::Baseline::shipped(),
+        }
     }
 
     /// The resolved partitions, in the order written.

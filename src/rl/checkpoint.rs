@@ -361,6 +361,8 @@ mod tests {
                 vx_gain: scale(vx),
                 vy_gain: scale(0.1),
                 yaw_rate_gain: scale(0.5),
+                skill: None,
+                rules: None,
             })
         };
         let (a, b) = (layout(walk(0.2)), layout(walk(0.3)));

@@ -142,12 +142,18 @@ pub enum Drive {
 
 impl Drive {
     /// The drive of the action path `a` on `robot` for `n` environments stepping every `dt`
-    /// seconds.
-    pub fn new(a: &ActionSpec, robot: &Robot, n: usize, dt: f64) -> Drive {
+    /// seconds; under the walking prior its agents play `baseline` (rules, and a learned skill
+    /// where there is one).
+    pub fn new(
+        a: &ActionSpec,
+        robot: &Robot,
+        (n, dt): (usize, f64),
+        baseline: &crate::baseline::Baseline,
+    ) -> Drive {
         match &a.prior {
             control::Prior::Gait => Drive::CosineGait(CosineGait::new(a, robot)),
             control::Prior::Walk(w) => Drive::Walking {
-                agents: vec![Agent::new(&crate::baseline::Baseline::shipped(), robot, dt); n],
+                agents: vec![Agent::new(baseline, robot, dt); n],
                 policy: Some(WalkSkill::new(a, w)),
             },
         }

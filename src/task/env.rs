@@ -184,7 +184,12 @@ impl VecEnv {
             scenario: std::sync::Arc::new(scenario.clone()),
             sampler: scenario.sampler(),
             aim,
-            drive: Drive::new(&spec.task.actions, robot, n, f64::from(params.dt)),
+            drive: Drive::new(
+                &spec.task.actions,
+                robot,
+                (n, f64::from(params.dt)),
+                &scenario.walk_baseline(),
+            ),
             nominal,
             envs: Vec::with_capacity(n),
             obs: vec![vec![0.0; layout.observation_len()]; n],

@@ -39,12 +39,15 @@ impl Scenario {
         let partitions = partitions(&spec, o, &field)?;
         let sampler = ball(&spec, o, field, &partitions)?;
         protocol(&spec, o)?;
+        let mut spec = spec;
+        let walk_prior = walk_prior(&mut spec.task.actions.prior, o.at(o.task))?;
         Ok(Scenario {
             spec,
             partitions,
             sampler,
             files,
             training_file: o.at(o.training).path.clone(),
+            walk_prior,
         })
     }
 }
@@ -187,6 +190,57 @@ fn training(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
         }
     }
     Ok(())
+}
+
+/// The walking prior's files: a learned skill and a rules file, read from `source`'s folder and
+/// written back as they are read from the working directory (so that a policy's layout names
+/// them wherever it is evaluated); the baseline they make, when either is given.
+fn walk_prior(
+    prior: &mut crate::control::Prior,
+    source: &Source,
+) -> Result<Option<Arc<crate::baseline::Baseline>>, ConfigError> {
+    let crate::control::Prior::Walk(w) = prior else {
+        return Ok(None);
+    };
+    if w.skill.is_none() && w.rules.is_none() {
+        return Ok(None);
+    }
+    let mut baseline = crate::baseline::Baseline::shipped();
+    if let Some(rules) = &mut w.rules {
+        let path = crate::config::relative_to(&source.path, rules);
+        if !path.is_file() {
+            return Err(Problem::at(
+                rules,
+                ErrorKind::Invalid(format!(
+                    "the walk prior's rules `{}` are not a file",
+                    path.display()
+                )),
+            )
+            .locate(source));
+        }
+        baseline.rules = crate::baseline::Rules::load(&path)
+            .map_err(|e| e.reached_from("the walk prior's rules in", &source.path))?;
+        *rules = path.display().to_string();
+    }
+    if let Some(skill) = &mut w.skill {
+        let path = crate::config::relative_to(&source.path, skill);
+        let learned = crate::baseline::LearnedSkill::load(&path).map_err(|why| {
+            Problem::at(skill, ErrorKind::Invalid(format!("the walk prior's skill: {why}")))
+                .locate(source)
+        })?;
+        baseline.skill = Some(learned);
+        *skill = path.display().to_string();
+    }
+    Ok(Some(Arc::new(baseline)))
+}
+
+/// The walking prior of `prior` read from the working directory (a policy's layout, whose paths
+/// were written so), or `None` for the shipped baseline.
+pub(in crate::config) fn walk_prior_as_written(
+    prior: &crate::control::Prior,
+) -> Result<Option<Arc<crate::baseline::Baseline>>, String> {
+    let mut prior = prior.clone();
+    walk_prior(&mut prior, &Source::from_text("", "")).map_err(|e| e.to_string())
 }
 
 /// The budget, threads, checkpoints, networks and PPO settings of a `training` section (of a
