@@ -25,9 +25,9 @@ use crate::control::LEG_JOINTS;
 use crate::error::ConfigError;
 use crate::geometry::{Point, wrap_angle};
 use crate::robot::Robot;
+use crate::sim::States;
 use crate::task::behind_ball_target;
 use crate::task::phases::{Aim, Phase};
-use crate::sim::States;
 use crate::walk::{Body, WalkCommand, WalkGains, Walker};
 
 /// The chasing and contact rules' settings.
@@ -208,7 +208,12 @@ impl Agent {
     }
 
     /// The joint targets for this physics step of environment `i` of `s`.
-    pub fn targets(&mut self, (s, i): (&States, usize), view: &View, aim: &Aim) -> [f32; LEG_JOINTS] {
+    pub fn targets(
+        &mut self,
+        (s, i): (&States, usize),
+        view: &View,
+        aim: &Aim,
+    ) -> [f32; LEG_JOINTS] {
         self.targets_with((s, i), view, aim, [1.0; 3], &[0.0; LEG_JOINTS])
     }
 
@@ -243,7 +248,9 @@ impl Agent {
             yaw_rate: c.yaw_rate * scale[2],
         };
         match &mut self.skill {
-            None => self.walker.targets_with(&Body::of(s, i), &self.command, residual),
+            None => self
+                .walker
+                .targets_with(&Body::of(s, i), &self.command, residual),
             Some(skill) => {
                 let c = self.command;
                 let mut t = skill.targets(s, i, [c.vx as f32, c.vy as f32, c.yaw_rate as f32]);

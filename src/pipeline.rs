@@ -225,16 +225,22 @@ fn train_stage(
         stage: name.clone(),
         message,
     };
-    let scenario = curriculum
-        .scenario(scenario)
-        .expect("the checker loaded every scenario");
-    let scenario = match ball {
-        Some(d) => scenario
-            .with_ball(with_chosen(d, dir).map_err(failed)?)
-            .map_err(|e| failed(format!("its ball distribution: {e}")))?,
-        None => scenario.clone(),
+    let shooting;
+    let target = match curriculum.locomotion(scenario) {
+        Some(task) => train::Target::Locomotion(task),
+        None => {
+            let loaded = curriculum
+                .scenario(scenario)
+                .expect("the checker loaded every scenario");
+            shooting = match ball {
+                Some(d) => loaded
+                    .with_ball(with_chosen(d, dir).map_err(failed)?)
+                    .map_err(|e| failed(format!("its ball distribution: {e}")))?,
+                None => loaded.clone(),
+            };
+            train::Target::Shooting(&shooting)
+        }
     };
-    let scenario = &scenario;
     let stage_dir = stage_folder(dir, name);
     let overrides = Overrides {
         steps: Some(env_steps.get()),
@@ -245,7 +251,7 @@ fn train_stage(
     let start = if ckpt.exists() {
         let stored = crate::rl::checkpoint::read(&ckpt).map_err(failed)?;
         let h = &stored.header;
-        let (spec, envs, _) = train::settings(scenario, &overrides);
+        let (spec, envs, _) = train::target_settings(target, &overrides);
         if h.counters.updates >= spec.total_updates(envs) {
             return Ok(()); // finished before the resume
         }
@@ -281,8 +287,8 @@ fn train_stage(
         )));
     }
     let mut reporter = progress(name);
-    let trained = train::run(
-        scenario,
+    let trained = train::run_target(
+        target,
         robot,
         &overrides,
         &start,
@@ -293,7 +299,7 @@ fn train_stage(
         train::TrainError::Folder(message) => RunError::Folder(message),
         train::TrainError::Failed(message) => failed(message),
     })?;
-    let (spec, envs, _) = train::settings(scenario, &overrides);
+    let (spec, envs, _) = train::target_settings(target, &overrides);
     if trained.updates < spec.total_updates(envs) {
         return Err(RunError::Interrupted {
             stage: name.clone(),

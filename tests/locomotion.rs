@@ -36,7 +36,11 @@ fn a_locomotion_task_validates_trains_two_updates_and_resumes_exactly() {
     let (w, s) = (display(&whole), display(&split));
     let out = engine(&["train", TINY, "--out", &w]);
     assert!(out.status.success(), "{}", stderr(&out));
-    assert!(stdout(&out).contains("trained 2 updates"), "{}", stdout(&out));
+    assert!(
+        stdout(&out).contains("trained 2 updates"),
+        "{}",
+        stdout(&out)
+    );
     let first = engine(&["train", TINY, "--out", &s, "--steps", "64"]);
     assert!(first.status.success(), "{}", stderr(&first));
     let rest = engine(&["train", TINY, "--resume", &s, "--steps", "128"]);
@@ -74,8 +78,18 @@ fn a_locomotion_task_validates_trains_two_updates_and_resumes_exactly() {
     );
     assert!(stdout(&walked).contains("m ahead"), "{}", stdout(&walked));
     let bench = engine(&[
-        "bench", "walk", "--skill", &ckpt, "--commands", "3", "--seconds", "1", "--settle", "0.5",
-        "--pushes", "0.3,0.5",
+        "bench",
+        "walk",
+        "--skill",
+        &ckpt,
+        "--commands",
+        "3",
+        "--seconds",
+        "1",
+        "--settle",
+        "0.5",
+        "--pushes",
+        "0.3,0.5",
     ]);
     assert!(bench.status.success(), "{}", stderr(&bench));
     assert!(stdout(&bench).contains("falls "), "{}", stdout(&bench));
@@ -115,7 +129,12 @@ fn a_locomotion_task_validates_trains_two_updates_and_resumes_exactly() {
             .replace("SKILL", &display(&whole.join("checkpoint.bin"))),
     )
     .expect("write");
-    let trained = engine(&["train", &display(&shooter), "--out", &display(&base.join("sh"))]);
+    let trained = engine(&[
+        "train",
+        &display(&shooter),
+        "--out",
+        &display(&base.join("sh")),
+    ]);
     assert!(trained.status.success(), "{}", stderr(&trained));
     let played = engine(&[
         "eval",
@@ -178,7 +197,10 @@ fn pushes_and_command_draws_are_seeded_and_reproducible() {
     };
     let (p, c) = (first_step(&pushed), first_step(&calm));
     let jump = (p.0 - c.0).hypot(p.1 - c.1);
-    assert!((jump - 1.0).abs() < 0.05, "a 1 m/s push changed the speed by {jump} m/s");
+    assert!(
+        (jump - 1.0).abs() < 0.05,
+        "a 1 m/s push changed the speed by {jump} m/s"
+    );
 }
 
 #[test]
@@ -206,8 +228,16 @@ fn a_scripted_command_sequence_is_tracked_within_its_figures() {
     for t in &trials {
         assert!(t.fell_at.is_none(), "{t:?}");
         // The walker drifts on a turn in place: about 0.13 m/s.
-        assert!(t.speed_error() < 0.15, "speed error {:.3} m/s: {t:?}", t.speed_error());
-        assert!(t.yaw_rate_error() < 0.15, "yaw error {:.3}: {t:?}", t.yaw_rate_error());
+        assert!(
+            t.speed_error() < 0.15,
+            "speed error {:.3} m/s: {t:?}",
+            t.speed_error()
+        );
+        assert!(
+            t.yaw_rate_error() < 0.15,
+            "yaw error {:.3}: {t:?}",
+            t.yaw_rate_error()
+        );
     }
     assert!(trials[0].ahead > 1.3, "0.3 m/s for 6 s: {:?}", trials[0]);
     assert!(trials[2].turned > 2.0, "0.5 rad/s for 6 s: {:?}", trials[2]);
@@ -215,5 +245,31 @@ fn a_scripted_command_sequence_is_tracked_within_its_figures() {
     assert_eq!((all.trials, all.falls), (4, 0));
     // The same commands on one thread give the same figures.
     let gains = WalkGains::load("assets/walking/r1_walk.ron".as_ref()).expect("gains");
-    assert_eq!(walk(&Skill::Walker(gains), &r1(), &setup, &commands, 1), trials);
+    assert_eq!(
+        walk(&Skill::Walker(gains), &r1(), &setup, &commands, 1),
+        trials
+    );
+}
+
+#[test]
+fn a_curriculum_trains_locomotion_stages_one_from_another() {
+    let dir = std::env::temp_dir().join(format!("soccer_loco_run_{}", std::process::id()));
+    let out = engine(&[
+        "run",
+        "tests/fixtures/curricula/tiny_walk.ron",
+        "--out",
+        &display(&dir),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    for file in ["first/checkpoint.bin", "second/log.csv", "report.md"] {
+        assert!(dir.join(file).exists(), "{file}");
+    }
+    let second = std::fs::read_to_string(dir.join("second/run.json")).expect("run.json");
+    assert!(second.contains("first/checkpoint.bin"), "{second}");
+    let log = std::fs::read_to_string(dir.join("second/log.csv")).expect("log");
+    assert!(
+        log.lines().next().unwrap_or("").contains("term_track_yaw"),
+        "{log}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -165,7 +165,9 @@ pub fn walk(
             }
         }
     });
-    out.into_iter().map(|t| t.expect("every command walked")).collect()
+    out.into_iter()
+        .map(|t| t.expect("every command walked"))
+        .collect()
 }
 
 /// One wave: `commands` side by side, trial `first + k` pushed from its own stream.

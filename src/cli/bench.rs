@@ -326,7 +326,10 @@ fn walk(a: WalkArgs) -> Result<ExitCode, Failure> {
         Some(p) => {
             let (skill, commands) = Skill::load(p).map_err(Failure::Usage)?;
             let trained = commands.map(|c| {
-                ([c.vx_m_s, c.vy_m_s, c.yaw_rate_rad_s], "the range it was trained on")
+                (
+                    [c.vx_m_s, c.vy_m_s, c.yaw_rate_rad_s],
+                    "the range it was trained on",
+                )
             });
             (skill, trained)
         }
@@ -398,7 +401,8 @@ fn walk(a: WalkArgs) -> Result<ExitCode, Failure> {
                 t.yaw_rate,
                 t.distance,
                 format!("{:?}", t.family),
-                t.fell_at.map_or("no".to_owned(), |s| format!("at {s:.2} s"))
+                t.fell_at
+                    .map_or("no".to_owned(), |s| format!("at {s:.2} s"))
             )?;
         }
     }
@@ -414,7 +418,8 @@ fn walk(a: WalkArgs) -> Result<ExitCode, Failure> {
         r(ranges[1]),
         r(ranges[2]),
         100.0 * a.stand_share,
-        a.pushes.map_or("none".to_owned(), |(s, e)| format!("{s} m/s every {e} s")),
+        a.pushes
+            .map_or("none".to_owned(), |(s, e)| format!("{s} m/s every {e} s")),
         a.settle
     )?;
     writeln!(

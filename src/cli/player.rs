@@ -74,9 +74,9 @@ impl Player {
                     walk: crate::walk::WalkGains::load(&self.walk_gains)?,
                     rules: crate::baseline::Rules::load(&self.rules)?,
                     skill: match &self.walk_skill {
-                        Some(p) => Some(
-                            crate::baseline::LearnedSkill::load(p).map_err(Failure::Usage)?,
-                        ),
+                        Some(p) => {
+                            Some(crate::baseline::LearnedSkill::load(p).map_err(Failure::Usage)?)
+                        }
                         None => None,
                     },
                 };

@@ -7,9 +7,9 @@ use std::process::ExitCode;
 use super::failure::Failure;
 use super::num;
 use crate::config::Scenario;
-use crate::train::Target;
 use crate::rl::ppo::UpdateRow;
 use crate::train::Progress;
+use crate::train::Target;
 
 /// The arguments of `engine train`.
 #[derive(Debug, clap::Args)]

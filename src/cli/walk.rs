@@ -111,7 +111,11 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         None => {
             let (scenario, robot, gains) = world.load()?;
             let r = &gains.ranges;
-            report_outside(command, [r.vx, r.vy, r.yaw_rate], "the walker's range, where it clamps");
+            report_outside(
+                command,
+                [r.vx, r.vy, r.yaw_rate],
+                "the walker's range, where it clamps",
+            );
             crate::walk::walk(&scenario, &robot, &gains, &segments)
         }
     };
@@ -134,7 +138,12 @@ fn report_outside(command: crate::walk::WalkCommand, ranges: [(f64, f64); 3], wh
 }
 
 /// Prints the path of `w` every `every` seconds, what it walked, and whether it stayed up.
-fn print_walk(w: &crate::walk::Walk, seconds: f64, stand: f64, every: f64) -> Result<ExitCode, Failure> {
+fn print_walk(
+    w: &crate::walk::Walk,
+    seconds: f64,
+    stand: f64,
+    every: f64,
+) -> Result<ExitCode, Failure> {
     let mut out = io::stdout().lock();
     writeln!(
         out,

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::locomotion::Locomotion;
 use super::num::Positive;
 use super::scenario::{Protocol, Scenario, check_kind};
 use super::source::Source;
@@ -163,6 +164,8 @@ pub struct Curriculum {
     file: CurriculumFile,
     path: PathBuf,
     scenarios: HashMap<String, Scenario>,
+    /// The locomotion tasks `Train` stages name, by the path written in the stage.
+    locomotion: HashMap<String, Locomotion>,
 }
 
 impl Curriculum {
@@ -175,12 +178,14 @@ impl Curriculum {
             source: &source,
             path,
             scenarios: HashMap::new(),
+            locomotion: HashMap::new(),
         };
         let file = checker.check(file)?;
         Ok(Curriculum {
             file,
             path: path.to_owned(),
             scenarios: checker.scenarios,
+            locomotion: checker.locomotion,
         })
     }
 
@@ -202,6 +207,11 @@ impl Curriculum {
     /// The loaded scenario a stage names, by the path written in the stage.
     pub fn scenario(&self, written: &str) -> Option<&Scenario> {
         self.scenarios.get(written)
+    }
+
+    /// The loaded locomotion task a `Train` stage names, by the path written in the stage.
+    pub fn locomotion(&self, written: &str) -> Option<&Locomotion> {
+        self.locomotion.get(written)
     }
 
     /// The resolved curriculum as RON.
@@ -234,6 +244,11 @@ impl Curriculum {
         for n in names {
             text.push_str(&self.scenarios[n].to_ron());
         }
+        let mut names: Vec<&String> = self.locomotion.keys().collect();
+        names.sort();
+        for n in names {
+            text.push_str(&self.locomotion[n].to_ron());
+        }
         super::sha256_hex(&text)
     }
 }
@@ -242,6 +257,7 @@ struct Checker<'a> {
     source: &'a Source,
     path: &'a Path,
     scenarios: HashMap<String, Scenario>,
+    locomotion: HashMap<String, Locomotion>,
 }
 
 impl Checker<'_> {
@@ -289,9 +305,13 @@ impl Checker<'_> {
                 ball,
                 ..
             } => {
+                if self.is_locomotion(&owner, scenario)? {
+                    return self.check_locomotion_train(earlier, &owner, scenario, init_from, ball);
+                }
                 let s = self.scenario(&owner, scenario, false)?;
                 if let Some(from) = init_from {
                     refer(from, "Train")?;
+                    self.same_task(earlier, &owner, from, false)?;
                 }
                 if let Some(file) = init_checkpoint {
                     let invalid = |why: String| {
@@ -327,6 +347,7 @@ impl Checker<'_> {
                 match controller {
                     ControllerSpec::Policy(from) => {
                         refer(from, "Train")?;
+                        self.same_task(earlier, &owner, from, false)?;
                     }
                     ControllerSpec::Checkpoint(file) => {
                         let p = super::relative_to(self.path, file);
@@ -482,6 +503,98 @@ impl Checker<'_> {
             .locate(src));
         }
         Ok(())
+    }
+
+    /// Whether the file a `Train` stage names is a locomotion task (`Locomotion(..)`), loading it
+    /// (once per path) when it is.
+    fn is_locomotion(&mut self, owner: &str, written: &str) -> Result<bool, ConfigError> {
+        if self.locomotion.contains_key(written) {
+            return Ok(true);
+        }
+        let path = super::relative_to(self.path, written);
+        if crate::run_folder::file_problem(&path).is_some() {
+            return Ok(false); // `scenario` reports it
+        }
+        let source = Source::read(&path)?;
+        if source.top_level_name().as_deref() != Some("Locomotion") {
+            return Ok(false);
+        }
+        let task = Locomotion::from_source(&source)
+            .map_err(|e| e.reached_from("scenario of", &self.source.path))?;
+        if matches!(task.spec().protocol, Protocol::Evaluation { .. }) {
+            return Err(Problem::in_owner(
+                owner,
+                written,
+                ErrorKind::Invalid(format!(
+                    "a Train stage needs a task whose protocol is `Training(..)`, but `{}` has \
+                     `Evaluation(..)`",
+                    path.display()
+                )),
+            )
+            .locate(self.source));
+        }
+        self.locomotion.insert(written.to_owned(), task);
+        Ok(true)
+    }
+
+    /// A `Train` stage on a locomotion task: no ball distribution, and it starts (if it starts
+    /// from an earlier stage) from a locomotion stage.
+    fn check_locomotion_train(
+        &self,
+        earlier: &[Stage],
+        owner: &str,
+        written: &str,
+        init_from: &Option<String>,
+        ball: &Option<Distribution>,
+    ) -> Result<(), ConfigError> {
+        if ball.is_some() {
+            return Err(Problem::in_owner(
+                owner,
+                written,
+                ErrorKind::Invalid(
+                    "a Train stage on a locomotion task has no ball: leave out `ball`".into(),
+                ),
+            )
+            .locate(self.source));
+        }
+        if let Some(from) = init_from {
+            find_stage(earlier, owner, from, "Train").map_err(|p| p.locate(self.source))?;
+            self.same_task(earlier, owner, from, true)?;
+        }
+        Ok(())
+    }
+
+    /// Refuses a reference from stage `owner` to the `Train` stage `from` when one trains the
+    /// locomotion task and the other wants the shooting one (`locomotion` is what `owner` needs).
+    fn same_task(
+        &self,
+        earlier: &[Stage],
+        owner: &str,
+        from: &str,
+        locomotion: bool,
+    ) -> Result<(), ConfigError> {
+        let trains_locomotion = earlier.iter().any(|s| match s {
+            Stage::Train { name, scenario, .. } => {
+                name == from && self.locomotion.contains_key(scenario.as_str())
+            }
+            _ => false,
+        });
+        if trains_locomotion == locomotion {
+            return Ok(());
+        }
+        let (what, other) = if locomotion {
+            ("a locomotion task", "the shooting task")
+        } else {
+            ("the shooting task", "a locomotion task")
+        };
+        Err(Problem::in_owner(
+            owner,
+            from,
+            ErrorKind::Invalid(format!(
+                "stage `{from}` trains {other}; `{owner}` needs a policy of {what}"
+            )),
+        )
+        .locate(self.source))
     }
 
     /// Loads the scenario a stage names (once per path) and checks its protocol.

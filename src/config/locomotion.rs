@@ -557,13 +557,22 @@ fn times(spec: &LocomotionSpec) -> Result<(), Problem> {
         ));
     }
     let at_least_a_decision = [
-        ("limits: an episode", spec.limits.episode_s.get(), "episode_s"),
-        ("commands: a resampling period", spec.commands.resample_s.get(), "resample_s"),
+        (
+            "limits: an episode",
+            spec.limits.episode_s.get(),
+            "episode_s",
+        ),
+        (
+            "commands: a resampling period",
+            spec.commands.resample_s.get(),
+            "resample_s",
+        ),
     ];
-    for (what, seconds, near) in at_least_a_decision
-        .into_iter()
-        .chain(spec.pushes.as_ref().map(|p| ("pushes: a period", p.every_s.get(), "every_s")))
-    {
+    for (what, seconds, near) in at_least_a_decision.into_iter().chain(
+        spec.pushes
+            .as_ref()
+            .map(|p| ("pushes: a period", p.every_s.get(), "every_s")),
+    ) {
         if seconds < decision_s {
             return Err(invalid(
                 format!("{what} of {seconds} s is shorter than one decision ({decision_s} s)"),
@@ -598,7 +607,10 @@ fn walker(
     if !path.is_file() {
         return Err(Problem::at(
             walker,
-            ErrorKind::Invalid(format!("the walker's gains `{}` are not a file", path.display())),
+            ErrorKind::Invalid(format!(
+                "the walker's gains `{}` are not a file",
+                path.display()
+            )),
         )
         .locate(source));
     }

@@ -222,7 +222,10 @@ impl SkillPlayer {
 
     /// The joint targets of this physics step for environment `i` of `s`, walking `command`.
     pub fn targets(&mut self, s: &States, i: usize, command: [f32; 3]) -> [f32; LEG_JOINTS] {
-        if self.k.is_multiple_of(self.body.layout.decision_period.get()) {
+        if self
+            .k
+            .is_multiple_of(self.body.layout.decision_period.get())
+        {
             let mut obs = std::mem::take(&mut self.obs);
             self.body.observe(s, i, command, &mut obs);
             let a = self.policy.act(&obs, 1);

@@ -370,8 +370,8 @@ impl LocoEnv {
             let env = &mut self.envs[i];
             let mut total = 0.0f64;
             for (entry, sum) in spec.rewards.iter().zip(&mut env.sums) {
-                let r = f64::from(terms::value(&entry.term, &view) * decision_s)
-                    * entry.weight.get();
+                let r =
+                    f64::from(terms::value(&entry.term, &view) * decision_s) * entry.weight.get();
                 *sum += r;
                 total += r;
             }

@@ -137,7 +137,12 @@ pub fn walk(
                 break 'segments;
             }
             let prev = path.last().map_or(0.0, |s: &Sample| s.yaw);
-            path.push(Sample::of(&env.world().states, 0, k as f64 * decision_s, prev));
+            path.push(Sample::of(
+                &env.world().states,
+                0,
+                k as f64 * decision_s,
+                prev,
+            ));
         }
     }
     crate::walk::Walk { path, fell_at }

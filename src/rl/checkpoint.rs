@@ -18,9 +18,9 @@ use super::normalizer::Normalizer;
 use super::policy::Policy;
 use super::ppo::{Counters, Shape, TrainSpec, Trainer};
 use super::vec_task::VecTask;
+use crate::config::locomotion::LocoLayout;
 use crate::rng::{self, RngState};
 use crate::run_folder::{checkpoint_file, write_atomic};
-use crate::config::locomotion::LocoLayout;
 use crate::task::layout::PolicyLayout;
 
 /// What a checkpoint says about itself.

@@ -265,7 +265,13 @@ impl ShardedTask {
             .collect();
         let layout = scenario.spec().task.policy_layout();
         let (obs_len, act_len) = (layout.observation_len(), layout.action_len());
-        Ok(ShardedTask::of(workers, (obs_len, act_len), Some(layout), None, term_names))
+        Ok(ShardedTask::of(
+            workers,
+            (obs_len, act_len),
+            Some(layout),
+            None,
+            term_names,
+        ))
     }
 
     /// `envs` environments of the locomotion task `task` over `threads` shards.
@@ -278,7 +284,10 @@ impl ShardedTask {
         let mut workers = Vec::new();
         for n in shard_sizes(envs, threads) {
             let (task, robot) = (task.clone(), robot.clone());
-            workers.push(Worker::spawn(move || Ok(LocoEnv::new(&task, &robot, n)), n)?);
+            workers.push(Worker::spawn(
+                move || Ok(LocoEnv::new(&task, &robot, n)),
+                n,
+            )?);
         }
         let term_names = task.spec().rewards.iter().map(|e| e.name.clone()).collect();
         let layout = task.layout();

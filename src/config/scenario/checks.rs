@@ -225,8 +225,11 @@ fn walk_prior(
     if let Some(skill) = &mut w.skill {
         let path = crate::config::relative_to(&source.path, skill);
         let learned = crate::baseline::LearnedSkill::load(&path).map_err(|why| {
-            Problem::at(skill, ErrorKind::Invalid(format!("the walk prior's skill: {why}")))
-                .locate(source)
+            Problem::at(
+                skill,
+                ErrorKind::Invalid(format!("the walk prior's skill: {why}")),
+            )
+            .locate(source)
         })?;
         baseline.skill = Some(learned);
         *skill = path.display().to_string();
