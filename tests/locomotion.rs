@@ -93,6 +93,34 @@ fn a_locomotion_task_validates_trains_two_updates_and_resumes_exactly() {
     ]);
     assert!(bench.status.success(), "{}", stderr(&bench));
     assert!(stdout(&bench).contains("falls "), "{}", stdout(&bench));
+    // An episode of it played again: its commands and pushes drawn as training draws them.
+    let json = display(&base.join("episode.json"));
+    let replayed = engine(&[
+        "replay", TINY, "--policy", &ckpt, "--trial", "1", "--out", &json,
+    ]);
+    assert!(replayed.status.success(), "{}", stderr(&replayed));
+    assert!(
+        stdout(&replayed).contains("episode 1: "),
+        "{}",
+        stdout(&replayed)
+    );
+    let t = soccer_engine::replay::Trajectory::from_json(
+        &std::fs::read_to_string(&json).expect("written"),
+    )
+    .expect("a trajectory");
+    assert!(t.is_locomotion());
+    assert!(
+        t.steps.iter().filter(|s| s.push.is_some()).count() >= 5,
+        "a push every 0.1 s"
+    );
+    let commands: std::collections::BTreeSet<String> =
+        t.steps.iter().map(|s| format!("{:?}", s.command)).collect();
+    assert!(commands.len() > 5, "a command every 0.1 s: {commands:?}");
+    let gif = display(&base.join("episode.gif"));
+    let drawn = engine(&[
+        "replay", TINY, "--policy", &ckpt, "--trial", "1", "--out", &gif,
+    ]);
+    assert!(drawn.status.success(), "{}", stderr(&drawn));
     // The rule-driven baseline walks on it: its rules command, the skill walks.
     let rules = engine(&[
         "eval",

@@ -68,6 +68,30 @@ fn a_replay_plays_the_trial_exactly_as_eval_does_and_draws_it() {
     let strip = render::filmstrip(&t).expect("draws");
     assert!(strip.svg.starts_with("<svg"), "an SVG document");
     assert_eq!(strip.size.1, 300 * keys.len().div_ceil(2) as u32);
+    // An odd number of key frames leaves the last panel white, not black.
+    let odd = (2..=t.steps.len())
+        .map(|n| Trajectory {
+            steps: t.steps[..n].to_vec(),
+            ..t.clone()
+        })
+        .find(|u| u.key_times(render::STRIP_FRAMES).len() % 2 == 1)
+        .expect("a prefix with an odd number of key frames");
+    let png = render::filmstrip(&odd).expect("draws").png;
+    let decoder = png::Decoder::new(std::io::Cursor::new(png));
+    let mut reader = decoder.read_info().expect("a PNG");
+    let mut pixels = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut pixels).expect("a frame");
+    let channels = info.line_size / info.width as usize;
+    let at = |x: u32, y: u32| {
+        let k = y as usize * info.line_size + x as usize * channels;
+        pixels[k..k + 3].to_vec()
+    };
+    let (w, h) = (info.width, info.height);
+    assert_eq!(
+        at(w - 10, h - 10),
+        vec![255, 255, 255],
+        "the empty panel is white"
+    );
 }
 
 #[test]

@@ -40,6 +40,11 @@ pub type Play = (
 );
 
 impl Player {
+    /// The policy file, when a policy plays.
+    pub fn policy(&self) -> Option<&std::path::Path> {
+        self.policy.as_deref()
+    }
+
     /// Loads the evaluation scenario at `scenario` (refusing a training one), the robot and the
     /// controller.
     pub fn load_evaluation(

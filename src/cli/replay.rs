@@ -72,31 +72,67 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         robot,
     } = args;
     let format = format_of(&out, format)?;
+    if let crate::config::ConfigFile::Locomotion(task) = crate::config::ConfigFile::load(&scenario)?
+    {
+        return locomotion(&task, &player, (trial, time_limit), &out, format, &robot);
+    }
     let (scenario, robot, controller, time_limit) =
         player.load_evaluation(&scenario, &robot, time_limit)?;
     let clock = std::time::Instant::now();
     let t = crate::replay::record(&scenario, &robot, &controller, time_limit, trial)
         .map_err(Failure::Usage)?;
     let played_s = clock.elapsed().as_secs_f64();
-    let (bytes, what) = match format {
-        ReplayFormat::Json => (t.to_json().into_bytes(), format!("{} steps", t.steps.len())),
-        ReplayFormat::Gif => {
-            let (bytes, frames) = crate::replay::render::gif(&t).map_err(Failure::Failed)?;
-            (bytes, format!("{frames} frames"))
-        }
-        ReplayFormat::Svg | ReplayFormat::Png => {
-            let strip = crate::replay::render::filmstrip(&t).map_err(Failure::Failed)?;
-            let frames = t.key_times(crate::replay::render::STRIP_FRAMES).len();
-            if format == ReplayFormat::Svg {
-                (strip.svg.into_bytes(), format!("{frames} key frames"))
-            } else {
-                (strip.png, format!("{frames} key frames"))
-            }
-        }
-    };
+    let (bytes, what) = draw(&t, format)?;
     crate::run_folder::write_atomic(&out, &bytes).map_err(Failure::Failed)?;
     let row = crate::report::text::rows_csv(&scenario, std::slice::from_ref(&t.row));
     let printed = io::stdout().lock().write_all(row.as_bytes());
+    report_written(&t, &out, (bytes.len(), &what), (played_s, clock));
+    printed?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Plays episode `trial` of the locomotion task `task` with the policy of `player`, writes it to
+/// `out` and prints how it ended.
+fn locomotion(
+    task: &crate::config::locomotion::Locomotion,
+    player: &Player,
+    (trial, time_limit): (usize, Option<f64>),
+    out: &Path,
+    format: ReplayFormat,
+    robot: &Path,
+) -> Result<ExitCode, Failure> {
+    let Some(policy) = player.policy() else {
+        return Err(Failure::Usage(
+            "a locomotion episode is played by a policy: give --policy".into(),
+        ));
+    };
+    let robot = crate::robot::Robot::load(robot)?;
+    let (skill, _) = crate::locomotion::Skill::load(policy).map_err(Failure::Usage)?;
+    let clock = std::time::Instant::now();
+    let t = crate::locomotion::replay::record(task, &skill, &robot, trial, time_limit)
+        .map_err(Failure::Usage)?;
+    let played_s = clock.elapsed().as_secs_f64();
+    let (bytes, what) = draw(&t, format)?;
+    crate::run_folder::write_atomic(out, &bytes).map_err(Failure::Failed)?;
+    let pushes = t.steps.iter().filter(|s| s.push.is_some()).count();
+    let printed = writeln!(
+        io::stdout().lock(),
+        "episode {trial}: {} at {:.2} s, {pushes} pushes",
+        t.row.outcome.name(),
+        t.row.time_s
+    );
+    report_written(&t, out, (bytes.len(), &what), (played_s, clock));
+    printed?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Says on standard error what was written and how long it took.
+fn report_written(
+    t: &crate::replay::Trajectory,
+    out: &Path,
+    (size, what): (usize, &str),
+    (played_s, clock): (f64, std::time::Instant),
+) {
     eprintln!(
         "trial {}: {} at {:.2} s; wrote {} ({what}, {:.1} KB): played in {played_s:.1} s, \
          {:.1} s in all",
@@ -104,11 +140,29 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         t.row.outcome.name(),
         t.row.time_s,
         out.display(),
-        bytes.len() as f64 / 1024.0,
+        size as f64 / 1024.0,
         clock.elapsed().as_secs_f64()
     );
-    printed?;
-    Ok(ExitCode::SUCCESS)
+}
+
+/// `t` in `format`, and what that holds (steps or frames).
+fn draw(t: &crate::replay::Trajectory, format: ReplayFormat) -> Result<(Vec<u8>, String), Failure> {
+    Ok(match format {
+        ReplayFormat::Json => (t.to_json().into_bytes(), format!("{} steps", t.steps.len())),
+        ReplayFormat::Gif => {
+            let (bytes, frames) = crate::replay::render::gif(t).map_err(Failure::Failed)?;
+            (bytes, format!("{frames} frames"))
+        }
+        ReplayFormat::Svg | ReplayFormat::Png => {
+            let strip = crate::replay::render::filmstrip(t).map_err(Failure::Failed)?;
+            let frames = t.key_times(crate::replay::render::STRIP_FRAMES).len();
+            if format == ReplayFormat::Svg {
+                (strip.svg.into_bytes(), format!("{frames} key frames"))
+            } else {
+                (strip.png, format!("{frames} key frames"))
+            }
+        }
+    })
 }
 
 /// The format the extension of `out` names (any case), which `--format`, if given, must agree

@@ -23,6 +23,17 @@ use crate::sim::{GoalGeometry, SimParams, SimWorld};
 /// when the robot stands, metres.
 pub const CONTACT_MARGIN_M: f32 = 0.015;
 
+/// An environment's state at the end of its episode, before the restart (a replay's last frame).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EndState {
+    /// Base position, metres.
+    pub base_pos: [f32; 3],
+    /// Base orientation (x, y, z, w).
+    pub base_quat: [f32; 4],
+    /// Joint angles, engine order.
+    pub q: Vec<f32>,
+}
+
 /// How a locomotion episode went.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LocoEpisode {
@@ -71,6 +82,10 @@ pub struct LocoEnv {
     foot_rest_z: f32,
     /// Commands come from [`LocoEnv::set_command`] only (no draws).
     scripted: bool,
+    /// The push each environment took in the last decision, if any (m/s, field frame).
+    pushes: Vec<Option<[f32; 2]>>,
+    /// Each environment's state at the end of its last episode, when kept.
+    end_states: Option<Vec<Option<EndState>>>,
     episode_s: f64,
 }
 
@@ -152,6 +167,8 @@ impl LocoEnv {
             standing_height: robot.standing_root_height() as f32,
             foot_rest_z,
             scripted: false,
+            pushes: vec![None; n],
+            end_states: None,
             episode_s: spec.limits.episode_s.get(),
             layout,
         };
@@ -202,6 +219,28 @@ impl LocoEnv {
     /// Environment `i`'s command.
     pub fn command(&self, i: usize) -> [f32; 3] {
         self.envs[i].command
+    }
+
+    /// The push environment `i` took in the last decision, if any: the base's horizontal
+    /// velocity change, m/s, field frame.
+    pub fn last_push(&self, i: usize) -> Option<[f32; 2]> {
+        self.pushes[i]
+    }
+
+    /// From now on an environment whose episode ends keeps its last state, taken before the
+    /// restart, for [`LocoEnv::take_end_state`].
+    pub fn keep_end_states(&mut self) {
+        self.end_states = Some(vec![None; self.len()]);
+    }
+
+    /// Environment `i`'s state at the end of its last episode, once.
+    pub fn take_end_state(&mut self, i: usize) -> Option<EndState> {
+        self.end_states.as_mut().and_then(|e| e[i].take())
+    }
+
+    /// The per-term reward sums of environment `i`'s running episode, in the file's order.
+    pub fn term_sums(&self, i: usize) -> &[f64] {
+        &self.envs[i].sums
     }
 
     /// Sets the episode time limit, seconds.
@@ -267,6 +306,7 @@ impl LocoEnv {
         }
         let period = self.task.spec().actions.decision_period.get();
         let n = self.len();
+        self.pushes.iter_mut().for_each(|p| *p = None);
         let mut touchdown = vec![[0.0f32; 2]; n];
         let mut slip = vec![0.0f32; n];
         for _ in 0..period {
@@ -337,6 +377,7 @@ impl LocoEnv {
                 );
                 self.world.push_robot(i, dv);
                 self.envs[i].pushes += 1;
+                self.pushes[i] = Some([dv.x, dv.y]);
             }
             if !self.scripted && due(steps, spec.commands.resample_s.get()) {
                 self.envs[i].command = draw_command(&spec.commands, &mut rngs[i]);
@@ -386,6 +427,15 @@ impl LocoEnv {
         } else {
             let (obs, fin) = (&self.obs[i], &mut self.final_obs[i]);
             fin.clone_from(obs);
+        }
+        if let Some(ends) = &mut self.end_states {
+            let s = &self.world.states;
+            let j = LEG_JOINTS;
+            ends[i] = sane.then(|| EndState {
+                base_pos: s.base_pos[i],
+                base_quat: s.base_quat[i],
+                q: s.q[i * j..(i + 1) * j].to_vec(),
+            });
         }
         let env = &self.envs[i];
         self.ends[i] = Some(LocoEpisode {

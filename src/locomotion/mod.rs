@@ -5,6 +5,7 @@
 
 pub mod body;
 pub mod env;
+pub mod replay;
 pub mod skill;
 pub mod terms;
 

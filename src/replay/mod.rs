@@ -110,9 +110,14 @@ pub struct Step {
     pub action: Vec<f32>,
     /// The smoothed action u (Eq. 1).
     pub smoothed: Vec<f32>,
-    /// The baseline's walk command (vx, vy, yaw rate), where the walking skill plays.
+    /// The baseline's walk command (vx, vy, yaw rate), where the walking skill plays; the
+    /// command of a locomotion episode.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub command: Option<[f32; 3]>,
+    /// A push the base took in the decision that led here: its horizontal velocity change (m/s,
+    /// field frame), in a locomotion episode.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub push: Option<[f32; 2]>,
     /// The reward of the decision that led here.
     pub reward: f32,
     /// Per-term reward sums so far.
@@ -121,6 +126,13 @@ pub struct Step {
     pub attempts: u32,
     /// First effective touches so far.
     pub touches: u32,
+}
+
+impl Trajectory {
+    /// Whether this is a locomotion episode (no goal to draw).
+    pub fn is_locomotion(&self) -> bool {
+        self.field.goal.is_empty()
+    }
 }
 
 impl Step {
@@ -208,16 +220,22 @@ pub fn sketch(scenario: &Scenario) -> FieldSketch {
 }
 
 /// One recorded decision with the bodies' world poses.
-fn step(robot: &Robot, f: &Recorded) -> Step {
-    let s = &f.state;
-    let angles: Vec<f64> = s.q.iter().map(|&v| f64::from(v)).collect();
-    let [qx, qy, qz, qw] = s.base_quat.map(f64::from);
-    let [px, py, pz] = s.base_pos.map(f64::from);
+/// Every body's pose (position, then quaternion x, y, z, w) of `robot` at joint angles `q`,
+/// its base at `base_pos` turned by `base_quat`.
+pub fn body_poses(
+    robot: &Robot,
+    q: &[f32],
+    base_pos: [f32; 3],
+    base_quat: [f32; 4],
+) -> Vec<[f32; 7]> {
+    let angles: Vec<f64> = q.iter().map(|&v| f64::from(v)).collect();
+    let [qx, qy, qz, qw] = base_quat.map(f64::from);
+    let [px, py, pz] = base_pos.map(f64::from);
     let base = crate::robot::Iso::new(
         bevy::math::DQuat::from_xyzw(qx, qy, qz, qw).normalize(),
         bevy::math::DVec3::new(px, py, pz),
     );
-    let bodies = robot
+    robot
         .model
         .forward_kinematics(&angles)
         .into_iter()
@@ -233,7 +251,12 @@ fn step(robot: &Robot, f: &Recorded) -> Step {
                 w.rot.w as f32,
             ]
         })
-        .collect();
+        .collect()
+}
+
+fn step(robot: &Robot, f: &Recorded) -> Step {
+    let s = &f.state;
+    let bodies = body_poses(robot, &s.q, s.base_pos, s.base_quat);
     Step {
         t: s.t,
         base_pos: s.base_pos,
@@ -247,6 +270,7 @@ fn step(robot: &Robot, f: &Recorded) -> Step {
         action: f.action.clone(),
         smoothed: s.smoothed.clone(),
         command: s.command,
+        push: None,
         reward: s.reward,
         term_sums: s.term_sums.clone(),
         attempts: s.attempts,
@@ -257,7 +281,7 @@ fn step(robot: &Robot, f: &Recorded) -> Step {
 /// Every collision shape of `robot` as wire segments: a box's 12 edges, a cylinder's or
 /// capsule's axis at its diameter, a sphere as a point at its diameter, a mesh hull as its
 /// bounding box.
-fn wires(robot: &Robot) -> Vec<Wire> {
+pub fn wires(robot: &Robot) -> Vec<Wire> {
     use bevy::math::DVec3;
     let mut out = Vec::new();
     for (b, body) in robot.model.bodies.iter().enumerate() {
@@ -381,6 +405,10 @@ impl Trajectory {
             }
             if !touched && w[1].touches > w[0].touches {
                 touched = true;
+                times.push(w[1].t);
+            }
+            // A locomotion episode's events: each new command and each push.
+            if w[1].command != w[0].command && self.is_locomotion() || w[1].push.is_some() {
                 times.push(w[1].t);
             }
         }

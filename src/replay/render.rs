@@ -283,16 +283,19 @@ fn draw_top_view<DB: DrawingBackend>(
     area.draw(&TriangleMarker::new(s, 6, BLACK.filled()))
         .map_err(err)?;
     let steps = &t.steps[..=k];
+    let walking = t.is_locomotion();
     // The ball's path, then the robot's, in runs of one phase.
-    let ball_path: Vec<(i32, i32)> = steps
-        .iter()
-        .map(|s| map.px(f64::from(s.ball[0]), f64::from(s.ball[1])))
-        .collect();
-    area.draw(&PathElement::new(
-        ball_path,
-        RGBColor(120, 120, 120).stroke_width(1),
-    ))
-    .map_err(err)?;
+    if !walking {
+        let ball_path: Vec<(i32, i32)> = steps
+            .iter()
+            .map(|s| map.px(f64::from(s.ball[0]), f64::from(s.ball[1])))
+            .collect();
+        area.draw(&PathElement::new(
+            ball_path,
+            RGBColor(120, 120, 120).stroke_width(1),
+        ))
+        .map_err(err)?;
+    }
     let mut run_start = 0;
     for i in 1..=steps.len() {
         if i == steps.len() || steps[i].phase != steps[run_start].phase {
@@ -309,17 +312,47 @@ fn draw_top_view<DB: DrawingBackend>(
     }
     let now = &t.steps[k];
     let c = phase_colour(now.phase);
-    let pk = map.px(now.kick_point.0, now.kick_point.1);
-    area.draw(&Cross::new(pk, 5, c.stroke_width(2)))
-        .map_err(err)?;
-    let ball = map.px(f64::from(now.ball[0]), f64::from(now.ball[1]));
-    let r = ((f.ball_radius_m * map.scale).round() as i32).max(3);
-    area.draw(&Circle::new(ball, r, RGBColor(250, 170, 30).filled()))
-        .map_err(err)?;
-    area.draw(&Circle::new(ball, r, BLACK.stroke_width(1)))
-        .map_err(err)?;
     let (bx, by) = (f64::from(now.base_pos[0]), f64::from(now.base_pos[1]));
     let yaw = yaw_of(now.base_quat);
+    if walking {
+        // Every push so far where it came (red, 1.5 m per m/s), and the command now in the
+        // heading frame (green, 1 m per m/s).
+        for s in steps {
+            if let Some([px, py]) = s.push {
+                let (x, y) = (f64::from(s.base_pos[0]), f64::from(s.base_pos[1]));
+                let tip = (x + 1.5 * f64::from(px), y + 1.5 * f64::from(py));
+                line((x, y), tip, RGBColor(214, 39, 40).stroke_width(2))?;
+                area.draw(&Circle::new(
+                    map.px(tip.0, tip.1),
+                    3,
+                    RGBColor(214, 39, 40).filled(),
+                ))
+                .map_err(err)?;
+            }
+        }
+        if let Some([vx, vy, _]) = now.command {
+            let (vx, vy) = (f64::from(vx), f64::from(vy));
+            let (sy, cy) = yaw.sin_cos();
+            let tip = (bx + cy * vx - sy * vy, by + sy * vx + cy * vy);
+            line((bx, by), tip, RGBColor(44, 160, 44).stroke_width(3))?;
+            area.draw(&Circle::new(
+                map.px(tip.0, tip.1),
+                4,
+                RGBColor(44, 160, 44).filled(),
+            ))
+            .map_err(err)?;
+        }
+    } else {
+        let pk = map.px(now.kick_point.0, now.kick_point.1);
+        area.draw(&Cross::new(pk, 5, c.stroke_width(2)))
+            .map_err(err)?;
+        let ball = map.px(f64::from(now.ball[0]), f64::from(now.ball[1]));
+        let r = ((f.ball_radius_m * map.scale).round() as i32).max(3);
+        area.draw(&Circle::new(ball, r, RGBColor(250, 170, 30).filled()))
+            .map_err(err)?;
+        area.draw(&Circle::new(ball, r, BLACK.stroke_width(1)))
+            .map_err(err)?;
+    }
     let head = 0.45;
     line(
         (bx, by),
@@ -330,10 +363,16 @@ fn draw_top_view<DB: DrawingBackend>(
         .map_err(err)?;
     area.draw(&Circle::new(map.px(bx, by), 5, BLACK.stroke_width(1)))
         .map_err(err)?;
-    let caption = format!(
-        "trial {} · {} · ball ({:.2}, {:.2})",
-        t.row.index, t.controller, t.row.x, t.row.y
-    );
+    let caption = match now.command {
+        Some([vx, vy, w]) if walking => format!(
+            "episode {} · command ({vx:+.2}, {vy:+.2}) m/s, {w:+.2} rad/s",
+            t.row.index
+        ),
+        _ => format!(
+            "trial {} · {} · ball ({:.2}, {:.2})",
+            t.row.index, t.controller, t.row.x, t.row.y
+        ),
+    };
     area.draw(&Text::new(
         caption,
         (panel.x + 6, panel.y + 4),
@@ -497,23 +536,31 @@ fn draw_captions<DB: DrawingBackend>(
     let fs = font_px(panel);
     let font = |size: i32, c: RGBColor| (crate::draw::FAMILY, size).into_font().color(&c);
     let x = panel.x + 8;
+    let (first, second) = if t.is_locomotion() {
+        let pushes = t.steps[..=k].iter().filter(|s| s.push.is_some()).count();
+        (
+            format!("t {:5.2} s   walking", now.t),
+            format!("pushes {pushes} · return {:+.2}", now.return_so_far()),
+        )
+    } else {
+        (
+            format!("t {:5.2} s   {}", now.t, phase_name(now.phase)),
+            format!(
+                "touches {} · attempts {} · return {:+.2}",
+                now.touches,
+                now.attempts,
+                now.return_so_far()
+            ),
+        )
+    };
     area.draw(&Text::new(
-        format!("t {:5.2} s   {}", now.t, phase_name(now.phase)),
+        first,
         (x, panel.y + 4),
         font(fs, phase_colour(now.phase)),
     ))
     .map_err(err)?;
-    area.draw(&Text::new(
-        format!(
-            "touches {} · attempts {} · return {:+.2}",
-            now.touches,
-            now.attempts,
-            now.return_so_far()
-        ),
-        (x, panel.y + 8 + fs),
-        font(fs, BLACK),
-    ))
-    .map_err(err)?;
+    area.draw(&Text::new(second, (x, panel.y + 8 + fs), font(fs, BLACK)))
+        .map_err(err)?;
     if k + 1 == t.steps.len() {
         let (text, c) = outcome_caption(t);
         area.draw(&Text::new(
@@ -620,6 +667,12 @@ pub fn filmstrip(t: &Trajectory) -> Result<Plot, String> {
         '_,
         '_,
     >| {
+        // A white ground, so that an odd number of key frames leaves no black panel.
+        let ground = Rectangle::new([(0, 0), (size.0 as i32, size.1 as i32)], WHITE.filled());
+        match area {
+            Area::Svg(a) => a.draw(&ground).map_err(err)?,
+            Area::Bitmap(a) => a.draw(&ground).map_err(err)?,
+        }
         for (n, &k) in keys.iter().enumerate() {
             let p = Panel {
                 x: (n as i32 % 2) * fw as i32,
