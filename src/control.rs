@@ -113,6 +113,11 @@ pub struct WalkPrior {
     /// The chase rules' file (relative as `skill`); the shipped `baseline_rules.ron` by default.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rules: Option<String>,
+    /// SHA-256 of the skill's file: filled in when the scenario is read (a value written must
+    /// match the file), so that the resolved scenario, its hash and a policy's layout name the
+    /// very skill, not only its path.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub skill_sha256: Option<String>,
 }
 
 /// A value appended after the paper's 59 observation values (a scenario's

@@ -174,7 +174,25 @@ fn a_locomotion_task_validates_trains_two_updates_and_resumes_exactly() {
     ]);
     assert!(played.status.success(), "{}", stderr(&played));
     let resolved = std::fs::read_to_string(base.join("sh/scenario.ron")).expect("resolved");
-    assert!(resolved.contains("skill:"), "{resolved}");
+    assert!(resolved.contains("skill_sha256:"), "{resolved}");
+    // The shooter is bound to that very skill: another file at its path is refused.
+    let skill = display(&whole.join("checkpoint.bin"));
+    let stripped = engine(&["strip", &skill, "--out", &skill]);
+    assert!(stripped.status.success(), "{}", stderr(&stripped));
+    let changed = engine(&[
+        "eval",
+        "scenarios/fixed_positions.ron",
+        "--policy",
+        &display(&base.join("sh/checkpoint.bin")),
+        "--time-limit",
+        "0.5",
+    ]);
+    assert!(!changed.status.success());
+    assert!(
+        stderr(&changed).contains("the file changed since"),
+        "{}",
+        stderr(&changed)
+    );
     std::fs::remove_dir_all(&base).ok();
 }
 

@@ -546,7 +546,7 @@ fn ppo(a: PpoArgs) -> Result<ExitCode, Failure> {
     let envs = envs.unwrap_or(t.envs);
     // The networks' sizes are the scenario's layout: 59 / 12 for the paper's, 79 / 15 for the
     // walking prior's.
-    let layout = scenario.spec().task.policy_layout();
+    let layout = scenario.policy_layout();
     let (obs, act) = (layout.observation_len(), layout.action_len());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut out = io::stdout().lock();

@@ -25,7 +25,7 @@ pub struct Args {
 /// Prints the layout of the scenario of `args`, or the paper's.
 pub fn exec(args: Args) -> Result<ExitCode, Failure> {
     let layout = match args.scenario {
-        Some(path) => Some(Scenario::load(&path)?.spec().task.policy_layout()),
+        Some(path) => Some(Scenario::load(&path)?.policy_layout()),
         None => None,
     };
     table(layout.as_ref())

@@ -93,7 +93,12 @@ pub fn to_ron<T: Serialize>(top: &str, value: &T) -> String {
 
 /// SHA-256 of `text` in lowercase hex.
 pub fn sha256_hex(text: &str) -> String {
-    Sha256::digest(text.as_bytes())
+    sha256_bytes_hex(text.as_bytes())
+}
+
+/// SHA-256 of `bytes` in lowercase hex.
+pub fn sha256_bytes_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect()

@@ -430,7 +430,19 @@ pub struct Scenario {
     training_file: PathBuf,
     /// The baseline the walking prior's agents play (its rules, and the learned skill they walk
     /// on), resolved from the task section's `prior: Walk(..)`; the shipped one otherwise.
-    walk_prior: Option<Arc<crate::baseline::Baseline>>,
+    walk_prior: Option<Arc<WalkPriorFiles>>,
+}
+
+/// What a task section's `prior: Walk(..)` names, read: the baseline its agents play and the
+/// files, as read from the working directory.
+#[derive(Clone, Debug)]
+pub struct WalkPriorFiles {
+    /// The rules and the learned skill.
+    pub baseline: crate::baseline::Baseline,
+    /// The skill's file.
+    pub skill: Option<PathBuf>,
+    /// The rules' file.
+    pub rules: Option<PathBuf>,
 }
 
 /// Which file of the `base` chain each section came from.
@@ -660,9 +672,24 @@ impl Scenario {
     /// on, as the task section's `prior: Walk(..)` names them (the shipped baseline otherwise).
     pub fn walk_baseline(&self) -> crate::baseline::Baseline {
         match &self.walk_prior {
-            Some(b) => (**b).clone(),
+            Some(f) => f.baseline.clone(),
             None => crate::baseline::Baseline::shipped(),
         }
+    }
+
+    /// What a policy trained on this scenario is bound to: the task's layout, with the walking
+    /// prior's files named as read from the working directory (so that the policy finds them
+    /// wherever it is evaluated from there).
+    pub fn policy_layout(&self) -> crate::task::layout::PolicyLayout {
+        let mut layout = self.spec.task.policy_layout();
+        if let (Some(f), crate::control::Prior::Walk(w)) =
+            (&self.walk_prior, &mut layout.actions.prior)
+        {
+            let shown = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
+            w.skill = shown(&f.skill).or(w.skill.take());
+            w.rules = shown(&f.rules).or(w.rules.take());
+        }
+        layout
     }
 
     /// The resolved partitions, in the order written.

@@ -216,7 +216,7 @@ pub fn export(
 ) -> Result<Vec<(PathBuf, usize)>, String> {
     let policy = stored.policy(&burn::tensor::Device::flex())?;
     let h = &stored.header;
-    let given = scenario.map(|s| s.spec().task.policy_layout());
+    let given = scenario.map(|s| s.policy_layout());
     let layout = match (&h.layout, given) {
         (Some(a), Some(b)) if *a != b => {
             return Err(format!(

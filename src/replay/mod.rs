@@ -165,7 +165,7 @@ pub fn record(
     let spec = scenario.spec();
     let layout = match controller {
         Controller::Policy(_, Some(layout)) => (**layout).clone(),
-        _ => spec.task.policy_layout(),
+        _ => scenario.policy_layout(),
     };
     let decision_s = crate::sim::SimParams::from_scenario(spec).dt_seconds()
         * spec.task.actions.decision_period.get() as f64;

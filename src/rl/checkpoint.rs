@@ -363,6 +363,7 @@ mod tests {
                 yaw_rate_gain: scale(0.5),
                 skill: None,
                 rules: None,
+                skill_sha256: None,
             })
         };
         let (a, b) = (layout(walk(0.2)), layout(walk(0.3)));

@@ -263,7 +263,7 @@ impl ShardedTask {
             .iter()
             .map(|e| e.name.clone())
             .collect();
-        let layout = scenario.spec().task.policy_layout();
+        let layout = scenario.policy_layout();
         let (obs_len, act_len) = (layout.observation_len(), layout.action_len());
         Ok(ShardedTask::of(
             workers,

@@ -178,7 +178,7 @@ impl VecEnv {
             behind_ball_m: spec.task.behind_ball_m.get(),
         };
         let nominal: [f32; LEG_JOINTS] = std::array::from_fn(|k| robot.nominal[k] as f32);
-        let layout = spec.task.policy_layout();
+        let layout = scenario.policy_layout();
         let mut env = VecEnv {
             world: SimWorld::new(robot, goal, params, n),
             scenario: std::sync::Arc::new(scenario.clone()),

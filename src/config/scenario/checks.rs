@@ -192,13 +192,13 @@ fn training(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
     Ok(())
 }
 
-/// The walking prior's files: a learned skill and a rules file, read from `source`'s folder and
-/// written back as they are read from the working directory (so that a policy's layout names
-/// them wherever it is evaluated); the baseline they make, when either is given.
+/// The walking prior's files: a learned skill and a rules file, read from `source`'s folder (the
+/// skill's SHA-256 filled in); the baseline they make and the paths as read from the working
+/// directory, when either is given.
 fn walk_prior(
     prior: &mut crate::control::Prior,
     source: &Source,
-) -> Result<Option<Arc<crate::baseline::Baseline>>, ConfigError> {
+) -> Result<Option<Arc<super::WalkPriorFiles>>, ConfigError> {
     let crate::control::Prior::Walk(w) = prior else {
         return Ok(None);
     };
@@ -206,7 +206,8 @@ fn walk_prior(
         return Ok(None);
     }
     let mut baseline = crate::baseline::Baseline::shipped();
-    if let Some(rules) = &mut w.rules {
+    let (mut skill_path, mut rules_path) = (None, None);
+    if let Some(rules) = &w.rules {
         let path = crate::config::relative_to(&source.path, rules);
         if !path.is_file() {
             return Err(Problem::at(
@@ -220,9 +221,9 @@ fn walk_prior(
         }
         baseline.rules = crate::baseline::Rules::load(&path)
             .map_err(|e| e.reached_from("the walk prior's rules in", &source.path))?;
-        *rules = path.display().to_string();
+        rules_path = Some(path);
     }
-    if let Some(skill) = &mut w.skill {
+    if let Some(skill) = &w.skill {
         let path = crate::config::relative_to(&source.path, skill);
         let learned = crate::baseline::LearnedSkill::load(&path).map_err(|why| {
             Problem::at(
@@ -231,17 +232,43 @@ fn walk_prior(
             )
             .locate(source)
         })?;
+        let bytes = std::fs::read(&path).map_err(|e| {
+            Problem::at(
+                skill,
+                ErrorKind::Invalid(format!("the walk prior's skill: {e}")),
+            )
+            .locate(source)
+        })?;
+        let sha = crate::config::sha256_bytes_hex(&bytes);
+        match &w.skill_sha256 {
+            Some(written) if *written != sha => {
+                return Err(Problem::at(
+                    written,
+                    ErrorKind::Invalid(format!(
+                        "the walk prior's skill `{}` has SHA-256 {sha}, not the {written} \
+                         written here: the file changed since",
+                        path.display()
+                    )),
+                )
+                .locate(source));
+            }
+            _ => w.skill_sha256 = Some(sha),
+        }
         baseline.skill = Some(learned);
-        *skill = path.display().to_string();
+        skill_path = Some(path);
     }
-    Ok(Some(Arc::new(baseline)))
+    Ok(Some(Arc::new(super::WalkPriorFiles {
+        baseline,
+        skill: skill_path,
+        rules: rules_path,
+    })))
 }
 
 /// The walking prior of `prior` read from the working directory (a policy's layout, whose paths
 /// were written so), or `None` for the shipped baseline.
 pub(in crate::config) fn walk_prior_as_written(
     prior: &crate::control::Prior,
-) -> Result<Option<Arc<crate::baseline::Baseline>>, String> {
+) -> Result<Option<Arc<super::WalkPriorFiles>>, String> {
     let mut prior = prior.clone();
     walk_prior(&mut prior, &Source::from_text("", "")).map_err(|e| e.to_string())
 }
