@@ -18,11 +18,7 @@
 
 use std::path::Path;
 
-use serde::{Deserialize, Serialize};
-
-use crate::config::source::Source;
 use crate::control::LEG_JOINTS;
-use crate::error::ConfigError;
 use crate::geometry::{Point, wrap_angle};
 use crate::robot::Robot;
 use crate::sim::States;
@@ -30,62 +26,7 @@ use crate::task::behind_ball_target;
 use crate::task::phases::{Aim, Phase};
 use crate::walk::{Body, WalkCommand, WalkGains, Walker};
 
-/// The chasing and contact rules' settings.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename = "Rules", deny_unknown_fields)]
-pub struct Rules {
-    /// Walking speed towards a far target, m/s.
-    pub walk_speed: f64,
-    /// Heading error above which the robot turns in place before walking, degrees.
-    pub turn_in_place_deg: f64,
-    /// Yaw rate per radian of heading error, 1/s.
-    pub yaw_gain: f64,
-    /// Largest yaw rate turning in place, rad/s.
-    pub max_yaw_rate: f64,
-    /// Largest yaw rate while walking, rad/s.
-    pub walking_yaw_rate: f64,
-    /// Within this distance of its target the robot steps sideways and faces the shot, metres.
-    pub near_m: f64,
-    /// ... and counts as near until it is this much further away, metres.
-    pub leave_near_m: f64,
-    /// Near the target, a heading error above this is turned away in place first, degrees.
-    pub near_turn_deg: f64,
-    /// Speed per metre of offset near the target (forward and sideways), 1/s.
-    pub hold_gain: f64,
-    /// Largest forward and sideways speeds near the target, m/s.
-    pub hold_speed: (f64, f64),
-    /// A path passing the ball closer than this takes a waypoint beside it, metres.
-    pub clear_m: f64,
-    /// How far beside the ball the waypoint is, metres.
-    pub waypoint_m: f64,
-    /// Walking speed through the ball, m/s.
-    pub kick_speed: f64,
-    /// Lateral offset of the ball from the robot's axis while kicking (negative: the right
-    /// foot), metres.
-    pub kick_foot_m: f64,
-    /// Sideways speed per metre of the ball off the kicking line while kicking, 1/s.
-    pub kick_lateral_gain: f64,
-    /// Largest sideways speed while kicking, m/s.
-    pub kick_slide: f64,
-    /// Largest yaw rate while kicking, rad/s.
-    pub kick_yaw_rate: f64,
-    /// Time constant of the heading the rules steer by, seconds: the base sways in yaw with
-    /// every step, and steering on that sway would feed it.
-    pub heading_filter_s: f64,
-}
-
-impl Rules {
-    /// Loads a rules file; errors name the file, line and column.
-    pub fn load(path: &Path) -> Result<Rules, ConfigError> {
-        Source::read(path)?.parse()
-    }
-
-    /// The shipped rules (`assets/walking/baseline_rules.ron`, embedded).
-    pub fn shipped() -> Rules {
-        ron::from_str(include_str!("../assets/walking/baseline_rules.ron"))
-            .expect("the shipped baseline rules parse")
-    }
-}
+pub use crate::config::rules::Rules;
 
 /// The default time limit of a baseline evaluation (paper section IV-E), seconds.
 pub const TIME_LIMIT_S: f64 = 80.0;
@@ -135,6 +76,21 @@ impl LearnedSkill {
 }
 
 impl Baseline {
+    /// The baseline the walking prior of `scenario` plays: the rules and the learned skill its
+    /// task section's `prior: Walk(..)` names, the shipped ones where it names none.
+    pub fn of_scenario(scenario: &crate::config::Scenario) -> Result<Baseline, String> {
+        let mut b = Baseline::shipped();
+        if let Some(f) = scenario.walk_prior_files() {
+            if let Some(r) = &f.rules {
+                b.rules = r.clone();
+            }
+            if let Some(p) = &f.skill {
+                b.skill = Some(LearnedSkill::load(p)?);
+            }
+        }
+        Ok(b)
+    }
+
     /// The shipped walking skill and rules.
     pub fn shipped() -> Baseline {
         Baseline {

@@ -312,9 +312,11 @@ fn physics(a: PhysicsArgs) -> Result<ExitCode, Failure> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Command ranges (vx, vy, yaw rate) and what they are.
+type Ranges = ([crate::config::num::Bounds; 3], &'static str);
+
 fn walk(a: WalkArgs) -> Result<ExitCode, Failure> {
-    use crate::bench::walk::{Family, Summary, WalkSetup};
-    use crate::locomotion::Skill;
+    use crate::bench::walk::WalkSetup;
     if a.settle >= a.seconds {
         return Err(Failure::Usage(format!(
             "--settle ({}) must lie in [0, --seconds ({}))",
@@ -322,7 +324,44 @@ fn walk(a: WalkArgs) -> Result<ExitCode, Failure> {
         )));
     }
     let robot = crate::robot::Robot::load(&a.robot)?;
-    let (skill, trained) = match &a.skill {
+    let (skill, known) = walking_skill(&a)?;
+    let default = known.as_ref().map(|t| t.0).ok_or_else(|| {
+        Failure::Usage("give the command ranges with --vx, --vy and --yaw".into())
+    })?;
+    let ranges = [
+        a.vx.unwrap_or(default[0]),
+        a.vy.unwrap_or(default[1]),
+        a.yaw.unwrap_or(default[2]),
+    ];
+    if let Some(known) = &known {
+        note_outside(&ranges, known)?;
+    }
+    let setup = WalkSetup {
+        commands: a.commands,
+        seconds: a.seconds,
+        settle: a.settle,
+        seed: a.seed,
+        ranges,
+        stand_share: a.stand_share,
+        pushes: a.pushes,
+    };
+    let commands = crate::bench::walk::draw_commands(&setup);
+    let start = std::time::Instant::now();
+    let trials = crate::bench::walk::walk(&skill, &robot, &setup, &commands, a.threads);
+    let wall = start.elapsed().as_secs_f64();
+    let mut out = io::stdout().lock();
+    if a.each {
+        print_walk_trials(&mut out, &trials)?;
+    }
+    print_walk_families(&mut out, &a, &ranges, &trials, wall)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The skill `--skill` names (with the command ranges it was trained on), or the hand-written
+/// walker of `--gains` (with its ranges).
+fn walking_skill(a: &WalkArgs) -> Result<(crate::locomotion::Skill, Option<Ranges>), Failure> {
+    use crate::locomotion::Skill;
+    Ok(match &a.skill {
         Some(p) => {
             let (skill, commands) = Skill::load(p).map_err(Failure::Usage)?;
             let trained = commands.map(|c| {
@@ -343,69 +382,68 @@ fn walk(a: WalkArgs) -> Result<ExitCode, Failure> {
             };
             (Skill::Walker(g), ranges)
         }
-    };
-    let default = trained.as_ref().map(|t| t.0).ok_or_else(|| {
-        Failure::Usage("give the command ranges with --vx, --vy and --yaw".into())
-    })?;
-    let ranges = [
-        a.vx.unwrap_or(default[0]),
-        a.vy.unwrap_or(default[1]),
-        a.yaw.unwrap_or(default[2]),
-    ];
+    })
+}
+
+/// Says on standard error which of `ranges` reach outside the skill's `known` ones.
+fn note_outside(ranges: &[crate::config::num::Bounds; 3], known: &Ranges) -> Result<(), Failure> {
+    let (have, what) = known;
     let mut err = io::stderr().lock();
-    if let Some((have, what)) = &trained {
-        for ((name, want), have) in ["--vx", "--vy", "--yaw"].iter().zip(&ranges).zip(have) {
-            if want.lo() < have.lo() - 1e-9 || want.hi() > have.hi() + 1e-9 {
-                writeln!(
-                    err,
-                    "note: {name} {},{} reaches outside {what} ({}, {}): figures there are \
-                     beyond the skill",
-                    want.lo(),
-                    want.hi(),
-                    have.lo(),
-                    have.hi()
-                )?;
-            }
-        }
-    }
-    let setup = WalkSetup {
-        commands: a.commands,
-        seconds: a.seconds,
-        settle: a.settle,
-        seed: a.seed,
-        ranges,
-        stand_share: a.stand_share,
-        pushes: a.pushes,
-    };
-    let commands = crate::bench::walk::draw_commands(&setup);
-    let start = std::time::Instant::now();
-    let trials = crate::bench::walk::walk(&skill, &robot, &setup, &commands, a.threads);
-    let wall = start.elapsed().as_secs_f64();
-    let mut out = io::stdout().lock();
-    if a.each {
-        writeln!(
-            out,
-            "{:>4} {:>6} {:>6} {:>6} | {:>6} {:>6} {:>6} | {:>6} | {:<8} | fell",
-            "#", "vx", "vy", "yaw", "got vx", "vy", "yaw", "dist", "family"
-        )?;
-        for (k, t) in trials.iter().enumerate() {
-            let c = t.command;
+    for ((name, want), have) in ["--vx", "--vy", "--yaw"].iter().zip(ranges).zip(have) {
+        if want.lo() < have.lo() - 1e-9 || want.hi() > have.hi() + 1e-9 {
             writeln!(
-                out,
-                "{k:>4} {:>+6.2} {:>+6.2} {:>+6.2} | {:>+6.2} {:>+6.2} {:>+6.2} | {:>6.2} | {:<8} | {}",
-                c[0],
-                c[1],
-                c[2],
-                t.speed.0,
-                t.speed.1,
-                t.yaw_rate,
-                t.distance,
-                format!("{:?}", t.family),
-                t.fell_at
-                    .map_or("no".to_owned(), |s| format!("at {s:.2} s"))
+                err,
+                "note: {name} {},{} reaches outside {what} ({}, {}): figures there are beyond \
+                 the skill",
+                want.lo(),
+                want.hi(),
+                have.lo(),
+                have.hi()
             )?;
         }
     }
+    Ok(())
+}
+
+/// One line per command walked.
+fn print_walk_trials(
+    out: &mut io::StdoutLock<'_>,
+    trials: &[crate::bench::walk::Trial],
+) -> Result<(), Failure> {
+    writeln!(
+        out,
+        "{:>4} {:>6} {:>6} {:>6} | {:>6} {:>6} {:>6} | {:>6} | {:<8} | fell",
+        "#", "vx", "vy", "yaw", "got vx", "vy", "yaw", "dist", "family"
+    )?;
+    for (k, t) in trials.iter().enumerate() {
+        let c = t.command;
+        writeln!(
+            out,
+            "{k:>4} {:>+6.2} {:>+6.2} {:>+6.2} | {:>+6.2} {:>+6.2} {:>+6.2} | {:>6.2} | {:<8} | {}",
+            c[0],
+            c[1],
+            c[2],
+            t.speed.0,
+            t.speed.1,
+            t.yaw_rate,
+            t.distance,
+            format!("{:?}", t.family),
+            t.fell_at
+                .map_or("no".to_owned(), |s| format!("at {s:.2} s"))
+        )?;
+    }
+    Ok(())
+}
+
+/// What was walked, then the figures of each command family and of all.
+fn print_walk_families(
+    out: &mut io::StdoutLock<'_>,
+    a: &WalkArgs,
+    ranges: &[crate::config::num::Bounds; 3],
+    trials: &[crate::bench::walk::Trial],
+    wall: f64,
+) -> Result<(), Failure> {
+    use crate::bench::walk::{Family, Summary};
     let r = |b: crate::config::num::Bounds| format!("[{}, {}]", b.lo(), b.hi());
     writeln!(
         out,
@@ -437,11 +475,11 @@ fn walk(a: WalkArgs) -> Result<ExitCode, Failure> {
     for f in Family::ALL {
         let s = Summary::of(trials.iter().filter(|t| t.family == f));
         if s.trials > 0 {
-            row(&mut out, &format!("{f:?}").to_lowercase(), s)?;
+            row(out, &format!("{f:?}").to_lowercase(), s)?;
         }
     }
-    let all = Summary::of(&trials);
-    row(&mut out, "all", all)?;
+    let all = Summary::of(trials);
+    row(out, "all", all)?;
     writeln!(
         out,
         "falls {}/{} ({:.1} %); {:.1} s wall, {:.0} simulated s per wall s",
@@ -451,7 +489,7 @@ fn walk(a: WalkArgs) -> Result<ExitCode, Failure> {
         wall,
         a.commands as f64 * a.seconds / wall.max(1e-9)
     )?;
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }
 
 fn env(a: EnvArgs) -> Result<ExitCode, Failure> {

@@ -5,6 +5,7 @@
 pub mod curriculum;
 pub mod locomotion;
 pub mod num;
+pub mod rules;
 pub mod scenario;
 pub mod source;
 

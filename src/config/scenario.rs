@@ -433,16 +433,16 @@ pub struct Scenario {
     walk_prior: Option<Arc<WalkPriorFiles>>,
 }
 
-/// What a task section's `prior: Walk(..)` names, read: the baseline its agents play and the
-/// files, as read from the working directory.
+/// What a task section's `prior: Walk(..)` names, read: the skill's file and the rules, the
+/// paths as read from the working directory.
 #[derive(Clone, Debug)]
 pub struct WalkPriorFiles {
-    /// The rules and the learned skill.
-    pub baseline: crate::baseline::Baseline,
-    /// The skill's file.
+    /// The learned skill's file (checked to be a locomotion policy).
     pub skill: Option<PathBuf>,
+    /// The rules read.
+    pub rules: Option<crate::config::rules::Rules>,
     /// The rules' file.
-    pub rules: Option<PathBuf>,
+    pub rules_path: Option<PathBuf>,
 }
 
 /// Which file of the `base` chain each section came from.
@@ -668,13 +668,9 @@ impl Scenario {
         Ok(s)
     }
 
-    /// The baseline the walking prior's agents play: its rules, and the learned skill they walk
-    /// on, as the task section's `prior: Walk(..)` names them (the shipped baseline otherwise).
-    pub fn walk_baseline(&self) -> crate::baseline::Baseline {
-        match &self.walk_prior {
-            Some(f) => f.baseline.clone(),
-            None => crate::baseline::Baseline::shipped(),
-        }
+    /// The files the task section's `prior: Walk(..)` names (none for the shipped baseline).
+    pub fn walk_prior_files(&self) -> Option<&WalkPriorFiles> {
+        self.walk_prior.as_deref()
     }
 
     /// What a policy trained on this scenario is bound to: the task's layout, with the walking
@@ -687,7 +683,7 @@ impl Scenario {
         {
             let shown = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
             w.skill = shown(&f.skill).or(w.skill.take());
-            w.rules = shown(&f.rules).or(w.rules.take());
+            w.rules = shown(&f.rules_path).or(w.rules.take());
         }
         layout
     }

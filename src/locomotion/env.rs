@@ -14,7 +14,6 @@ use super::body::{Frame, SkillBody};
 use super::terms::{self, TermView};
 use crate::config::locomotion::{LocoLayout, LocoTerm, Locomotion};
 use crate::control::LEG_JOINTS;
-use crate::rl::vec_task::{EpisodeEnd, EpisodeStats};
 use crate::rng::ChaCha8Rng;
 use crate::robot::Robot;
 use crate::sim::{GoalGeometry, SimParams, SimWorld};
@@ -505,50 +504,5 @@ impl LocoEnv {
             &mut self.obs
         };
         self.bodies[i].observe(&self.world.states, i, self.envs[i].command, &mut rows[i]);
-    }
-}
-
-impl crate::rl::workers::Shard for LocoEnv {
-    fn obs_len(&self) -> usize {
-        self.layout.observation_len()
-    }
-
-    fn act_len(&self) -> usize {
-        self.layout.action_len()
-    }
-
-    fn step_each(&mut self, actions: &[&[f32]], rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
-        LocoEnv::step_each(self, actions, rngs);
-        Ok(())
-    }
-
-    fn reset_all(&mut self, rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
-        LocoEnv::reset_all(self, rngs);
-        Ok(())
-    }
-
-    fn observation(&self, k: usize) -> &[f32] {
-        &self.obs[k]
-    }
-
-    fn rewards(&self) -> &[f32] {
-        &self.rewards
-    }
-
-    fn take_end(&mut self, k: usize) -> Option<(EpisodeEnd, &[f32])> {
-        let e = self.ends[k].take()?;
-        let end = EpisodeEnd {
-            // A blow-up is no outcome of the policy's: cut like a timeout.
-            terminal: e.fell,
-            success: !e.fell && !e.physics_reset,
-            term_sums: e.term_sums,
-            stats: EpisodeStats {
-                decisions: e.decisions,
-                fell: e.fell,
-                physics_reset: e.physics_reset,
-                ..EpisodeStats::default()
-            },
-        };
-        Some((end, &self.final_obs[k]))
     }
 }

@@ -315,43 +315,9 @@ fn draw_top_view<DB: DrawingBackend>(
     let (bx, by) = (f64::from(now.base_pos[0]), f64::from(now.base_pos[1]));
     let yaw = yaw_of(now.base_quat);
     if walking {
-        // Every push so far where it came (red, 1.5 m per m/s), and the command now in the
-        // heading frame (green, 1 m per m/s).
-        for s in steps {
-            if let Some([px, py]) = s.push {
-                let (x, y) = (f64::from(s.base_pos[0]), f64::from(s.base_pos[1]));
-                let tip = (x + 1.5 * f64::from(px), y + 1.5 * f64::from(py));
-                line((x, y), tip, RGBColor(214, 39, 40).stroke_width(2))?;
-                area.draw(&Circle::new(
-                    map.px(tip.0, tip.1),
-                    3,
-                    RGBColor(214, 39, 40).filled(),
-                ))
-                .map_err(err)?;
-            }
-        }
-        if let Some([vx, vy, _]) = now.command {
-            let (vx, vy) = (f64::from(vx), f64::from(vy));
-            let (sy, cy) = yaw.sin_cos();
-            let tip = (bx + cy * vx - sy * vy, by + sy * vx + cy * vy);
-            line((bx, by), tip, RGBColor(44, 160, 44).stroke_width(3))?;
-            area.draw(&Circle::new(
-                map.px(tip.0, tip.1),
-                4,
-                RGBColor(44, 160, 44).filled(),
-            ))
-            .map_err(err)?;
-        }
+        draw_walk_marks(area, &map, steps, (bx, by, yaw))?;
     } else {
-        let pk = map.px(now.kick_point.0, now.kick_point.1);
-        area.draw(&Cross::new(pk, 5, c.stroke_width(2)))
-            .map_err(err)?;
-        let ball = map.px(f64::from(now.ball[0]), f64::from(now.ball[1]));
-        let r = ((f.ball_radius_m * map.scale).round() as i32).max(3);
-        area.draw(&Circle::new(ball, r, RGBColor(250, 170, 30).filled()))
-            .map_err(err)?;
-        area.draw(&Circle::new(ball, r, BLACK.stroke_width(1)))
-            .map_err(err)?;
+        draw_ball_and_target(area, &map, now, f.ball_radius_m)?;
     }
     let head = 0.45;
     line(
@@ -380,6 +346,62 @@ fn draw_top_view<DB: DrawingBackend>(
     ))
     .map_err(err)?;
     Ok(())
+}
+
+/// A locomotion episode's marks on the top view: every push so far where it came (red, 1.5 m
+/// per m/s) and the command now in the heading frame (green, 1 m per m/s), the robot at
+/// `(x, y, yaw)`.
+fn draw_walk_marks<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    map: &TopMap,
+    steps: &[Step],
+    (bx, by, yaw): (f64, f64, f64),
+) -> Drawn {
+    let arrow = |from: (f64, f64), tip: (f64, f64), width: u32, c: RGBColor| {
+        area.draw(&PathElement::new(
+            vec![map.px(from.0, from.1), map.px(tip.0, tip.1)],
+            c.stroke_width(width),
+        ))
+        .map_err(err)?;
+        area.draw(&Circle::new(
+            map.px(tip.0, tip.1),
+            width as i32 + 1,
+            c.filled(),
+        ))
+        .map_err(err)
+    };
+    for s in steps {
+        if let Some([px, py]) = s.push {
+            let (x, y) = (f64::from(s.base_pos[0]), f64::from(s.base_pos[1]));
+            let tip = (x + 1.5 * f64::from(px), y + 1.5 * f64::from(py));
+            arrow((x, y), tip, 2, RGBColor(214, 39, 40))?;
+        }
+    }
+    if let Some([vx, vy, _]) = steps.last().and_then(|s| s.command) {
+        let (vx, vy) = (f64::from(vx), f64::from(vy));
+        let (sy, cy) = yaw.sin_cos();
+        let tip = (bx + cy * vx - sy * vy, by + sy * vx + cy * vy);
+        arrow((bx, by), tip, 3, RGBColor(44, 160, 44))?;
+    }
+    Ok(())
+}
+
+/// The shooting task's marks on the top view: the behind-ball point p_k and the ball now.
+fn draw_ball_and_target<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    map: &TopMap,
+    now: &Step,
+    ball_radius_m: f64,
+) -> Drawn {
+    let pk = map.px(now.kick_point.0, now.kick_point.1);
+    area.draw(&Cross::new(pk, 5, phase_colour(now.phase).stroke_width(2)))
+        .map_err(err)?;
+    let ball = map.px(f64::from(now.ball[0]), f64::from(now.ball[1]));
+    let r = ((ball_radius_m * map.scale).round() as i32).max(3);
+    area.draw(&Circle::new(ball, r, RGBColor(250, 170, 30).filled()))
+        .map_err(err)?;
+    area.draw(&Circle::new(ball, r, BLACK.stroke_width(1)))
+        .map_err(err)
 }
 
 /// Something the perspective view draws, farthest first.

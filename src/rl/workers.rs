@@ -67,6 +67,51 @@ impl Shard for VecEnv {
     }
 }
 
+impl Shard for LocoEnv {
+    fn obs_len(&self) -> usize {
+        self.layout().observation_len()
+    }
+
+    fn act_len(&self) -> usize {
+        self.layout().action_len()
+    }
+
+    fn step_each(&mut self, actions: &[&[f32]], rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
+        LocoEnv::step_each(self, actions, rngs);
+        Ok(())
+    }
+
+    fn reset_all(&mut self, rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
+        LocoEnv::reset_all(self, rngs);
+        Ok(())
+    }
+
+    fn observation(&self, k: usize) -> &[f32] {
+        LocoEnv::observation(self, k)
+    }
+
+    fn rewards(&self) -> &[f32] {
+        LocoEnv::rewards(self)
+    }
+
+    fn take_end(&mut self, k: usize) -> Option<(EpisodeEnd, &[f32])> {
+        let e = self.take_episode(k)?;
+        let end = EpisodeEnd {
+            // A blow-up is no outcome of the policy's: cut like a timeout.
+            terminal: e.fell,
+            success: !e.fell && !e.physics_reset,
+            term_sums: e.term_sums,
+            stats: EpisodeStats {
+                decisions: e.decisions,
+                fell: e.fell,
+                physics_reset: e.physics_reset,
+                ..EpisodeStats::default()
+            },
+        };
+        Some((end, self.final_observation(k)))
+    }
+}
+
 /// What a shard's worker thread is asked to do.
 enum Command {
     /// Step with these actions and streams.

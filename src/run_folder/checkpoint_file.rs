@@ -88,6 +88,27 @@ struct HeaderFields {
     env_rngs: serde::de::IgnoredAny,
 }
 
+/// Checks that `path` is a checkpoint or policy file of a locomotion task ([`check`], and its
+/// header records a locomotion layout).
+pub fn check_locomotion(path: &Path) -> Result<(), String> {
+    check(path)?;
+    #[derive(serde::Deserialize)]
+    struct Locomotion {
+        locomotion_layout: Option<serde::de::IgnoredAny>,
+    }
+    let blocks = read(path)?;
+    match serde_json::from_slice::<Locomotion>(&blocks.header) {
+        Ok(Locomotion {
+            locomotion_layout: Some(_),
+        }) => Ok(()),
+        Ok(_) => Err(format!(
+            "{}: not a locomotion policy (its checkpoint has no locomotion layout)",
+            path.display()
+        )),
+        Err(e) => Err(malformed_header(path, &e)),
+    }
+}
+
 /// Checks that `path` is a checkpoint or policy file: readable, framed as above, with a JSON
 /// header that has every field a header must have (the messages are [`read`]'s and the
 /// learner's). Whether each field's value fits the learner is the learner's to say when it loads

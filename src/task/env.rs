@@ -188,7 +188,7 @@ impl VecEnv {
                 &spec.task.actions,
                 robot,
                 (n, f64::from(params.dt)),
-                &scenario.walk_baseline(),
+                &crate::baseline::Baseline::of_scenario(scenario).map_err(SampleError)?,
             ),
             nominal,
             envs: Vec::with_capacity(n),

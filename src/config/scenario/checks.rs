@@ -192,9 +192,9 @@ fn training(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
     Ok(())
 }
 
-/// The walking prior's files: a learned skill and a rules file, read from `source`'s folder (the
-/// skill's SHA-256 filled in); the baseline they make and the paths as read from the working
-/// directory, when either is given.
+/// The walking prior's files: a learned skill (a locomotion policy file, its SHA-256 filled in)
+/// and a rules file, read from `source`'s folder; the rules read and the paths as read from the
+/// working directory, when either is given.
 fn walk_prior(
     prior: &mut crate::control::Prior,
     source: &Source,
@@ -205,40 +205,42 @@ fn walk_prior(
     if w.skill.is_none() && w.rules.is_none() {
         return Ok(None);
     }
-    let mut baseline = crate::baseline::Baseline::shipped();
-    let (mut skill_path, mut rules_path) = (None, None);
+    let mut files = super::WalkPriorFiles {
+        skill: None,
+        rules: None,
+        rules_path: None,
+    };
+    let not_a_file = |written: &str, what: &str, path: &std::path::Path| {
+        Problem::at(
+            written,
+            ErrorKind::Invalid(format!(
+                "the walk prior's {what} `{}` are not a file",
+                path.display()
+            )),
+        )
+        .locate(source)
+    };
     if let Some(rules) = &w.rules {
         let path = crate::config::relative_to(&source.path, rules);
         if !path.is_file() {
-            return Err(Problem::at(
-                rules,
-                ErrorKind::Invalid(format!(
-                    "the walk prior's rules `{}` are not a file",
-                    path.display()
-                )),
-            )
-            .locate(source));
+            return Err(not_a_file(rules, "rules", &path));
         }
-        baseline.rules = crate::baseline::Rules::load(&path)
+        let read = crate::config::rules::Rules::load(&path)
             .map_err(|e| e.reached_from("the walk prior's rules in", &source.path))?;
-        rules_path = Some(path);
+        files.rules = Some(read);
+        files.rules_path = Some(path);
     }
     if let Some(skill) = &w.skill {
         let path = crate::config::relative_to(&source.path, skill);
-        let learned = crate::baseline::LearnedSkill::load(&path).map_err(|why| {
+        let invalid = |why: String| {
             Problem::at(
                 skill,
                 ErrorKind::Invalid(format!("the walk prior's skill: {why}")),
             )
             .locate(source)
-        })?;
-        let bytes = std::fs::read(&path).map_err(|e| {
-            Problem::at(
-                skill,
-                ErrorKind::Invalid(format!("the walk prior's skill: {e}")),
-            )
-            .locate(source)
-        })?;
+        };
+        crate::run_folder::checkpoint_file::check_locomotion(&path).map_err(invalid)?;
+        let bytes = std::fs::read(&path).map_err(|e| invalid(e.to_string()))?;
         let sha = crate::config::sha256_bytes_hex(&bytes);
         match &w.skill_sha256 {
             Some(written) if *written != sha => {
@@ -254,14 +256,9 @@ fn walk_prior(
             }
             _ => w.skill_sha256 = Some(sha),
         }
-        baseline.skill = Some(learned);
-        skill_path = Some(path);
+        files.skill = Some(path);
     }
-    Ok(Some(Arc::new(super::WalkPriorFiles {
-        baseline,
-        skill: skill_path,
-        rules: rules_path,
-    })))
+    Ok(Some(Arc::new(files)))
 }
 
 /// The walking prior of `prior` read from the working directory (a policy's layout, whose paths
