@@ -319,3 +319,20 @@ fn a_curriculum_trains_locomotion_stages_one_from_another() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn bench_train_times_the_real_loop_and_splits_its_wall() {
+    for file in [TINY, "tests/fixtures/train/tiny.ron"] {
+        let out = engine(&["bench", "train", file, "--seconds", "0.1"]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let text = stdout(&out);
+        assert!(
+            text.contains("decisions/s") && text.contains("physics"),
+            "{text}"
+        );
+        assert!(
+            text.contains("learning") && text.contains("inference"),
+            "{text}"
+        );
+    }
+}

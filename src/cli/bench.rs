@@ -18,6 +18,7 @@ Examples:
   engine bench physics                       # N = 1 and N = 64, one thread
   engine bench physics --envs 64 --threads 2 --seconds 5
   engine bench walk --commands 100
+  engine bench train scenarios/walk_prior/full_region.ron --seconds 60
   engine bench walk --skill policies/walk_skill.bin --vx -0.5,1 --vy -0.5,0.5 --yaw -1.5,1.5 --pushes 0.5,4
   engine bench soak --decisions 1000000      # zero non-finite values reach the learner")]
 pub struct Args {
@@ -48,6 +49,30 @@ pub enum Kind {
     /// Environment-steps per second of the physics world: the robot standing, and driven by
     /// random joint targets; plus the cost of reading every environment's state back.
     Physics(PhysicsArgs),
+    /// The real training loop of a scenario or locomotion task (its own training settings) for
+    /// some seconds: decisions per second, and the shares of the wall clock taken by the
+    /// physics, the walker and task code, inference and learning.
+    Train(TrainArgs),
+}
+
+/// The arguments of `engine bench train`.
+#[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
+pub struct TrainArgs {
+    /// A training scenario (`Scenario(..)`) or locomotion task (`Locomotion(..)`).
+    scenario: PathBuf,
+    /// Seconds of wall clock to train for (whole updates; at least one).
+    #[arg(long, default_value_t = 60.0, value_parser = num::positive)]
+    seconds: f64,
+    /// Environments (default: the file's `training.envs`).
+    #[arg(long, value_parser = num::count::<usize>)]
+    envs: Option<usize>,
+    /// Threads (default: the file's `training.threads`).
+    #[arg(long, value_parser = num::count::<usize>)]
+    threads: Option<usize>,
+    /// The robot's drive file.
+    #[arg(long, default_value = "assets/robots/r1/r1.ron")]
+    robot: PathBuf,
 }
 
 /// The arguments of `engine bench walk`.
@@ -245,6 +270,7 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         Kind::Env(a) => env(a),
         Kind::Soak(a) => soak(a),
         Kind::Physics(a) => physics(a),
+        Kind::Train(a) => train(a),
     }
 }
 
@@ -490,6 +516,65 @@ fn print_walk_families(
         a.commands as f64 * a.seconds / wall.max(1e-9)
     )?;
     Ok(())
+}
+
+fn train(a: TrainArgs) -> Result<ExitCode, Failure> {
+    use crate::config::ConfigFile;
+    let robot = crate::robot::Robot::load(&a.robot)?;
+    let file = ConfigFile::load(&a.scenario)?;
+    let target = match &file {
+        ConfigFile::Scenario(s) => crate::train::Target::Shooting(s),
+        ConfigFile::Locomotion(l) => crate::train::Target::Locomotion(l),
+        ConfigFile::Curriculum(_) => {
+            return Err(Failure::Usage(format!(
+                "{}: a curriculum; bench one of its training scenarios",
+                a.scenario.display()
+            )));
+        }
+    };
+    let f = crate::bench::train::train(target, &robot, (a.envs, a.threads), a.seconds)
+        .map_err(Failure::Failed)?;
+    let share = |s: f64| 100.0 * s / f.wall_s.max(1e-9);
+    let physics = f.env_s * f.physics_share_of_stepping();
+    let mut out = io::stdout().lock();
+    writeln!(
+        out,
+        "{}: {} environments on {} threads, {} updates in {:.1} s: {:.0} decisions/s ({:.0} \
+         physics steps/s)",
+        target.name(),
+        f.envs,
+        f.threads,
+        f.updates,
+        f.wall_s,
+        f.decisions_per_s(),
+        f.decisions_per_s() * f.decision_period as f64
+    )?;
+    writeln!(
+        out,
+        "  stepping the environments {:5.1} % of the wall: physics {:.1} %, walker and task code \
+         {:.1} % (the shards' busy time split {:.0} / {:.0})",
+        share(f.env_s),
+        share(physics),
+        share(f.env_s - physics),
+        100.0 * f.physics_share_of_stepping(),
+        100.0 * (1.0 - f.physics_share_of_stepping())
+    )?;
+    writeln!(
+        out,
+        "  inference                 {:5.1} %",
+        share(f.inference_s)
+    )?;
+    writeln!(
+        out,
+        "  learning                  {:5.1} %",
+        share(f.learn_s)
+    )?;
+    writeln!(
+        out,
+        "  other                     {:5.1} %",
+        share(f.wall_s - f.env_s - f.inference_s - f.learn_s)
+    )?;
+    Ok(ExitCode::SUCCESS)
 }
 
 fn env(a: EnvArgs) -> Result<ExitCode, Failure> {

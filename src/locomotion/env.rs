@@ -81,6 +81,8 @@ pub struct LocoEnv {
     foot_rest_z: f32,
     /// Commands come from [`LocoEnv::set_command`] only (no draws).
     scripted: bool,
+    /// Wall-clock seconds spent inside the physics world's steps (measurement only).
+    physics_wall_s: f64,
     /// The push each environment took in the last decision, if any (m/s, field frame).
     pushes: Vec<Option<[f32; 2]>>,
     /// Each environment's state at the end of its last episode, when kept.
@@ -166,6 +168,7 @@ impl LocoEnv {
             standing_height: robot.standing_root_height() as f32,
             foot_rest_z,
             scripted: false,
+            physics_wall_s: 0.0,
             pushes: vec![None; n],
             end_states: None,
             episode_s: spec.limits.episode_s.get(),
@@ -240,6 +243,11 @@ impl LocoEnv {
     /// The per-term reward sums of environment `i`'s running episode, in the file's order.
     pub fn term_sums(&self, i: usize) -> &[f64] {
         &self.envs[i].sums
+    }
+
+    /// Wall-clock seconds spent in physics steps so far (measurement only).
+    pub fn physics_wall_seconds(&self) -> f64 {
+        self.physics_wall_s
     }
 
     /// Sets the episode time limit, seconds.
@@ -325,7 +333,9 @@ impl LocoEnv {
             self.world.set_targets(i, &targets);
         }
         let before: Vec<[[f32; 3]; 2]> = self.world.states.feet_pos.clone();
+        let clock = std::time::Instant::now();
         self.world.step();
+        self.physics_wall_s += clock.elapsed().as_secs_f64();
         let dt = self.dt;
         let s = &self.world.states;
         for i in 0..n {

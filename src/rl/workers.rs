@@ -32,6 +32,8 @@ pub trait Shard {
     fn rewards(&self) -> &[f32];
     /// Environment `k`'s episode end in the last step, once, with its final observation.
     fn take_end(&mut self, k: usize) -> Option<(EpisodeEnd, &[f32])>;
+    /// Wall-clock seconds spent inside the physics world's steps so far (measurement only).
+    fn physics_seconds(&self) -> f64;
 }
 
 impl Shard for VecEnv {
@@ -65,6 +67,10 @@ impl Shard for VecEnv {
         let info = self.infos[k].take()?;
         Some((end_of(info), &self.final_obs[k]))
     }
+
+    fn physics_seconds(&self) -> f64 {
+        self.physics_wall_seconds()
+    }
 }
 
 impl Shard for LocoEnv {
@@ -92,6 +98,10 @@ impl Shard for LocoEnv {
 
     fn rewards(&self) -> &[f32] {
         LocoEnv::rewards(self)
+    }
+
+    fn physics_seconds(&self) -> f64 {
+        self.physics_wall_seconds()
     }
 
     fn take_end(&mut self, k: usize) -> Option<(EpisodeEnd, &[f32])> {
@@ -122,6 +132,8 @@ enum Command {
 
 /// A shard's answer: its environments' buffers after the command, and the streams back.
 struct Reply {
+    /// Seconds the shard spent on the command, and of them in physics steps.
+    busy: (f64, f64),
     obs: Vec<f32>,
     final_obs: Vec<f32>,
     rewards: Vec<f32>,
@@ -164,6 +176,8 @@ impl Worker {
                 };
                 let (obs_len, act_len) = (env.obs_len(), env.act_len());
                 for command in cmd_rx {
+                    let clock = std::time::Instant::now();
+                    let physics_before = env.physics_seconds();
                     let (result, mut rngs) = match command {
                         Command::Step(flat, mut rngs) => {
                             let actions: Vec<&[f32]> = flat.chunks_exact(act_len).collect();
@@ -180,7 +194,11 @@ impl Worker {
                             (r, rngs)
                         }
                     };
+                    let busy = clock.elapsed().as_secs_f64();
+                    // A reset builds a fresh world, whose physics clock starts at 0.
+                    let physics = (env.physics_seconds() - physics_before).max(0.0);
                     let mut reply = Reply {
+                        busy: (busy, physics.min(busy)),
                         obs: (0..envs)
                             .flat_map(|k| env.observation(k).iter().copied())
                             .collect(),
@@ -261,6 +279,9 @@ pub struct ShardedTask {
     loco_layout: Option<LocoLayout>,
     loco_commands: Option<CommandSpec>,
     term_names: Vec<String>,
+    /// Seconds the shards were busy and, of them, in physics steps, summed over the shards
+    /// (measurement only).
+    busy: (f64, f64),
     obs: Vec<f32>,
     final_obs: Vec<f32>,
     rewards: Vec<f32>,
@@ -342,6 +363,13 @@ impl ShardedTask {
         Ok(t)
     }
 
+    /// Seconds the shards have been busy stepping, and of them in physics steps, summed over the
+    /// shards since the task was built (they run side by side, so the sums can exceed the wall
+    /// clock).
+    pub fn shard_seconds(&self) -> (f64, f64) {
+        self.busy
+    }
+
     fn of(
         workers: Vec<Worker>,
         (obs_len, act_len): (usize, usize),
@@ -358,6 +386,7 @@ impl ShardedTask {
             loco_layout,
             loco_commands: None,
             term_names,
+            busy: (0.0, 0.0),
             obs: vec![0.0; envs * obs_len],
             final_obs: vec![0.0; envs * obs_len],
             rewards: vec![0.0; envs],
@@ -394,6 +423,8 @@ impl ShardedTask {
                 *e = r;
             }
             rngs[first..first + w.envs].clone_from_slice(&reply.rngs);
+            self.busy.0 += reply.busy.0;
+            self.busy.1 += reply.busy.1;
             error = error.or(reply.error);
             first += w.envs;
         }
