@@ -62,6 +62,19 @@ impl PartialEq for LearnedSkill {
 }
 
 impl LearnedSkill {
+    /// Refuses a world whose physics step is not the one the skill was trained at.
+    pub fn check_step(&self, dt_s: f64) -> Result<(), String> {
+        let trained = self.layout.dt_s.get();
+        if (trained - dt_s).abs() > 1e-9 {
+            return Err(format!(
+                "{}: the skill was trained at a physics step of {trained} s; this world steps \
+                 {dt_s} s",
+                self.path.display()
+            ));
+        }
+        Ok(())
+    }
+
     /// Reads the skill of a locomotion checkpoint or policy file.
     pub fn load(path: &Path) -> Result<LearnedSkill, String> {
         match crate::locomotion::Skill::load(path)?.0 {
@@ -85,7 +98,9 @@ impl Baseline {
                 b.rules = r.clone();
             }
             if let Some(p) = &f.skill {
-                b.skill = Some(LearnedSkill::load(p)?);
+                let skill = LearnedSkill::load(p)?;
+                skill.check_step(scenario.spec().physics.dt_s.get())?;
+                b.skill = Some(skill);
             }
         }
         Ok(b)

@@ -56,6 +56,13 @@ impl Player {
         let scenario = Scenario::load(scenario)?;
         let robot = crate::robot::Robot::load(robot)?;
         let (controller, limit) = self.load(limit)?;
+        if let crate::eval::Controller::Baseline(b) = &controller
+            && let Some(skill) = &b.skill
+        {
+            skill
+                .check_step(scenario.spec().physics.dt_s.get())
+                .map_err(Failure::Usage)?;
+        }
         if scenario.evaluation_trials().is_none() {
             return Err(Failure::Usage(format!(
                 "{}: not an evaluation scenario (its protocol is Training)",

@@ -281,8 +281,17 @@ pub struct LocoLayout {
     pub smoothing_alpha: Share,
     /// The gait clock's cycle, seconds.
     pub gait_period_s: Positive,
+    /// The physics step the policy was trained at, seconds (a policy's decision is
+    /// `decision_period` of them; 0.01 in checkpoints written before it was recorded).
+    #[serde(default = "default_dt")]
+    pub dt_s: Positive,
     /// What the 12 actions are.
     pub action: LayoutAction,
+}
+
+/// The physics step of layouts that did not record theirs.
+fn default_dt() -> Positive {
+    Positive::new(0.01).expect("positive")
 }
 
 /// The action of a [`LocoLayout`].
@@ -387,6 +396,7 @@ impl Locomotion {
             decision_period: a.decision_period,
             smoothing_alpha: a.smoothing_alpha,
             gait_period_s: a.gait_period_s,
+            dt_s: self.spec.physics.dt_s,
             action: match &a.kind {
                 LocoActionKind::JointTargets { scale_deg } => LayoutAction::JointTargets {
                     scale_deg: *scale_deg,
@@ -402,7 +412,7 @@ impl Locomotion {
     }
 
     /// A task that plays a policy of `layout` on `settings` (no reward terms: nothing is
-    /// learned), on the default physics, from the origin facing +x.
+    /// learned), on the default physics at the layout's step, from the origin facing +x.
     pub fn from_layout(name: &str, layout: &LocoLayout, settings: EpisodeSettings) -> Locomotion {
         let (kind, walker) = match &layout.action {
             LayoutAction::JointTargets { scale_deg } => (
@@ -436,7 +446,7 @@ impl Locomotion {
                 seed: settings.seed,
             },
             physics: LocomotionPhysics {
-                dt_s: Positive::new(0.01).expect("positive"),
+                dt_s: layout.dt_s,
                 substeps: NonZeroUsize::MIN,
                 solver_iterations: NonZeroUsize::MIN,
                 mass_matrix: MassMatrix::default(),

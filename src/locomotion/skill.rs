@@ -32,6 +32,7 @@ impl Skill {
                     decision_period: std::num::NonZeroUsize::new(2).expect("2"),
                     smoothing_alpha: Share::new(0.0).expect("share"),
                     gait_period_s: Positive::new(0.8).expect("positive"),
+                    dt_s: Positive::new(0.01).expect("positive"),
                     action: LayoutAction::WalkerResiduals {
                         residual_scale_deg: LegScales {
                             hip_pitch: zero,
