@@ -314,33 +314,25 @@ pub fn run_target(
     let (spec, envs, threads) = target_settings(target, &o);
     spec.ppo.check(envs)?;
     let hash = target_hash(target, &spec, envs);
-    let scenario = match target {
-        Target::Shooting(s) => s,
-        Target::Locomotion(l) => {
-            let task = ShootingTask::locomotion(l, robot, envs, threads)?;
-            let run = RunParts {
-                threads,
-                hash: &hash,
-                start,
-                out,
-                periodic: None,
+    // The locomotion task has no periodic evaluation (its files refuse `training.evaluate`).
+    let (task, periodic) = match target {
+        Target::Shooting(scenario) => {
+            let periodic = match scenario.training_evaluation() {
+                Some(loaded) => {
+                    let (eval, every, limit) = loaded.map_err(|e| e.to_string())?;
+                    Some(Periodic {
+                        every,
+                        scenario: eval,
+                        robot: robot.clone(),
+                        limit,
+                    })
+                }
+                None => None,
             };
-            return Ok(train_task(target, spec, task, &run, progress)?);
+            (ShootingTask::new(scenario, robot, envs, threads)?, periodic)
         }
+        Target::Locomotion(l) => (ShootingTask::locomotion(l, robot, envs, threads)?, None),
     };
-    let periodic = match scenario.training_evaluation() {
-        Some(loaded) => {
-            let (eval, every, limit) = loaded.map_err(|e| e.to_string())?;
-            Some(Periodic {
-                every,
-                scenario: eval,
-                robot: robot.clone(),
-                limit,
-            })
-        }
-        None => None,
-    };
-    let task = ShootingTask::new(scenario, robot, envs, threads)?;
     let run = RunParts {
         threads,
         hash: &hash,

@@ -20,7 +20,7 @@ use super::scenario::{FallSpec, Limits, MassMatrix, Protocol, RobotStart, Traini
 use super::source::Source;
 use crate::control::LegScales;
 use crate::error::{ConfigError, ErrorKind, Problem};
-use crate::partition::{check_label, check_path_name};
+use crate::partition::check_path_name;
 
 /// A locomotion file as written (every section required but `pushes` and `training`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -484,7 +484,8 @@ fn check(
     source: &Source,
 ) -> Result<Option<crate::walk::WalkGains>, ConfigError> {
     check_path_name(&spec.name, "locomotion task name", &[]).map_err(|p| p.locate(source))?;
-    labels(spec).map_err(|p| p.locate(source))?;
+    super::scenario::checks::reward_labels(spec.rewards.iter().map(|e| e.name.as_str()))
+        .map_err(|p| p.locate(source))?;
     observation(spec, source)?;
     times(spec).map_err(|p| p.locate(source))?;
     super::scenario::checks::training_settings(&spec.training).map_err(|p| p.locate(source))?;
@@ -498,25 +499,6 @@ fn check(
         .locate(source));
     }
     walker(spec, source)
-}
-
-/// Reward labels: well-formed and unique.
-fn labels(spec: &LocomotionSpec) -> Result<(), Problem> {
-    let mut labels = HashSet::new();
-    for entry in &spec.rewards {
-        check_label(&entry.name, "reward term label")?;
-        if !labels.insert(entry.name.as_str()) {
-            return Err(Problem::at_nth(
-                &entry.name,
-                1,
-                ErrorKind::Duplicate {
-                    what: "reward term label".into(),
-                    name: entry.name.clone(),
-                },
-            ));
-        }
-    }
-    Ok(())
 }
 
 /// The observation: at least one block, none twice.

@@ -54,19 +54,26 @@ impl Scenario {
 
 /// Rewards: unique, well-formed labels.
 fn rewards(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
+    reward_labels(spec.rewards.iter().map(|e| e.name.as_str()))
+        .map_err(|p| p.locate(o.at(o.rewards)))
+}
+
+/// Reward term labels (of a scenario or a locomotion task): each well-formed, none twice.
+pub(in crate::config) fn reward_labels<'a>(
+    names: impl IntoIterator<Item = &'a str>,
+) -> Result<(), Problem> {
     let mut labels = HashSet::new();
-    for entry in &spec.rewards {
-        check_label(&entry.name, "reward term label").map_err(|p| p.locate(o.at(o.rewards)))?;
-        if !labels.insert(entry.name.as_str()) {
+    for name in names {
+        check_label(name, "reward term label")?;
+        if !labels.insert(name) {
             return Err(Problem::at_nth(
-                &entry.name,
+                name,
                 1,
                 ErrorKind::Duplicate {
                     what: "reward term label".into(),
-                    name: entry.name.clone(),
+                    name: name.to_owned(),
                 },
-            )
-            .locate(o.at(o.rewards)));
+            ));
         }
     }
     Ok(())
