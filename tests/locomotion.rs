@@ -250,6 +250,60 @@ fn pushes_and_command_draws_are_seeded_and_reproducible() {
 }
 
 #[test]
+fn randomised_physics_is_drawn_per_episode_from_the_seed_and_changes_the_walk() {
+    let pushes = "pushes: (every_s: 0.1, speed_m_s: (0.2, 0.4)),";
+    let with = |r: &str| tiny_with(pushes, &format!("{pushes} randomisation: ({r}),"));
+    let all =
+        with("foot_friction: (0.4, 1.2), link_mass_scale: (0.8, 1.2), payload_kg: (0.0, 5.0)");
+    let a = trace(&all, 5, 40);
+    assert_eq!(a, trace(&all, 5, 40), "the same seed, the same robots");
+    assert_ne!(
+        a,
+        trace(&tiny(), 5, 40),
+        "randomised physics walks otherwise"
+    );
+    let slippery = with("foot_friction: (0.05, 0.06)");
+    let grippy = with("foot_friction: (1.5, 1.6)");
+    assert_ne!(
+        trace(&slippery, 5, 40),
+        trace(&grippy, 5, 40),
+        "friction counts"
+    );
+
+    // Masses: each environment its own, within the ranges, taken at the next step.
+    let model_mass: f32 = r1().model.bodies.iter().map(|b| b.mass as f32).sum();
+    let masses = |task: &Locomotion, seed: u64| {
+        let mut env = LocoEnv::new(task, &r1(), 2);
+        let mut rngs: Vec<_> = (0..2)
+            .map(|i| rng::env_stream(seed, rng::BALL_STREAM, i))
+            .collect();
+        env.reset_all(&mut rngs);
+        env.step_each(&[&[0.0; 12], &[0.0; 12]], &mut rngs);
+        [env.world().robot_mass(0), env.world().robot_mass(1)]
+    };
+    let nominal = masses(&tiny(), 5);
+    for m in nominal {
+        assert!(
+            (m - model_mass).abs() < 1e-3 * model_mass,
+            "{m} against {model_mass}"
+        );
+    }
+    let heavy = with("payload_kg: (4.0, 5.0)");
+    for m in masses(&heavy, 5) {
+        assert!(m > model_mass + 3.99 && m < model_mass + 5.01, "{m}");
+    }
+    let scaled = masses(&with("link_mass_scale: (0.8, 1.2)"), 5);
+    assert_ne!(scaled[0], scaled[1], "each environment draws its own");
+    for m in scaled {
+        assert!(
+            m > 0.8 * model_mass && m < 1.2 * model_mass && m != model_mass,
+            "{m}"
+        );
+    }
+    assert_eq!(scaled, masses(&with("link_mass_scale: (0.8, 1.2)"), 5));
+}
+
+#[test]
 fn a_scripted_command_sequence_is_tracked_within_its_figures() {
     // The hand-written walker on four scripted commands of 6 s, measured after 2 s: forward,
     // sideways, a turn in place and a stand.

@@ -50,6 +50,10 @@ pub struct LocomotionSpec {
     /// Pushes: the base's horizontal velocity kicked at intervals; none by default.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pushes: Option<Pushes>,
+    /// Per-episode randomisation of the robot's physics (foot friction, link masses, a
+    /// payload); none by default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomisation: Option<Randomisation>,
     /// How a policy is trained on it; paper Table III when omitted.
     #[serde(default)]
     pub training: TrainingSpec,
@@ -238,6 +242,25 @@ pub struct Pushes {
     pub every_s: Positive,
     /// Speed of a push, m/s (min, max); `(x, x)` is not a range: write a small width.
     pub speed_m_s: PushSpeed,
+}
+
+/// The robot's physics drawn anew at every episode start, each from its own range (uniform),
+/// from the environment's stream after the episode's command: the policy learns a gait that
+/// does not rest on one friction or one mass distribution (legged_gym's and Isaac Lab's
+/// friction and added-mass events). Omitted fields stay at the robot's own values.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Randomisation {
+    /// The friction coefficient of the feet's contacts with the ground (without it, 0.9: the
+    /// average of a foot's 0.8 and the ground's 1.0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub foot_friction: Option<Bounds>,
+    /// A factor on each link's mass and inertia, each link drawing its own (lo > 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link_mass_scale: Option<Bounds>,
+    /// A payload on the base at its centre of mass, kg (0 <= lo).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload_kg: Option<Bounds>,
 }
 
 /// A push speed range, `(lo, hi)` with 0 ≤ lo ≤ hi.
@@ -462,6 +485,7 @@ impl Locomotion {
             rewards: Vec::new(),
             fall: settings.fall,
             pushes: settings.pushes,
+            randomisation: None,
             training: TrainingSpec::default(),
         };
         Locomotion {
@@ -488,6 +512,7 @@ fn check(
         .map_err(|p| p.locate(source))?;
     observation(spec, source)?;
     times(spec).map_err(|p| p.locate(source))?;
+    randomisation(spec).map_err(|p| p.locate(source))?;
     super::scenario::checks::training_settings(&spec.training).map_err(|p| p.locate(source))?;
     if spec.training.evaluate.is_some() {
         return Err(Problem::new(ErrorKind::Invalid(
@@ -582,6 +607,37 @@ fn times(spec: &LocomotionSpec) -> Result<(), Problem> {
             ),
             "speed_m_s",
         ));
+    }
+    Ok(())
+}
+
+/// The randomisation's ranges: friction and payload not negative, mass factors positive, none
+/// beyond what a sane robot is (friction 5, factor 10, payload 100 kg).
+fn randomisation(spec: &LocomotionSpec) -> Result<(), Problem> {
+    let Some(r) = &spec.randomisation else {
+        return Ok(());
+    };
+    let ranges = [
+        ("foot_friction", r.foot_friction, false, 5.0),
+        ("link_mass_scale", r.link_mass_scale, true, 10.0),
+        ("payload_kg", r.payload_kg, false, 100.0),
+    ];
+    for (what, range, positive, most) in ranges {
+        let Some(b) = range else { continue };
+        let low_ok = if positive {
+            b.lo() > 0.0
+        } else {
+            b.lo() >= 0.0
+        };
+        if !low_ok || b.hi() > most {
+            let low = if positive { "0 < lo" } else { "0 <= lo" };
+            return Err(Problem::new(ErrorKind::Invalid(format!(
+                "randomisation: {what} ({}, {}); expected {low} and hi <= {most}",
+                b.lo(),
+                b.hi()
+            )))
+            .or_near(what));
+        }
     }
     Ok(())
 }

@@ -116,6 +116,28 @@ pub fn draw_command(
     if stand { [0.0; 3] } else { c }
 }
 
+/// Draws environment `i`'s robot physics from `r` (foot friction, then each link's mass
+/// factor in the model's order, then the payload; a range left out draws nothing).
+fn randomise(
+    world: &mut SimWorld,
+    i: usize,
+    r: &crate::config::locomotion::Randomisation,
+    rng: &mut ChaCha8Rng,
+) {
+    let mut draw = |b: crate::config::num::Bounds| rng.random_range(b.lo()..b.hi()) as f32;
+    if let Some(f) = r.foot_friction {
+        world.set_foot_friction(i, draw(f));
+    }
+    if r.link_mass_scale.is_some() || r.payload_kg.is_some() {
+        let bodies = world.robot().model.bodies.len();
+        let scales: Vec<f32> = (0..bodies)
+            .map(|_| r.link_mass_scale.map_or(1.0, &mut draw))
+            .collect();
+        let payload = r.payload_kg.map_or(0.0, &mut draw);
+        world.set_masses(i, &scales, payload);
+    }
+}
+
 impl LocoEnv {
     /// `n` environments of `task` with `robot`, each at its start (standing, no command: the
     /// first reset draws the commands).
@@ -294,6 +316,9 @@ impl LocoEnv {
         self.envs[i] = Self::fresh(self.task.spec().rewards.len());
         if !self.scripted {
             self.envs[i].command = draw_command(&self.task.spec().commands, rng);
+        }
+        if let Some(r) = &self.task.spec().randomisation {
+            randomise(&mut self.world, i, r, rng);
         }
         self.write_obs(i, false);
     }

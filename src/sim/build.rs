@@ -138,15 +138,7 @@ fn spawn_robot(
     for (b, body) in model.bodies.iter().enumerate() {
         let pose = start * poses[b];
         let shapes = colliders(body);
-        let inertia = bevy_rapier3d::rapier::dynamics::MassProperties::with_inertia_matrix(
-            dvec(body.com),
-            body.mass as f32,
-            bevy::math::Mat3::from_cols(
-                body.inertia.x_axis.as_vec3(),
-                body.inertia.y_axis.as_vec3(),
-                body.inertia.z_axis.as_vec3(),
-            ),
-        );
+        let inertia = mass_properties(body, 1.0, 0.0);
         let mut e = world.spawn((
             RigidBody::Dynamic,
             Transform::from_translation(dvec(pose.pos)).with_rotation(dquat(pose.rot)),
@@ -181,6 +173,21 @@ fn spawn_robot(
         entities.push(e.id());
     }
     (entities, joint_entities)
+}
+
+/// `body`'s mass properties (its colliders have none) with its mass and inertia scaled by
+/// `scale` and `payload_kg` added at its centre of mass.
+pub(super) fn mass_properties(
+    body: &Body,
+    scale: f32,
+    payload_kg: f32,
+) -> bevy_rapier3d::rapier::dynamics::MassProperties {
+    let inertia = body.inertia.as_mat3() * scale;
+    bevy_rapier3d::rapier::dynamics::MassProperties::with_inertia_matrix(
+        dvec(body.com),
+        body.mass as f32 * scale + payload_kg,
+        inertia,
+    )
 }
 
 /// The collision shapes of `body`, in its frame (a convex hull rapier cannot build is left out).

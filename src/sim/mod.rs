@@ -316,6 +316,11 @@ impl SimWorld {
         self.envs.is_empty()
     }
 
+    /// The robot every environment holds.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
     /// Number of actuated joints per environment.
     pub fn joints(&self) -> usize {
         self.joints
@@ -477,6 +482,68 @@ impl SimWorld {
             rb.set_linvel(v + dv, true);
         }
         self.read_env(env);
+    }
+
+    /// Makes `friction` the coefficient of every contact of environment `env`'s feet with the
+    /// ground: the feet take it, combined by product with the ground's 1.0 (by default a foot's
+    /// 0.8 and the ground's 1.0 combine by their average, 0.9).
+    pub fn set_foot_friction(&mut self, env: usize, friction: f32) {
+        debug_assert_eq!(
+            self.params.ground_friction, 1.0,
+            "the product is the foot's"
+        );
+        let h = &self.envs[env];
+        let mut colliders = self
+            .app
+            .world_mut()
+            .get_mut::<RapierContextColliders>(h.context)
+            .expect("colliders");
+        for foot in h.feet {
+            let foot = colliders.colliders.get_mut(foot).expect("foot collider");
+            foot.set_friction(friction);
+            foot.set_friction_combine_rule(
+                bevy_rapier3d::rapier::dynamics::CoefficientCombineRule::Multiply,
+            );
+        }
+    }
+
+    /// Scales each body's mass and inertia in environment `env` by `scales` (one per body of the
+    /// robot's model, in its order) from the model's own, and puts `payload_kg` on the base at
+    /// its centre of mass; the physics takes them at the next step.
+    pub fn set_masses(&mut self, env: usize, scales: &[f32], payload_kg: f32) {
+        let model = &self.robot.model;
+        assert_eq!(scales.len(), model.bodies.len(), "one scale per body");
+        let h = &self.envs[env];
+        let mut bodies = self
+            .app
+            .world_mut()
+            .get_mut::<RapierRigidBodySet>(h.context)
+            .expect("bodies");
+        for (b, (handle, &scale)) in h.bodies.iter().zip(scales).enumerate() {
+            let payload = if b == 0 { payload_kg } else { 0.0 };
+            bodies
+                .bodies
+                .get_mut(*handle)
+                .expect("body")
+                .set_additional_mass_properties(
+                    build::mass_properties(&model.bodies[b], scale, payload),
+                    true,
+                );
+        }
+    }
+
+    /// The robot's total mass in environment `env` as the physics has it, kg.
+    pub fn robot_mass(&self, env: usize) -> f32 {
+        let h = &self.envs[env];
+        let bodies = self
+            .app
+            .world()
+            .get::<RapierRigidBodySet>(h.context)
+            .expect("bodies");
+        h.bodies
+            .iter()
+            .map(|b| bodies.bodies.get(*b).expect("body").mass())
+            .sum()
     }
 
     /// Compares environment `env`'s multibody dynamics at its current state with the dense
