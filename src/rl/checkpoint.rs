@@ -170,6 +170,9 @@ pub fn save<T: VecTask>(
 /// [`checkpoint_file::MAX_CHECKPOINT_BYTES`]).
 pub fn read(path: &Path) -> Result<Stored, String> {
     let blocks = checkpoint_file::read(path)?;
+    if !blocks.checksummed {
+        note_unchecked(path);
+    }
     let header: Header = serde_json::from_slice(&blocks.header)
         .map_err(|e| checkpoint_file::malformed_header(path, &e))?;
     Ok(Stored {
@@ -177,6 +180,22 @@ pub fn read(path: &Path) -> Result<Stored, String> {
         model: blocks.model,
         optim: blocks.optim,
     })
+}
+
+/// Says once per file on stderr that `path` carries no digests (a v1 checkpoint), and how to
+/// give it them.
+fn note_unchecked(path: &Path) {
+    static NOTED: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
+    let mut noted = NOTED.lock().unwrap_or_else(|e| e.into_inner());
+    if !noted.iter().any(|p| p == path) {
+        noted.push(path.to_path_buf());
+        eprintln!(
+            "note: {} is a v1 checkpoint without block digests, so damage to it cannot be told; \
+             `engine strip {} --out FILE` writes its policy with them",
+            path.display(),
+            path.display()
+        );
+    }
 }
 
 impl Stored {
