@@ -81,10 +81,35 @@ pub fn evaluate(
     robot: &Robot,
     controller: &Controller,
     time_limit_s: Option<f64>,
-    (envs, threads): (usize, usize),
+    sizes: (usize, usize),
     stop: &crate::interrupt::Stop,
 ) -> Result<Vec<TrialRow>, String> {
-    let starts = trial_starts(scenario)?;
+    evaluate_trials(scenario, robot, controller, time_limit_s, sizes, stop, None)
+}
+
+/// As [`evaluate`], for the trials `trials` alone (all when `None`): their rows are the rows
+/// [`evaluate`] gives for them, byte for byte (an evaluation shard, [`crate::shard`]).
+pub fn evaluate_trials(
+    scenario: &Scenario,
+    robot: &Robot,
+    controller: &Controller,
+    time_limit_s: Option<f64>,
+    (envs, threads): (usize, usize),
+    stop: &crate::interrupt::Stop,
+    trials: Option<std::ops::Range<usize>>,
+) -> Result<Vec<TrialRow>, String> {
+    let all = trial_starts(scenario)?;
+    let trials = trials.unwrap_or(0..all.len());
+    let first = trials.start;
+    let starts = all.get(trials.clone()).ok_or_else(|| {
+        format!(
+            "trials {}..{} do not exist: scenario `{}` has {}",
+            trials.start,
+            trials.end,
+            scenario.spec().name,
+            all.len()
+        )
+    })?;
     let n = starts.len().max(1);
     let threads = threads.clamp(1, n);
     // As many waves as `envs` allows, rounded up to a multiple of the threads, then equal waves:
@@ -103,7 +128,7 @@ pub fn evaluate(
             robot,
             controller,
             limit,
-            (k * envs, waves[k]),
+            (first + k * envs, waves[k]),
             None,
         )
     };

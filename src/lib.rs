@@ -16,7 +16,7 @@
 //! - the task: [`task`] (the phase machine, observation, rewards, the action path from policy
 //!   output to joint targets, and the vectorised environment), [`baseline`] (the rule-driven
 //!   player);
-//! - learning and judging: [`rl`] (PPO over burn), [`train`], [`eval`], [`diagnose`],
+//! - learning and judging: [`rl`] (PPO over burn), [`train`], [`eval`] (sharded by [`shard`]), [`diagnose`],
 //!   [`stats`] (Wilson intervals, exact McNemar tests), [`pipeline`] (a curriculum run);
 //! - output: [`report`], [`replay`], the drawing both share ([`draw`]), [`export`] (ONNX and its
 //!   contract);
@@ -44,6 +44,7 @@ pub mod rng;
 pub mod robot;
 pub mod run_folder;
 pub mod sampling;
+pub mod shard;
 pub mod sim;
 pub mod stats;
 pub mod task;

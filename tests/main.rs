@@ -38,6 +38,9 @@ mod robot;
 /// The physics world: standing, the ball, the goal, isolation, determinism.
 mod sim;
 
+/// Evaluation shards merged into the unsharded rows.
+mod shard;
+
 /// The observation and action layout: the contract a trained policy is bound to.
 mod layout;
 

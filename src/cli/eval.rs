@@ -16,10 +16,16 @@ Rows (CSV: index, x, y, the cell in every partition, outcome, time_s, attempts, 
 failures, mean time to goal, per-cell rates of the first partition) to standard error. The rows
 do not depend on --envs or --threads.
 
+With --shard I/N (or --shard slurm, or --shards N in a Kubernetes Indexed Job) it plays one
+contiguous block of the trials; `engine merge` joins the shard files into exactly the rows one
+unsharded run writes.
+
 Examples:
   engine eval scenarios/eval_200.ron --policy runs/full_region/checkpoint.bin --out eval.csv
   engine eval scenarios/fixed_positions.ron --gait-only --time-limit 25
-  engine eval scenarios/fixed_positions.ron --baseline")]
+  engine eval scenarios/fixed_positions.ron --baseline
+  engine eval scenarios/eval_200.ron --policy policies/walk_prior.bin --shard 0/4 --out shard0.csv
+  engine merge shard*.csv --out eval.csv")]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The evaluation scenario.
@@ -42,6 +48,14 @@ pub struct Args {
     /// The robot's drive file.
     #[arg(long, default_value = "assets/robots/r1/r1.ron")]
     robot: PathBuf,
+    /// Play shard I of N alone (`I/N`, 0 <= I < N: a contiguous block of the trials), or the
+    /// shard of this Slurm array task (`slurm`); the rows come after a line saying what they are
+    /// a shard of, for `engine merge`.
+    #[arg(long, value_parser = crate::shard::Shard::parse_source, conflicts_with = "shards")]
+    shard: Option<crate::shard::ShardSource>,
+    /// Play the shard of this Kubernetes Indexed Job pod (`JOB_COMPLETION_INDEX`) of N.
+    #[arg(long, value_parser = num::count::<usize>)]
+    shards: Option<usize>,
 }
 
 /// Plays the trials of `args`, writing the rows to `--out` or standard output and the summary to
@@ -55,7 +69,21 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         threads,
         out,
         robot,
+        shard,
+        shards,
     } = args;
+    let shard = match (shard, shards) {
+        (Some(source), _) => Some(source),
+        (None, Some(n)) => Some(crate::shard::ShardSource::IndexedJob(n)),
+        (None, None) => None,
+    }
+    .map(|source| crate::shard::Shard::resolve(&source, |k| std::env::var(k).ok()))
+    .transpose()
+    .map_err(Failure::Usage)?;
+    let identity = match shard {
+        Some(_) => Some(player.identity()?),
+        None => None,
+    };
     let stop = crate::interrupt::Stop::ctrl_c_saying(
         "stopping before the next evaluation wave; no rows are written (Ctrl-C again to stop at once)",
     );
@@ -63,13 +91,24 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         player.load_evaluation(&scenario, &robot, time_limit)?;
     let threads =
         threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let rows = crate::eval::evaluate(
+    let total = scenario.evaluation_trials().unwrap_or(0);
+    let header = shard
+        .zip(identity)
+        .map(|(shard, controller)| crate::shard::ShardHeader {
+            shard,
+            total,
+            scenario: scenario.hash(),
+            controller,
+            time_limit_s: time_limit.unwrap_or(scenario.spec().limits.episode_s.get()),
+        });
+    let rows = crate::eval::evaluate_trials(
         &scenario,
         &robot,
         &controller,
         time_limit,
         (envs, threads),
         &stop,
+        shard.map(|s| s.trials(total)),
     )
     .map_err(|e| {
         if stop.requested() {
@@ -83,6 +122,10 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         }
     })?;
     let csv = crate::report::text::rows_csv(&scenario, &rows);
+    let csv = match &header {
+        Some(h) => crate::shard::shard_file(h, &csv),
+        None => csv,
+    };
     let printed = match out {
         Some(path) => {
             crate::run_folder::write_atomic(&path, csv.as_bytes()).map_err(Failure::Failed)?;

@@ -28,6 +28,7 @@ pub mod eval;
 pub mod export;
 pub mod failure;
 pub mod layout;
+pub mod merge;
 pub mod num;
 pub mod player;
 pub mod replay;
@@ -72,6 +73,9 @@ pub enum Command {
     Train(train::Args),
     /// Evaluate a controller on an evaluation scenario: one row per trial, then a summary.
     Eval(eval::Args),
+    /// Join evaluation shard files (`engine eval --shard`) into the rows of one unsharded
+    /// evaluation, byte for byte.
+    Merge(merge::Args),
     /// Play one trial of an evaluation scenario again, alone, and draw it: an animated GIF (a
     /// top-down view of the field beside a perspective view of the robot), a filmstrip of key
     /// frames (SVG or PNG), or the per-step trajectory as JSON.
@@ -103,6 +107,7 @@ pub fn main(cli: Cli) -> ExitCode {
         Command::Bench(args) => bench::exec(args),
         Command::Train(args) => train::exec(args),
         Command::Eval(args) => eval::exec(args),
+        Command::Merge(args) => merge::exec(args),
         Command::Replay(args) => replay::exec(args),
         Command::Export(args) => export::exec(args),
         Command::Strip(args) => strip::exec(args),

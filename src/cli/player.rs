@@ -45,6 +45,30 @@ impl Player {
         self.policy.as_deref()
     }
 
+    /// Who plays, as an evaluation shard records it (no spaces): `policy:<sha256 of the file>`,
+    /// `gait-only`, or `baseline:gains=<sha256>,rules=<sha256>,skill=<sha256 or none>`, the
+    /// digests of the files' bytes.
+    pub fn identity(&self) -> Result<String, Failure> {
+        let digest = |p: &std::path::Path| -> Result<String, Failure> {
+            let bytes = std::fs::read(p)
+                .map_err(|e| Failure::Usage(format!("{}: cannot be read: {e}", p.display())))?;
+            Ok(crate::config::sha256_bytes_hex(&bytes))
+        };
+        Ok(match &self.policy {
+            Some(p) => format!("policy:{}", digest(p)?),
+            None if self.gait_only => "gait-only".to_owned(),
+            None => format!(
+                "baseline:gains={},rules={},skill={}",
+                digest(&self.walk_gains)?,
+                digest(&self.rules)?,
+                match &self.walk_skill {
+                    Some(p) => digest(p)?,
+                    None => "none".to_owned(),
+                }
+            ),
+        })
+    }
+
     /// Loads the evaluation scenario at `scenario` (refusing a training one), the robot and the
     /// controller.
     pub fn load_evaluation(
