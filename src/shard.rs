@@ -15,11 +15,13 @@
 
 use std::ops::Range;
 
+use serde::{Deserialize, Serialize};
+
 /// The first bytes of a shard file's first line.
 pub const SHARD_LINE: &str = "# soccer_engine eval shard: ";
 
 /// Shard `index` of `count` (0-based).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
     /// Which shard, `0..count`.
     pub index: usize,
@@ -105,6 +107,21 @@ impl Shard {
         }
     }
 
+    /// The shard the command-line flags name, if any: `--shard I/N` or `--shard slurm`
+    /// (`source`), or `--shards N` (`indexed`: a Kubernetes Indexed Job), reading this process's
+    /// environment where they say to.
+    pub fn from_flags(
+        source: Option<ShardSource>,
+        indexed: Option<usize>,
+    ) -> Result<Option<Shard>, String> {
+        let source = match (source, indexed) {
+            (Some(source), _) => source,
+            (None, Some(n)) => ShardSource::IndexedJob(n),
+            (None, None) => return Ok(None),
+        };
+        Shard::resolve(&source, |k| std::env::var(k).ok()).map(Some)
+    }
+
     /// The trials of this shard among `total`: a contiguous block, the blocks of all shards
     /// covering `0..total` once, sizes differing by at most one.
     pub fn trials(self, total: usize) -> Range<usize> {
@@ -113,7 +130,7 @@ impl Shard {
 }
 
 /// What a shard file's rows are a shard of.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ShardHeader {
     /// Which shard.
     pub shard: Shard,
@@ -195,6 +212,78 @@ pub fn shard_file(header: &ShardHeader, rows_csv: &str) -> String {
     header.line() + rows_csv
 }
 
+/// The order in which the shards `headers` (each with its file's name) make one evaluation:
+/// the position in `headers` of shard 0, 1, ... Refuses shards of different evaluations (the
+/// scenario, controller, time limit, trial count or number of shards differ) and a missing or
+/// doubled shard, naming the files.
+pub fn order(headers: &[(&str, &ShardHeader)]) -> Result<Vec<usize>, String> {
+    let Some((first_name, first)) = headers.first() else {
+        return Err("no shard files to merge".into());
+    };
+    for (name, h) in &headers[1..] {
+        if let Some(what) = difference(h, first) {
+            return Err(format!(
+                "{name} and {first_name} are shards of different evaluations: their {what} \
+                 differ"
+            ));
+        }
+    }
+    let count = first.shard.count;
+    let mut by_index: Vec<Option<usize>> = vec![None; count];
+    for (k, (name, h)) in headers.iter().enumerate() {
+        if let Some(other) = by_index[h.shard.index].replace(k) {
+            return Err(format!(
+                "{name} and {} are both shard {}/{count}",
+                headers[other].0, h.shard.index
+            ));
+        }
+    }
+    let missing: Vec<String> = (0..count)
+        .filter(|&i| by_index[i].is_none())
+        .map(|i| i.to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(format!(
+            "shard {} of {count} missing (given {} of {count} shard files)",
+            missing.join(", "),
+            headers.len()
+        ));
+    }
+    Ok(by_index.into_iter().flatten().collect())
+}
+
+/// What differs between the evaluations `a` and `b` are shards of, if anything (the shard's own
+/// index aside).
+pub fn difference(a: &ShardHeader, b: &ShardHeader) -> Option<&'static str> {
+    [
+        ("scenario", a.scenario != b.scenario),
+        ("controller", a.controller != b.controller),
+        ("time limit", a.time_limit_s != b.time_limit_s),
+        ("trial count", a.total != b.total),
+        ("number of shards", a.shard.count != b.shard.count),
+    ]
+    .into_iter()
+    .find(|(_, d)| *d)
+    .map(|(what, _)| what)
+}
+
+/// Checks that the trial indices `indices` of shard file `name` are its trials, in order.
+pub fn check_rows(
+    name: &str,
+    h: &ShardHeader,
+    indices: impl ExactSizeIterator<Item = Option<usize>>,
+) -> Result<(), String> {
+    let trials = h.shard.trials(h.total);
+    let n = indices.len();
+    if n != trials.len() || !indices.eq(trials.clone().map(Some)) {
+        return Err(format!(
+            "{name}: holds {n} rows, not trials {}..{} in order (a cut-off or edited file?)",
+            trials.start, trials.end
+        ));
+    }
+    Ok(())
+}
+
 /// The rows of an unsharded evaluation from its shard files `(name, text)`, given in any order:
 /// the CSV header, then every trial's row in trial order. Every refusal names the file.
 pub fn merge(files: &[(String, String)]) -> Result<String, String> {
@@ -208,64 +297,24 @@ pub fn merge(files: &[(String, String)]) -> Result<String, String> {
             .ok_or_else(|| format!("{name}: no CSV header after its first line"))?;
         shards.push((name, header, csv_header, lines.collect()));
     }
-    let Some((first_name, first, first_csv, _)) = shards.first() else {
-        return Err("no shard files to merge".into());
-    };
-    for (name, h, csv, _) in &shards[1..] {
-        let differs = [
-            ("scenario", h.scenario != first.scenario),
-            ("controller", h.controller != first.controller),
-            ("time limit", h.time_limit_s != first.time_limit_s),
-            ("trial count", h.total != first.total),
-            ("number of shards", h.shard.count != first.shard.count),
-            ("CSV columns", csv != first_csv),
-        ];
-        if let Some((what, _)) = differs.iter().find(|(_, d)| *d) {
-            return Err(format!(
-                "{name} and {first_name} are shards of different evaluations: their {what} \
-                 differ"
-            ));
-        }
-    }
-    let count = first.shard.count;
-    let mut by_index: Vec<Option<usize>> = vec![None; count];
-    for (k, (name, h, _, _)) in shards.iter().enumerate() {
-        if let Some(other) = by_index[h.shard.index].replace(k) {
-            return Err(format!(
-                "{name} and {} are both shard {}/{count}",
-                shards[other].0, h.shard.index
-            ));
-        }
-    }
-    let missing: Vec<String> = (0..count)
-        .filter(|&i| by_index[i].is_none())
-        .map(|i| i.to_string())
-        .collect();
-    if !missing.is_empty() {
+    let headers: Vec<(&str, &ShardHeader)> = shards.iter().map(|(n, h, _, _)| (*n, h)).collect();
+    let order = order(&headers)?;
+    let (first_name, _, first_csv, _) = &shards[0];
+    if let Some((name, ..)) = shards.iter().find(|(_, _, csv, _)| csv != first_csv) {
         return Err(format!(
-            "shard {} of {count} missing (given {} of {count} shard files)",
-            missing.join(", "),
-            shards.len()
+            "{name} and {first_name} are shards of different evaluations: their CSV columns \
+             differ"
         ));
     }
     let mut out = String::with_capacity(files.iter().map(|(_, t)| t.len()).sum());
     out.push_str(first_csv);
     out.push('\n');
-    for k in by_index.into_iter().flatten() {
+    for k in order {
         let (name, h, _, rows) = &shards[k];
-        let trials = h.shard.trials(h.total);
-        let indices: Vec<Option<usize>> = rows
+        let indices = rows
             .iter()
-            .map(|r| r.split(',').next().and_then(|i| i.parse().ok()))
-            .collect();
-        if indices.len() != trials.len() || !indices.iter().copied().eq(trials.clone().map(Some)) {
-            return Err(format!(
-                "{name}: holds {} rows, not trials {}..{} in order (a cut-off or edited file?)",
-                rows.len(),
-                trials.start,
-                trials.end
-            ));
-        }
+            .map(|r| r.split(',').next().and_then(|i| i.parse().ok()));
+        check_rows(name, h, indices)?;
         for r in rows {
             out.push_str(r);
             out.push('\n');

@@ -115,6 +115,7 @@ fn a_run_interrupted_between_stages_resumes_to_the_same_report() {
         resume,
         robot: robot.clone(),
         stop,
+        until: None,
     };
     let silent = |_: &str| -> Box<dyn Progress> { Box::new(Silent) };
     // Uninterrupted: every stage.

@@ -97,3 +97,70 @@ fn sharded_then_merged_rows_equal_the_unsharded_rows_byte_for_byte() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_curriculum_evaluation_played_in_shards_gives_the_rows_of_the_whole_run() {
+    let curriculum = "tests/fixtures/curricula/tiny.ron";
+    let base = std::env::temp_dir().join(format!("soccer_run_shards_{}", std::process::id()));
+    std::fs::remove_dir_all(&base).ok();
+    let (whole, sharded, early) = (base.join("whole"), base.join("sharded"), base.join("early"));
+    let run = |args: &[&str]| {
+        let out = engine(&[&["run", curriculum], args].concat());
+        assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+        out
+    };
+    run(&["--out", &display(&whole)]);
+    // Trained to the first evaluation, its two shards played apart, then the rest of the run.
+    let s = display(&sharded);
+    run(&["--out", &s, "--until", "eval_first"]);
+    assert!(
+        !sharded.join("eval_first").exists(),
+        "--until stops before the stage"
+    );
+    for shard in ["1/2", "0/2"] {
+        let out = run(&["--resume", &s, "--shard", shard]);
+        assert!(
+            stdout(&out).contains("eval_first/shards/"),
+            "{}",
+            stdout(&out)
+        );
+    }
+    run(&["--resume", &s]);
+    for file in [
+        "eval_first/rows.csv",
+        "eval_first/rows.json",
+        "eval_first/summary.txt",
+        "eval_gait/rows.csv",
+        "first_vs_gait/summary.txt",
+        "diagnose/rows.json",
+        "eval_rule/rows.csv",
+        "report.md",
+    ] {
+        assert_eq!(
+            std::fs::read(whole.join(file)).expect(file),
+            std::fs::read(sharded.join(file)).expect(file),
+            "{file}"
+        );
+    }
+
+    // A shard of a run whose next stage trains is refused; so is an incomplete set of shards.
+    let e = display(&early);
+    run(&["--out", &e, "--until", "second"]);
+    let out = engine(&["run", curriculum, "--resume", &e, "--shard", "0/2"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("the run's next stage, `second`, is a Train stage"),
+        "{}",
+        stderr(&out)
+    );
+    run(&["--resume", &e, "--until", "eval_first"]);
+    run(&["--resume", &e, "--shard", "0/2"]);
+    let out = engine(&["run", curriculum, "--resume", &e]);
+    assert_ne!(out.status.code(), Some(0));
+    assert!(
+        stderr(&out).contains("shard 1 of 2 missing"),
+        "{}",
+        stderr(&out)
+    );
+    std::fs::remove_dir_all(&base).ok();
+}

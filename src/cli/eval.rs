@@ -72,14 +72,7 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         shard,
         shards,
     } = args;
-    let shard = match (shard, shards) {
-        (Some(source), _) => Some(source),
-        (None, Some(n)) => Some(crate::shard::ShardSource::IndexedJob(n)),
-        (None, None) => None,
-    }
-    .map(|source| crate::shard::Shard::resolve(&source, |k| std::env::var(k).ok()))
-    .transpose()
-    .map_err(Failure::Usage)?;
+    let shard = crate::shard::Shard::from_flags(shard, shards).map_err(Failure::Usage)?;
     let identity = match shard {
         Some(_) => Some(player.identity()?),
         None => None,

@@ -20,9 +20,17 @@ checkpoint (every `checkpoint_every` updates) or before the next evaluation wave
 per trial unless the stage sets time_limit_s). At the end, or wherever the run stopped, the report of the stages done
 is written: report.md, report.json, tables/*.csv and plots/*.png|svg (see `engine report`).
 
+--until STAGE stops before that stage. With --resume and --shard I/N (or --shard slurm, or
+--shards N in a Kubernetes Indexed Job), the command plays shard I of the run's next Evaluate
+stage alone into that stage's shards/ folder (every stage before it must be done; shards of one
+run may play at once); the next plain --resume takes the complete set of shards as the stage's
+rows, the same rows as playing it whole, and runs on.
+
 Examples:
   engine run curricula/spatial_adaptive.ron
-  engine run curricula/spatial_adaptive.ron --resume runs/spatial_adaptive")]
+  engine run curricula/spatial_adaptive.ron --resume runs/spatial_adaptive
+  engine run curricula/spatial_adaptive.ron --out runs/sa --until eval_full
+  engine run curricula/spatial_adaptive.ron --resume runs/sa --shard 0/4")]
 pub struct Args {
     /// The curriculum file.
     curriculum: PathBuf,
@@ -35,6 +43,16 @@ pub struct Args {
     /// The robot's drive file.
     #[arg(long, default_value = "assets/robots/r1/r1.ron")]
     robot: PathBuf,
+    /// Stop before the stage of this name.
+    #[arg(long)]
+    until: Option<String>,
+    /// Play shard I of N of the run's next Evaluate stage alone (`I/N`), or the shard of this
+    /// Slurm array task (`slurm`).
+    #[arg(long, value_parser = crate::shard::Shard::parse_source, requires = "resume", conflicts_with_all = ["shards", "until"])]
+    shard: Option<crate::shard::ShardSource>,
+    /// Play the shard of this Kubernetes Indexed Job pod (`JOB_COMPLETION_INDEX`) of N.
+    #[arg(long, value_parser = super::num::count::<usize>, requires = "resume", conflicts_with = "until")]
+    shards: Option<usize>,
 }
 
 /// Runs the curriculum of `args` into its run folder, printing the folder and the report.
@@ -44,13 +62,29 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         out,
         resume,
         robot,
+        until,
+        shard,
+        shards,
     } = args;
+    let shard = crate::shard::Shard::from_flags(shard, shards).map_err(Failure::Usage)?;
     let opts = pipeline::RunOptions {
         out: resume.clone().or(out),
         resume: resume.is_some(),
         robot,
         stop: crate::interrupt::Stop::ctrl_c(),
+        until,
     };
+    if let Some(shard) = shard {
+        let file = pipeline::run_shard(&path, &opts, shard).map_err(Failure::Run)?;
+        writeln!(
+            io::stdout(),
+            "shard {}/{}: {}",
+            shard.index,
+            shard.count,
+            file.display()
+        )?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let mut progress = |stage: &str| -> Box<dyn crate::train::Progress> {
         eprintln!("stage `{stage}` (Train)");
         Box::new(crate::train::Console::new())

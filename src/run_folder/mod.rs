@@ -235,6 +235,33 @@ pub fn hold(dir: &Path) -> Result<Held, HoldError> {
     Ok(Held { _file: file })
 }
 
+/// Holds the existing folder `dir` shared with other readers that write only files of their
+/// own in it (evaluation shards): no process holds it for writing meanwhile.
+pub fn hold_shared(dir: &Path) -> Result<Held, HoldError> {
+    let path = dir.join(LOCK);
+    let io = |e: std::io::Error| HoldError::Io {
+        dir: dir.to_owned(),
+        message: e.to_string(),
+    };
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        .map_err(io)?;
+    match file.try_lock_shared() {
+        Ok(()) => Ok(Held { _file: file }),
+        Err(std::fs::TryLockError::WouldBlock) => Err(HoldError::InUse {
+            dir: dir.to_owned(),
+            holder: std::fs::read_to_string(&path)
+                .ok()
+                .and_then(|t| t.trim().parse().ok()),
+        }),
+        Err(std::fs::TryLockError::Error(e)) => Err(io(e)),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

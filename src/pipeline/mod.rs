@@ -13,6 +13,8 @@
 //! `Evaluate(controller: Baseline)` stages play the rule-driven baseline ([`crate::baseline`]),
 //! 80 s per trial unless the stage sets its limit.
 
+mod shards;
+
 use std::path::{Path, PathBuf};
 
 use crate::config::{Curriculum, Stage};
@@ -62,6 +64,8 @@ pub struct RunOptions {
     /// Looked at between stages and evaluation waves; training stops through its progress
     /// reporter. A stopped run resumes.
     pub stop: crate::interrupt::Stop,
+    /// Stop before the stage of this name (it and the stages after it are left to a resume).
+    pub until: Option<String>,
 }
 
 /// The stages a run finished.
@@ -83,10 +87,15 @@ pub fn run(
     progress: &mut dyn FnMut(&str) -> Box<dyn Progress>,
 ) -> Result<RunSummary, RunError> {
     let curriculum = Curriculum::load(path)?;
-    let dir = opts
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(&curriculum.file().name));
+    if let Some(until) = &opts.until
+        && !curriculum.stages().iter().any(|s| s.name() == until)
+    {
+        return Err(RunError::Stage {
+            stage: until.clone(),
+            message: format!("--until: {} has no stage of that name", path.display()),
+        });
+    }
+    let dir = run_dir(&curriculum, opts);
     let folder = RunError::Folder;
     let hash_file = dir.join(CURRICULUM_HASH);
     let hash = curriculum.hash();
@@ -142,6 +151,44 @@ pub fn run(
     }
 }
 
+/// The run folder of `opts` for `curriculum`.
+fn run_dir(curriculum: &Curriculum, opts: &RunOptions) -> PathBuf {
+    opts.out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(&curriculum.file().name))
+}
+
+/// Plays shard `shard` of the next `Evaluate` stage of the run of the curriculum at `path` in
+/// `opts.out` (see [`shards`]): every stage before it must be done. Shards of one run play side
+/// by side (each holds the folder shared, so no process writes the rest of it meanwhile).
+/// Returns the shard's file.
+pub fn run_shard(
+    path: &Path,
+    opts: &RunOptions,
+    shard: crate::shard::Shard,
+) -> Result<PathBuf, RunError> {
+    let curriculum = Curriculum::load(path)?;
+    let dir = run_dir(&curriculum, opts);
+    let folder = RunError::Folder;
+    let hash_file = dir.join(CURRICULUM_HASH);
+    let stored = std::fs::read_to_string(&hash_file).map_err(|e| {
+        folder(format!(
+            "{}: cannot play a shard of the run: {e}",
+            hash_file.display()
+        ))
+    })?;
+    if stored.trim() != curriculum.hash() {
+        return Err(folder(format!(
+            "{}: the run was started from another curriculum (or scenarios) than {}",
+            dir.display(),
+            path.display()
+        )));
+    }
+    let _held = crate::run_folder::hold_shared(&dir).map_err(|e| folder(e.to_string()))?;
+    let robot = crate::robot::Robot::load(&opts.robot).map_err(|e| folder(e.to_string()))?;
+    shards::play(&curriculum, &dir, opts, &robot, shard)
+}
+
 /// Runs the stages of `curriculum` in order into `dir`, pushing the label of each one done.
 fn run_stages(
     curriculum: &Curriculum,
@@ -152,6 +199,10 @@ fn run_stages(
     done: &mut Vec<String>,
 ) -> Result<(), RunError> {
     for (index, stage) in curriculum.stages().iter().enumerate() {
+        if opts.until.as_deref() == Some(stage.name()) {
+            eprintln!("stopping before stage `{}` (--until)", stage.name());
+            break;
+        }
         if opts.stop.requested() {
             return Err(RunError::Interrupted {
                 stage: stage.name().to_owned(),
@@ -210,13 +261,27 @@ fn train_stage(
     robot: &crate::robot::Robot,
     progress: &mut dyn FnMut(&str) -> Box<dyn Progress>,
 ) -> Result<(), RunError> {
+    with_target(curriculum, index, dir, |target, overrides| {
+        train_target(
+            curriculum, index, dir, opts, robot, progress, target, overrides,
+        )
+    })?
+}
+
+/// Calls `f` with what the `Train` stage at `index` trains (its scenario, with the ball of its
+/// diagnosis where it names one) and its step budget and seed.
+fn with_target<R>(
+    curriculum: &Curriculum,
+    index: usize,
+    dir: &Path,
+    f: impl FnOnce(train::Target<'_>, &Overrides) -> R,
+) -> Result<R, RunError> {
     let Stage::Train {
         name,
         scenario,
         env_steps,
-        init_from,
-        init_checkpoint,
         ball,
+        ..
     } = &curriculum.stages()[index]
     else {
         unreachable!("a Train stage")
@@ -241,17 +306,61 @@ fn train_stage(
             train::Target::Shooting(&shooting)
         }
     };
-    let stage_dir = stage_folder(dir, name);
     let overrides = Overrides {
         steps: Some(env_steps.get()),
         seed: Some(curriculum.file().seed),
         ..Overrides::default()
     };
+    Ok(f(target, &overrides))
+}
+
+/// Whether the `Train` stage at `index` has trained its whole budget in `dir`.
+fn train_done(curriculum: &Curriculum, index: usize, dir: &Path) -> Result<bool, RunError> {
+    let ckpt = stage_folder(dir, curriculum.stages()[index].name()).join(CHECKPOINT);
+    if !ckpt.exists() {
+        return Ok(false);
+    }
+    let stored = crate::rl::checkpoint::read(&ckpt).map_err(|message| RunError::Stage {
+        stage: curriculum.stages()[index].name().to_owned(),
+        message,
+    })?;
+    with_target(curriculum, index, dir, |target, overrides| {
+        let (spec, envs, _) = train::target_settings(target, overrides);
+        stored.header.counters.updates >= spec.total_updates(envs)
+    })
+}
+
+/// [`train_stage`] once its target is known.
+#[expect(clippy::too_many_arguments, reason = "the stage's whole context")]
+fn train_target(
+    curriculum: &Curriculum,
+    index: usize,
+    dir: &Path,
+    opts: &RunOptions,
+    robot: &crate::robot::Robot,
+    progress: &mut dyn FnMut(&str) -> Box<dyn Progress>,
+    target: train::Target<'_>,
+    overrides: &Overrides,
+) -> Result<(), RunError> {
+    let Stage::Train {
+        name,
+        init_from,
+        init_checkpoint,
+        ..
+    } = &curriculum.stages()[index]
+    else {
+        unreachable!("a Train stage")
+    };
+    let failed = |message: String| RunError::Stage {
+        stage: name.clone(),
+        message,
+    };
+    let stage_dir = stage_folder(dir, name);
     let ckpt = stage_dir.join(CHECKPOINT);
     let start = if ckpt.exists() {
         let stored = crate::rl::checkpoint::read(&ckpt).map_err(failed)?;
         let h = &stored.header;
-        let (spec, envs, _) = train::target_settings(target, &overrides);
+        let (spec, envs, _) = train::target_settings(target, overrides);
         if h.counters.updates >= spec.total_updates(envs) {
             return Ok(()); // finished before the resume
         }
@@ -290,7 +399,7 @@ fn train_stage(
     let trained = train::run_target(
         target,
         robot,
-        &overrides,
+        overrides,
         &start,
         &stage_dir,
         reporter.as_mut(),
@@ -299,7 +408,7 @@ fn train_stage(
         train::TrainError::Folder(message) => RunError::Folder(message),
         train::TrainError::Failed(message) => failed(message),
     })?;
-    let (spec, envs, _) = train::target_settings(target, &overrides);
+    let (spec, envs, _) = train::target_settings(target, overrides);
     if trained.updates < spec.total_updates(envs) {
         return Err(RunError::Interrupted {
             stage: name.clone(),
@@ -373,7 +482,8 @@ fn run_other(
     }
 }
 
-/// An `Evaluate` stage: `scenario` played by `controller` with its time limit.
+/// An `Evaluate` stage: `scenario` played by `controller` with its time limit, or the rows of
+/// its shards where they were played apart ([`shards`]).
 fn run_evaluate(
     curriculum: &Curriculum,
     (scenario, controller, time_limit_s): (
@@ -386,25 +496,22 @@ fn run_evaluate(
     robot: &crate::robot::Robot,
     stop: &crate::interrupt::Stop,
 ) -> Result<(), String> {
-    use crate::config::curriculum::ControllerSpec as C;
-    use crate::eval::{Controller, evaluate};
     use crate::report::text::{rows_csv, summary};
-    let controller = match controller {
-        C::Policy(train) => {
-            Controller::from_checkpoint(&stage_folder(dir, train).join(CHECKPOINT))?
+    let played = StagePlayer::new(curriculum, dir, controller, time_limit_s)?;
+    let rows = match shards::merged(stage_dir, &played.shard_of(scenario, 0, 1)?)? {
+        Some(rows) => rows,
+        None => {
+            let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+            crate::eval::evaluate(
+                scenario,
+                robot,
+                &played.controller,
+                played.limit,
+                (64, threads),
+                stop,
+            )?
         }
-        C::Checkpoint(path) => {
-            Controller::from_checkpoint(&crate::config::relative_to(curriculum.path(), path))?
-        }
-        C::GaitOnly => Controller::GaitOnly,
-        C::Baseline => Controller::Baseline(Box::new(crate::baseline::Baseline::shipped())),
     };
-    let limit = time_limit_s.or(match controller {
-        Controller::Baseline(_) => Some(crate::baseline::TIME_LIMIT_S),
-        _ => None,
-    });
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let rows = evaluate(scenario, robot, &controller, limit, (64, threads), stop)?;
     let text = summary(scenario, &rows);
     write_atomic(&stage_dir.join(SCENARIO), scenario.to_ron().as_bytes())?;
     eprint!("{text}");
@@ -413,11 +520,79 @@ fn run_evaluate(
         rows_csv(scenario, &rows).as_bytes(),
     )?;
     write_atomic(&stage_dir.join(SUMMARY), text.as_bytes())?;
-    let replays = crate::replay::record_picks(scenario, robot, &controller, limit, &rows)?;
+    let replays =
+        crate::replay::record_picks(scenario, robot, &played.controller, played.limit, &rows)?;
     let json = serde_json::to_string(&replays).expect("serialises");
     write_atomic(&stage_dir.join(REPLAYS), json.as_bytes())?;
     let json = serde_json::to_string(&rows).expect("serialises");
     write_atomic(&stage_dir.join(ROWS), json.as_bytes())
+}
+
+/// Who plays an `Evaluate` stage, with its time limit and its identity as a shard records it.
+struct StagePlayer {
+    controller: crate::eval::Controller,
+    limit: Option<f64>,
+    identity: String,
+}
+
+impl StagePlayer {
+    /// The controller of an `Evaluate` stage of `curriculum` run in `dir`.
+    fn new(
+        curriculum: &Curriculum,
+        dir: &Path,
+        controller: &crate::config::curriculum::ControllerSpec,
+        time_limit_s: Option<f64>,
+    ) -> Result<StagePlayer, String> {
+        use crate::config::curriculum::ControllerSpec as C;
+        use crate::eval::Controller;
+        let file_identity = |path: &Path| -> Result<String, String> {
+            let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            Ok(format!(
+                "policy:{}",
+                crate::config::sha256_bytes_hex(&bytes)
+            ))
+        };
+        let (controller, identity) = match controller {
+            C::Policy(train) => {
+                let path = stage_folder(dir, train).join(CHECKPOINT);
+                (Controller::from_checkpoint(&path)?, file_identity(&path)?)
+            }
+            C::Checkpoint(path) => {
+                let path = crate::config::relative_to(curriculum.path(), path);
+                (Controller::from_checkpoint(&path)?, file_identity(&path)?)
+            }
+            C::GaitOnly => (Controller::GaitOnly, "gait-only".to_owned()),
+            C::Baseline => (
+                Controller::Baseline(Box::new(crate::baseline::Baseline::shipped())),
+                "baseline:shipped".to_owned(),
+            ),
+        };
+        let limit = time_limit_s.or(match controller {
+            Controller::Baseline(_) => Some(crate::baseline::TIME_LIMIT_S),
+            _ => None,
+        });
+        Ok(StagePlayer {
+            controller,
+            limit,
+            identity,
+        })
+    }
+
+    /// The header of shard `index` of `count` of this stage's evaluation of `scenario`.
+    fn shard_of(
+        &self,
+        scenario: &crate::config::Scenario,
+        index: usize,
+        count: usize,
+    ) -> Result<crate::shard::ShardHeader, String> {
+        Ok(crate::shard::ShardHeader {
+            shard: crate::shard::Shard::new(index, count)?,
+            total: scenario.evaluation_trials().unwrap_or(0),
+            scenario: scenario.hash(),
+            controller: self.identity.clone(),
+            time_limit_s: self.limit.unwrap_or(scenario.spec().limits.episode_s.get()),
+        })
+    }
 }
 
 /// A `Compare` stage: the paired outcomes of the evaluations `a` and `b` and the exact McNemar
