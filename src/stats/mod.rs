@@ -218,3 +218,5 @@ mod tests {
         assert!(!huge.is_nan());
     }
 }
+
+pub mod pooled;
