@@ -41,6 +41,9 @@ mod sim;
 /// Evaluation shards merged into the unsharded rows.
 mod shard;
 
+/// A curriculum run for several seeds and its pooled report.
+mod seeds;
+
 /// The observation and action layout: the contract a trained policy is bound to.
 mod layout;
 

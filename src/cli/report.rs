@@ -10,18 +10,29 @@ use super::failure::Failure;
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
 Reads only what the stages stored (curriculum.ron, rows.json, scenario.ron, log.csv, the
-diagnoses); the same folder always gives byte-identical files.
+diagnoses); the same folder always gives byte-identical files. Given the parent of a run for
+several seeds (its seed_<S> run folders), it writes there the report pooling the seeds: each
+evaluation per seed with the interquartile mean over seeds and its stratified-bootstrap 95 %
+interval, and each comparison's probability of improvement beside the per-seed McNemar tests.
 
 Example:
   engine report runs/quickstart")]
 pub struct Args {
-    /// The run folder.
+    /// The run folder, or the parent of a run for several seeds.
     dir: PathBuf,
 }
 
 /// Writes the report of the run folder of `args` and prints the files written.
 pub fn exec(args: Args) -> Result<ExitCode, Failure> {
     let dir = args.dir;
+    if crate::report::seeds::is_parent(&dir) {
+        let w = crate::report::seeds::write(&dir).map_err(Failure::Failed)?;
+        let mut out = io::stdout().lock();
+        for f in &w.files {
+            writeln!(out, "{}", dir.join(f).display())?;
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
     match crate::report::write(&dir) {
         Ok(w) => {
             let mut out = io::stdout().lock();

@@ -20,7 +20,9 @@ checkpoint (every `checkpoint_every` updates) or before the next evaluation wave
 per trial unless the stage sets time_limit_s). At the end, or wherever the run stopped, the report of the stages done
 is written: report.md, report.json, tables/*.csv and plots/*.png|svg (see `engine report`).
 
---until STAGE stops before that stage. With --resume and --shard I/N (or --shard slurm, or
+A curriculum with `seeds: [..]` runs once per seed, each into seed_<S> under the run folder, and
+writes there the report pooling them; --seed S runs one seed alone (an array task), and `engine
+report` over the folder pools whatever seeds it holds. --until STAGE stops before that stage. With --resume and --shard I/N (or --shard slurm, or
 --shards N in a Kubernetes Indexed Job), the command plays shard I of the run's next Evaluate
 stage alone into that stage's shards/ folder (every stage before it must be done; shards of one
 run may play at once); the next plain --resume takes the complete set of shards as the stage's
@@ -30,7 +32,8 @@ Examples:
   engine run curricula/spatial_adaptive.ron
   engine run curricula/spatial_adaptive.ron --resume runs/spatial_adaptive
   engine run curricula/spatial_adaptive.ron --out runs/sa --until eval_full
-  engine run curricula/spatial_adaptive.ron --resume runs/sa --shard 0/4")]
+  engine run curricula/spatial_adaptive.ron --resume runs/sa --shard 0/4
+  engine run curricula/spatial_adaptive.ron --out runs/sa_seeds --seed 3")]
 pub struct Args {
     /// The curriculum file.
     curriculum: PathBuf,
@@ -53,9 +56,14 @@ pub struct Args {
     /// Play the shard of this Kubernetes Indexed Job pod (`JOB_COMPLETION_INDEX`) of N.
     #[arg(long, value_parser = super::num::count::<usize>, requires = "resume", conflicts_with = "until")]
     shards: Option<usize>,
+    /// Run for this seed alone, into `seed_<S>` under the run folder (one array task of a run
+    /// for several seeds; `engine report` over the folder pools the seeds).
+    #[arg(long)]
+    seed: Option<u64>,
 }
 
-/// Runs the curriculum of `args` into its run folder, printing the folder and the report.
+/// Runs the curriculum of `args` into its run folder (or one per seed), printing the folder
+/// and the report.
 pub fn exec(args: Args) -> Result<ExitCode, Failure> {
     let Args {
         curriculum: path,
@@ -65,19 +73,41 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         until,
         shard,
         shards,
+        seed,
     } = args;
     let shard = crate::shard::Shard::from_flags(shard, shards).map_err(Failure::Usage)?;
-    let opts = pipeline::RunOptions {
+    let curriculum = crate::config::Curriculum::load(&path).map_err(|e| Failure::Run(e.into()))?;
+    let mut opts = pipeline::RunOptions {
         out: resume.clone().or(out),
         resume: resume.is_some(),
         robot,
         stop: crate::interrupt::Stop::ctrl_c(),
         until,
     };
+    let seeds: Option<Vec<u64>> = match seed {
+        Some(s) => Some(vec![s]),
+        None => curriculum.seeds().map(<[u64]>::to_vec),
+    };
+    let mut out = io::stdout();
     if let Some(shard) = shard {
-        let file = pipeline::run_shard(&path, &opts, shard).map_err(Failure::Run)?;
+        let one = match seeds.as_deref() {
+            None => curriculum,
+            Some(&[s]) => {
+                let parent = pipeline::seeds::parent_folder(&curriculum, &opts);
+                opts.out = Some(pipeline::seeds::seed_folder(&parent, s));
+                curriculum.with_seed(s)
+            }
+            Some(_) => {
+                return Err(Failure::Usage(format!(
+                    "{} runs for several seeds: --shard plays a shard of one seed's run; name it \
+                     with --seed S",
+                    path.display()
+                )));
+            }
+        };
+        let file = pipeline::run_shard(&one, &opts, shard).map_err(Failure::Run)?;
         writeln!(
-            io::stdout(),
+            out,
             "shard {}/{}: {}",
             shard.index,
             shard.count,
@@ -89,17 +119,36 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         eprintln!("stage `{stage}` (Train)");
         Box::new(crate::train::Console::new())
     };
-    match pipeline::run(&path, &opts, &mut progress) {
-        Ok(summary) => {
-            writeln!(
-                io::stdout(),
-                "{}: {} stages done; report {}",
-                summary.dir.display(),
-                summary.done.len(),
-                summary.report.display()
-            )?;
-            Ok(ExitCode::SUCCESS)
-        }
-        Err(e) => Err(Failure::Run(e)),
+    let Some(seeds) = seeds else {
+        let summary =
+            pipeline::run_curriculum(&curriculum, &opts, &mut progress).map_err(Failure::Run)?;
+        print_done(&mut out, &summary)?;
+        return Ok(ExitCode::SUCCESS);
+    };
+    let done = pipeline::seeds::run_seeds(&curriculum, &seeds, &opts, &mut progress)
+        .map_err(Failure::Run)?;
+    for summary in &done {
+        print_done(&mut out, summary)?;
     }
+    let parent = pipeline::seeds::parent_folder(&curriculum, &opts);
+    let pooled = crate::report::seeds::write(&parent).map_err(Failure::Failed)?;
+    writeln!(
+        out,
+        "{}: {} seeds pooled; report {}",
+        parent.display(),
+        pooled.seeds,
+        parent.join(crate::run_folder::REPORT).display()
+    )?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The line a finished run prints.
+fn print_done(out: &mut impl Write, summary: &pipeline::RunSummary) -> io::Result<()> {
+    writeln!(
+        out,
+        "{}: {} stages done; report {}",
+        summary.dir.display(),
+        summary.done.len(),
+        summary.report.display()
+    )
 }

@@ -26,6 +26,11 @@ pub struct CurriculumFile {
     pub name: String,
     /// Seed of the run; every stage derives its streams from it.
     pub seed: u64,
+    /// Seeds to run the curriculum for, each into its own run folder `seed_<S>` under one
+    /// parent, the run's seed replacing `seed` (see [`Curriculum::with_seed`]); `engine report`
+    /// over the parent pools them. One run of `seed` when omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seeds: Option<Vec<u64>>,
     /// The stages, run in order.
     pub stages: Vec<Stage>,
 }
@@ -199,6 +204,20 @@ impl Curriculum {
         &self.path
     }
 
+    /// The seeds the file lists to run it for, if it lists any.
+    pub fn seeds(&self) -> Option<&[u64]> {
+        self.file.seeds.as_deref()
+    }
+
+    /// This curriculum as one run of `seed`: its seed replaced, its list of seeds left out (a
+    /// seed's run folder holds it so, and resumes and reports as any run).
+    pub fn with_seed(&self, seed: u64) -> Curriculum {
+        let mut one = self.clone();
+        one.file.seed = seed;
+        one.file.seeds = None;
+        one
+    }
+
     /// The stages, in order.
     pub fn stages(&self) -> &[Stage] {
         &self.file.stages
@@ -264,6 +283,21 @@ impl Checker<'_> {
     fn check(&mut self, mut file: CurriculumFile) -> Result<CurriculumFile, ConfigError> {
         let src = self.source;
         check_path_name(&file.name, "curriculum name", &[]).map_err(|p| p.locate(src))?;
+        if let Some(seeds) = &file.seeds {
+            let mut seen = std::collections::HashSet::new();
+            let twice = seeds.iter().find(|s| !seen.insert(**s));
+            if seeds.is_empty() || twice.is_some() {
+                let what = match twice {
+                    Some(s) => format!("seeds: {s} is listed twice"),
+                    None => "seeds: expected at least one seed".to_owned(),
+                };
+                return Err(Problem::new(ErrorKind::Invalid(format!(
+                    "{what}; expected distinct seeds, each a run of its own"
+                )))
+                .or_near("seeds")
+                .locate(src));
+            }
+        }
         if file.stages.is_empty() {
             return Err(
                 Problem::new(ErrorKind::Invalid("the curriculum has no stages".into()))

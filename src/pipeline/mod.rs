@@ -13,6 +13,7 @@
 //! `Evaluate(controller: Baseline)` stages play the rule-driven baseline ([`crate::baseline`]),
 //! 80 s per trial unless the stage sets its limit.
 
+pub mod seeds;
 mod shards;
 
 use std::path::{Path, PathBuf};
@@ -86,7 +87,17 @@ pub fn run(
     opts: &RunOptions,
     progress: &mut dyn FnMut(&str) -> Box<dyn Progress>,
 ) -> Result<RunSummary, RunError> {
-    let curriculum = Curriculum::load(path)?;
+    run_curriculum(&Curriculum::load(path)?, opts, progress)
+}
+
+/// As [`run`], for a loaded curriculum (one seed of a curriculum of seeds:
+/// [`Curriculum::with_seed`]).
+pub fn run_curriculum(
+    curriculum: &Curriculum,
+    opts: &RunOptions,
+    progress: &mut dyn FnMut(&str) -> Box<dyn Progress>,
+) -> Result<RunSummary, RunError> {
+    let path = curriculum.path();
     if let Some(until) = &opts.until
         && !curriculum.stages().iter().any(|s| s.name() == until)
     {
@@ -95,7 +106,7 @@ pub fn run(
             message: format!("--until: {} has no stage of that name", path.display()),
         });
     }
-    let dir = run_dir(&curriculum, opts);
+    let dir = run_dir(curriculum, opts);
     let folder = RunError::Folder;
     let hash_file = dir.join(CURRICULUM_HASH);
     let hash = curriculum.hash();
@@ -131,7 +142,7 @@ pub fn run(
     }
     let robot = crate::robot::Robot::load(&opts.robot).map_err(|e| folder(e.to_string()))?;
     let mut done = Vec::new();
-    let result = run_stages(&curriculum, &dir, opts, &robot, progress, &mut done);
+    let result = run_stages(curriculum, &dir, opts, &robot, progress, &mut done);
     // The report covers whatever is done, also when a stage stopped the run.
     match (result, crate::report::write(&dir)) {
         (Ok(()), Ok(_)) => Ok(RunSummary {
@@ -163,12 +174,12 @@ fn run_dir(curriculum: &Curriculum, opts: &RunOptions) -> PathBuf {
 /// by side (each holds the folder shared, so no process writes the rest of it meanwhile).
 /// Returns the shard's file.
 pub fn run_shard(
-    path: &Path,
+    curriculum: &Curriculum,
     opts: &RunOptions,
     shard: crate::shard::Shard,
 ) -> Result<PathBuf, RunError> {
-    let curriculum = Curriculum::load(path)?;
-    let dir = run_dir(&curriculum, opts);
+    let path = curriculum.path();
+    let dir = run_dir(curriculum, opts);
     let folder = RunError::Folder;
     let hash_file = dir.join(CURRICULUM_HASH);
     let stored = std::fs::read_to_string(&hash_file).map_err(|e| {
@@ -186,7 +197,7 @@ pub fn run_shard(
     }
     let _held = crate::run_folder::hold_shared(&dir).map_err(|e| folder(e.to_string()))?;
     let robot = crate::robot::Robot::load(&opts.robot).map_err(|e| folder(e.to_string()))?;
-    shards::play(&curriculum, &dir, opts, &robot, shard)
+    shards::play(curriculum, &dir, opts, &robot, shard)
 }
 
 /// Runs the stages of `curriculum` in order into `dir`, pushing the label of each one done.

@@ -7,6 +7,7 @@
 
 mod markdown;
 pub mod plot;
+pub mod seeds;
 pub mod tables;
 pub mod text;
 
