@@ -164,3 +164,37 @@ fn a_curriculum_evaluation_played_in_shards_gives_the_rows_of_the_whole_run() {
     );
     std::fs::remove_dir_all(&base).ok();
 }
+
+#[test]
+fn the_cluster_recipes_parse_and_name_files_that_exist() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/cluster");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).expect("examples/cluster") {
+        let path = entry.expect("entry").path();
+        let text = std::fs::read_to_string(&path).expect("text");
+        if path.extension().is_some_and(|e| e == "sh") {
+            let out = Command::new("bash")
+                .arg("-n")
+                .arg(&path)
+                .output()
+                .expect("bash");
+            assert!(out.status.success(), "{}: {}", display(&path), stderr(&out));
+        }
+        // Every repository file a recipe names is there.
+        for word in text.split(|c: char| c.is_whitespace() || "\"'=$(){}:".contains(c)) {
+            let word = word.trim_start_matches('-');
+            let named = ["curricula/", "scenarios/", "policies/"]
+                .iter()
+                .any(|d| word.starts_with(d));
+            if named && word.ends_with(".ron") || named && word.ends_with(".bin") {
+                let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(word);
+                assert!(file.is_file(), "{} names {word}", display(&path));
+                seen += 1;
+            }
+        }
+    }
+    assert!(
+        seen >= 6,
+        "the recipes name the repository's files ({seen})"
+    );
+}
