@@ -205,39 +205,22 @@ pub enum HoldError {
 /// Holds the existing folder `dir` for writing (see [`Held`]), or says that another process
 /// does. The lock file records the holder's process id, for the message a second writer gets.
 pub fn hold(dir: &Path) -> Result<Held, HoldError> {
-    let path = dir.join(LOCK);
+    let mut file = lock(dir, std::fs::File::try_lock)?;
     let io = |e: std::io::Error| HoldError::Io {
         dir: dir.to_owned(),
         message: e.to_string(),
     };
-    let mut file = std::fs::OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(&path)
-        .map_err(io)?;
-    match file.try_lock() {
-        Ok(()) => {}
-        Err(std::fs::TryLockError::WouldBlock) => {
-            let holder = std::fs::read_to_string(&path)
-                .ok()
-                .and_then(|t| t.trim().parse().ok());
-            return Err(HoldError::InUse {
-                dir: dir.to_owned(),
-                holder,
-            });
-        }
-        Err(std::fs::TryLockError::Error(e)) => return Err(io(e)),
-    }
     file.set_len(0).map_err(io)?;
     writeln!(file, "{}", std::process::id()).map_err(io)?;
     Ok(Held { _file: file })
 }
 
-/// Holds the existing folder `dir` shared with other readers that write only files of their
-/// own in it (evaluation shards): no process holds it for writing meanwhile.
-pub fn hold_shared(dir: &Path) -> Result<Held, HoldError> {
+/// The lock file of `dir`, opened (created if need be) and locked by `try_lock`; a lock held
+/// elsewhere is [`HoldError::InUse`], naming the holder the file records.
+fn lock(
+    dir: &Path,
+    try_lock: fn(&std::fs::File) -> Result<(), std::fs::TryLockError>,
+) -> Result<std::fs::File, HoldError> {
     let path = dir.join(LOCK);
     let io = |e: std::io::Error| HoldError::Io {
         dir: dir.to_owned(),
@@ -250,8 +233,8 @@ pub fn hold_shared(dir: &Path) -> Result<Held, HoldError> {
         .truncate(false)
         .open(&path)
         .map_err(io)?;
-    match file.try_lock_shared() {
-        Ok(()) => Ok(Held { _file: file }),
+    match try_lock(&file) {
+        Ok(()) => Ok(file),
         Err(std::fs::TryLockError::WouldBlock) => Err(HoldError::InUse {
             dir: dir.to_owned(),
             holder: std::fs::read_to_string(&path)
@@ -260,6 +243,14 @@ pub fn hold_shared(dir: &Path) -> Result<Held, HoldError> {
         }),
         Err(std::fs::TryLockError::Error(e)) => Err(io(e)),
     }
+}
+
+/// Holds the existing folder `dir` shared with other readers that write only files of their
+/// own in it (evaluation shards): no process holds it for writing meanwhile.
+pub fn hold_shared(dir: &Path) -> Result<Held, HoldError> {
+    Ok(Held {
+        _file: lock(dir, std::fs::File::try_lock_shared)?,
+    })
 }
 
 #[cfg(test)]

@@ -443,15 +443,10 @@ impl SimWorld {
     /// Sets the ball's velocity in environment `env` (a disturbance; a test gives an absurd one
     /// to force a blow-up).
     pub fn set_ball_velocity(&mut self, env: usize, velocity: Vec3) {
-        let h = &self.envs[env];
-        let mut bodies = self
-            .app
-            .world_mut()
-            .get_mut::<RapierRigidBodySet>(h.context)
-            .expect("bodies");
-        bodies
+        let ball = self.envs[env].ball;
+        self.context_mut::<RapierRigidBodySet>(env)
             .bodies
-            .get_mut(h.ball)
+            .get_mut(ball)
             .expect("ball")
             .set_linvel(velocity, true);
         self.read_env(env);
@@ -492,13 +487,9 @@ impl SimWorld {
             self.params.ground_friction, 1.0,
             "the product is the foot's"
         );
-        let h = &self.envs[env];
-        let mut colliders = self
-            .app
-            .world_mut()
-            .get_mut::<RapierContextColliders>(h.context)
-            .expect("colliders");
-        for foot in h.feet {
+        let feet = self.envs[env].feet;
+        let mut colliders = self.context_mut::<RapierContextColliders>(env);
+        for foot in feet {
             let foot = colliders.colliders.get_mut(foot).expect("foot collider");
             foot.set_friction(friction);
             foot.set_friction_combine_rule(
@@ -513,23 +504,35 @@ impl SimWorld {
     pub fn set_masses(&mut self, env: usize, scales: &[f32], payload_kg: f32) {
         let model = &self.robot.model;
         assert_eq!(scales.len(), model.bodies.len(), "one scale per body");
-        let h = &self.envs[env];
-        let mut bodies = self
-            .app
-            .world_mut()
-            .get_mut::<RapierRigidBodySet>(h.context)
-            .expect("bodies");
-        for (b, (handle, &scale)) in h.bodies.iter().zip(scales).enumerate() {
-            let payload = if b == 0 { payload_kg } else { 0.0 };
+        let masses: Vec<_> = scales
+            .iter()
+            .enumerate()
+            .map(|(b, &scale)| {
+                let payload = if b == 0 { payload_kg } else { 0.0 };
+                build::mass_properties(&model.bodies[b], scale, payload)
+            })
+            .collect();
+        let handles = self.envs[env].bodies.clone();
+        let mut bodies = self.context_mut::<RapierRigidBodySet>(env);
+        for (handle, m) in handles.iter().zip(masses) {
             bodies
                 .bodies
                 .get_mut(*handle)
                 .expect("body")
-                .set_additional_mass_properties(
-                    build::mass_properties(&model.bodies[b], scale, payload),
-                    true,
-                );
+                .set_additional_mass_properties(m, true);
         }
+    }
+
+    /// The component `C` of environment `env`'s rapier world.
+    fn context_mut<C>(&mut self, env: usize) -> Mut<'_, C>
+    where
+        C: Component<Mutability = bevy::ecs::component::Mutable>,
+    {
+        let context = self.envs[env].context;
+        self.app
+            .world_mut()
+            .get_mut::<C>(context)
+            .expect("every environment's world has rapier's components")
     }
 
     /// The robot's total mass in environment `env` as the physics has it, kg.
