@@ -250,6 +250,66 @@ fn pushes_and_command_draws_are_seeded_and_reproducible() {
 }
 
 #[test]
+fn residuals_switched_off_while_standing_leave_the_walker_to_stand_alone() {
+    const STEPPING: &str = "tests/fixtures/locomotion/tiny_stepping.ron";
+    // No pushes: the walker stands still under a stand command.
+    let calm = |path: &str| {
+        let text = std::fs::read_to_string(path)
+            .expect("fixture")
+            .replace("every_s: 0.1,", "every_s: 100.0,");
+        Locomotion::from_source(&Source::from_text(path, text)).expect("loads")
+    };
+    // Base positions over 20 decisions of a stand command, with full actions or none.
+    let stand = |task: &Locomotion, action: f32| {
+        let mut env = LocoEnv::new(task, &r1(), 1);
+        env.script_commands();
+        let mut rngs = vec![rng::env_stream(4, rng::BALL_STREAM, 0)];
+        env.reset_all(&mut rngs);
+        let a = [action; 12];
+        (0..20)
+            .map(|_| {
+                env.step_each(&[&a], &mut rngs);
+                env.world().states.base_pos[0]
+            })
+            .collect::<Vec<_>>()
+    };
+    let (on, off) = (calm(TINY), calm(STEPPING));
+    assert_eq!(
+        stand(&off, 1.0),
+        stand(&off, 0.0),
+        "the walker stands alone"
+    );
+    assert_ne!(
+        stand(&on, 1.0),
+        stand(&on, 0.0),
+        "residuals move a standing robot"
+    );
+
+    // A policy trained with them on starts a run with them off; a resume needs the same layout.
+    let base = std::env::temp_dir().join(format!("soccer_stand_res_{}", std::process::id()));
+    let (first, second) = (display(&base.join("first")), display(&base.join("second")));
+    let out = engine(&["train", TINY, "--out", &first]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let started = engine(&[
+        "train",
+        STEPPING,
+        "--init-from",
+        &display(&base.join("first/checkpoint.bin")),
+        "--out",
+        &second,
+    ]);
+    assert!(started.status.success(), "{}", stderr(&started));
+    let resumed = engine(&["train", STEPPING, "--resume", &first, "--steps", "192"]);
+    assert!(!resumed.status.success());
+    assert!(
+        stderr(&resumed).contains("refusing to resume a changed configuration"),
+        "{}",
+        stderr(&resumed)
+    );
+    std::fs::remove_dir_all(&base).ok();
+}
+
+#[test]
 fn randomised_physics_is_drawn_per_episode_from_the_seed_and_changes_the_walk() {
     let pushes = "pushes: (every_s: 0.1, speed_m_s: (0.2, 0.4)),";
     let with = |r: &str| tiny_with(pushes, &format!("{pushes} randomisation: ({r}),"));

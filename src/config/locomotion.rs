@@ -161,7 +161,22 @@ pub enum LocoActionKind {
         walker: String,
         /// Degrees per unit of action, per joint of a leg.
         residual_scale_deg: LegScales,
+        /// Whether the residuals act while the walker stands (its gait stopped); with `false`
+        /// the walker stands, and catches a push, on its own, and the residuals act only while
+        /// it steps. Default `true`.
+        #[serde(default = "yes", skip_serializing_if = "is_yes")]
+        stand_residuals: bool,
     },
+}
+
+/// `true`, the default of [`LocoActionKind::WalkerResiduals`]'s `stand_residuals`.
+fn yes() -> bool {
+    true
+}
+
+/// Whether `b` is the default `true` (left out of what is written).
+fn is_yes(b: &bool) -> bool {
+    *b
 }
 
 /// A named, weighted reward term.
@@ -331,6 +346,10 @@ pub enum LayoutAction {
         residual_scale_deg: LegScales,
         /// The walker's gains.
         walker: Box<crate::walk::WalkGains>,
+        /// Whether the residuals act while the walker stands (see
+        /// [`LocoActionKind::WalkerResiduals`]).
+        #[serde(default = "yes", skip_serializing_if = "is_yes")]
+        stand_residuals: bool,
     },
 }
 
@@ -344,6 +363,23 @@ impl LocoLayout {
     pub fn observation_len(&self) -> usize {
         let a = self.action_len();
         self.observation.iter().map(|o| o.len(a)).sum()
+    }
+
+    /// Whether a policy of `self` may start a run of `other` (`init_from`): the same layout, up
+    /// to whether the residuals act while the walker stands (the same networks on the same
+    /// inputs; a resume asks for the very same layout).
+    pub fn starts(&self, other: &LocoLayout) -> bool {
+        let standing_aside = |l: &LocoLayout| {
+            let mut l = l.clone();
+            if let LayoutAction::WalkerResiduals {
+                stand_residuals, ..
+            } = &mut l.action
+            {
+                *stand_residuals = true;
+            }
+            l
+        };
+        standing_aside(self) == standing_aside(other)
     }
 
     /// The walker's command ranges, where the actions are residuals on it.
@@ -425,10 +461,13 @@ impl Locomotion {
                     scale_deg: *scale_deg,
                 },
                 LocoActionKind::WalkerResiduals {
-                    residual_scale_deg, ..
+                    residual_scale_deg,
+                    stand_residuals,
+                    ..
                 } => LayoutAction::WalkerResiduals {
                     residual_scale_deg: residual_scale_deg.clone(),
                     walker: Box::new(self.walker.clone().expect("loaded with the file")),
+                    stand_residuals: *stand_residuals,
                 },
             },
         }
@@ -447,10 +486,12 @@ impl Locomotion {
             LayoutAction::WalkerResiduals {
                 residual_scale_deg,
                 walker,
+                stand_residuals,
             } => (
                 LocoActionKind::WalkerResiduals {
                     walker: "(the policy's own)".into(),
                     residual_scale_deg: residual_scale_deg.clone(),
+                    stand_residuals: *stand_residuals,
                 },
                 Some((**walker).clone()),
             ),

@@ -31,22 +31,27 @@ pub struct SkillBody {
     /// Physics steps since the episode began (the gait clock).
     steps: u64,
     dt: f32,
+    /// Whether the residuals act while the walker stands.
+    stand_residuals: bool,
 }
 
 impl SkillBody {
     /// The skill of `layout` on `robot`, with physics step `dt` seconds.
     pub fn new(layout: &LocoLayout, robot: &Robot, dt: f32) -> SkillBody {
-        let (scale, walker) = match &layout.action {
-            LayoutAction::JointTargets { scale_deg } => {
-                ([scale_deg.get().to_radians() as f32; LEG_JOINTS], None)
-            }
+        let (scale, walker, stand_residuals) = match &layout.action {
+            LayoutAction::JointTargets { scale_deg } => (
+                [scale_deg.get().to_radians() as f32; LEG_JOINTS],
+                None,
+                true,
+            ),
             LayoutAction::WalkerResiduals {
                 residual_scale_deg,
                 walker,
+                stand_residuals,
             } => {
                 let k = residual_scale_deg.radians();
                 let w = Walker::new((**walker).clone(), robot, f64::from(dt));
-                (std::array::from_fn(|j| k[j % 6]), Some(w))
+                (std::array::from_fn(|j| k[j % 6]), Some(w), *stand_residuals)
             }
         };
         SkillBody {
@@ -58,6 +63,7 @@ impl SkillBody {
             last: [0.0; LEG_JOINTS],
             steps: 0,
             dt,
+            stand_residuals,
         }
     }
 
@@ -102,8 +108,13 @@ impl SkillBody {
                     vy: f64::from(command[1]),
                     yaw_rate: f64::from(command[2]),
                 };
+                let on = if self.stand_residuals || walker.stepping() {
+                    1.0
+                } else {
+                    0.0
+                };
                 let residual: [f32; LEG_JOINTS] =
-                    std::array::from_fn(|k| self.scale[k] * self.u[k]);
+                    std::array::from_fn(|k| on * self.scale[k] * self.u[k]);
                 walker.targets_with(&Body::of(s, i), &want, &residual)
             }
         }

@@ -43,6 +43,7 @@ impl Skill {
                             ankle_roll: zero,
                         },
                         walker: Box::new(g.clone()),
+                        stand_residuals: true,
                     },
                 }
             }

@@ -74,6 +74,16 @@ fn check_layout(stored: Option<&PolicyLayout>, task: Option<&PolicyLayout>) -> R
 /// Refuses a task of another kind or locomotion layout than the stored policy's: a locomotion
 /// policy plays only the locomotion layout it was trained with, and no other task plays it.
 fn check_locomotion(stored: Option<&LocoLayout>, task: Option<&LocoLayout>) -> Result<(), String> {
+    check_locomotion_by(stored, task, |a, b| a == b)
+}
+
+/// [`check_locomotion`] for a run started from a stored policy: the layouts `same` says start
+/// one another ([`LocoLayout::starts`]).
+fn check_locomotion_by(
+    stored: Option<&LocoLayout>,
+    task: Option<&LocoLayout>,
+    same: impl Fn(&LocoLayout, &LocoLayout) -> bool,
+) -> Result<(), String> {
     let text = |l: Option<&LocoLayout>| match l {
         Some(l) => format!(
             "locomotion, {} observations {:?}, actions {}",
@@ -87,8 +97,10 @@ fn check_locomotion(stored: Option<&LocoLayout>, task: Option<&LocoLayout>) -> R
         ),
         None => "not a locomotion layout".to_owned(),
     };
-    if stored == task {
-        return Ok(());
+    match (stored, task) {
+        (Some(a), Some(b)) if same(a, b) => return Ok(()),
+        (None, None) => return Ok(()),
+        _ => {}
     }
     Err(format!(
         "the stored policy's layout ({}) differs from this run's ({}): a policy is bound to \
@@ -342,9 +354,10 @@ pub fn init_from<T: VecTask>(
         )));
     }
     check_layout(stored.header.layout.as_ref(), task.layout().as_ref()).map_err(at)?;
-    check_locomotion(
+    check_locomotion_by(
         stored.header.locomotion_layout.as_ref(),
         task.locomotion_layout().as_ref(),
+        LocoLayout::starts,
     )
     .map_err(at)?;
     let model = stored.model(&device.clone().autodiff()).map_err(at)?;
