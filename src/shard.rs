@@ -146,6 +146,24 @@ pub struct ShardHeader {
 }
 
 impl ShardHeader {
+    /// The header of shard `shard` of the evaluation of `scenario` by `controller` (see
+    /// [`ShardHeader::controller`]) with `time_limit_s` per trial (the scenario's own limit when
+    /// `None`).
+    pub fn of(
+        shard: Shard,
+        scenario: &crate::config::Scenario,
+        controller: String,
+        time_limit_s: Option<f64>,
+    ) -> ShardHeader {
+        ShardHeader {
+            shard,
+            total: scenario.evaluation_trials().unwrap_or(0),
+            scenario: scenario.hash(),
+            controller,
+            time_limit_s: time_limit_s.unwrap_or(scenario.spec().limits.episode_s.get()),
+        }
+    }
+
     /// The first line of the shard file (with its newline).
     pub fn line(&self) -> String {
         let t = self.shard.trials(self.total);

@@ -84,16 +84,9 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         player.load_evaluation(&scenario, &robot, time_limit)?;
     let threads =
         threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let total = scenario.evaluation_trials().unwrap_or(0);
-    let header = shard
-        .zip(identity)
-        .map(|(shard, controller)| crate::shard::ShardHeader {
-            shard,
-            total,
-            scenario: scenario.hash(),
-            controller,
-            time_limit_s: time_limit.unwrap_or(scenario.spec().limits.episode_s.get()),
-        });
+    let header = shard.zip(identity).map(|(shard, controller)| {
+        crate::shard::ShardHeader::of(shard, &scenario, controller, time_limit)
+    });
     let rows = crate::eval::evaluate_trials(
         &scenario,
         &robot,
@@ -101,7 +94,7 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         time_limit,
         (envs, threads),
         &stop,
-        shard.map(|s| s.trials(total)),
+        header.as_ref().map(|h| h.shard.trials(h.total)),
     )
     .map_err(|e| {
         if stop.requested() {

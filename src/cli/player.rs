@@ -49,11 +49,8 @@ impl Player {
     /// `gait-only`, or `baseline:gains=<sha256>,rules=<sha256>,skill=<sha256 or none>`, the
     /// digests of the files' bytes.
     pub fn identity(&self) -> Result<String, Failure> {
-        let digest = |p: &std::path::Path| -> Result<String, Failure> {
-            let bytes = std::fs::read(p)
-                .map_err(|e| Failure::Usage(format!("{}: cannot be read: {e}", p.display())))?;
-            Ok(crate::config::sha256_bytes_hex(&bytes))
-        };
+        let digest =
+            |p: &std::path::Path| crate::config::sha256_file_hex(p).map_err(Failure::Usage);
         Ok(match &self.policy {
             Some(p) => format!("policy:{}", digest(p)?),
             None if self.gait_only => "gait-only".to_owned(),

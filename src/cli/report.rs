@@ -22,25 +22,19 @@ pub struct Args {
     dir: PathBuf,
 }
 
-/// Writes the report of the run folder of `args` and prints the files written.
+/// Writes the report of the run folder of `args` (or the pooled report of a parent of seeds'
+/// runs) and prints the files written.
 pub fn exec(args: Args) -> Result<ExitCode, Failure> {
     let dir = args.dir;
-    if crate::report::seeds::is_parent(&dir) {
-        let w = crate::report::seeds::write(&dir).map_err(Failure::Failed)?;
-        let mut out = io::stdout().lock();
-        for f in &w.files {
-            writeln!(out, "{}", dir.join(f).display())?;
-        }
-        return Ok(ExitCode::SUCCESS);
+    let files = if crate::report::seeds::is_parent(&dir) {
+        crate::report::seeds::write(&dir).map(|w| w.files)
+    } else {
+        crate::report::write(&dir).map(|w| w.files)
     }
-    match crate::report::write(&dir) {
-        Ok(w) => {
-            let mut out = io::stdout().lock();
-            for f in &w.files {
-                writeln!(out, "{}", dir.join(f).display())?;
-            }
-            Ok(ExitCode::SUCCESS)
-        }
-        Err(e) => Err(Failure::Failed(e)),
+    .map_err(Failure::Failed)?;
+    let mut out = io::stdout().lock();
+    for f in &files {
+        writeln!(out, "{}", dir.join(f).display())?;
     }
+    Ok(ExitCode::SUCCESS)
 }

@@ -105,6 +105,13 @@ pub fn sha256_bytes_hex(bytes: &[u8]) -> String {
         .collect()
 }
 
+/// SHA-256 of the bytes of the file at `path` in lowercase hex; the error names the file.
+pub fn sha256_file_hex(path: &std::path::Path) -> Result<String, String> {
+    let bytes =
+        std::fs::read(path).map_err(|e| format!("{}: cannot be read: {e}", path.display()))?;
+    Ok(sha256_bytes_hex(&bytes))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -557,11 +557,7 @@ impl StagePlayer {
         use crate::config::curriculum::ControllerSpec as C;
         use crate::eval::Controller;
         let file_identity = |path: &Path| -> Result<String, String> {
-            let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-            Ok(format!(
-                "policy:{}",
-                crate::config::sha256_bytes_hex(&bytes)
-            ))
+            Ok(format!("policy:{}", crate::config::sha256_file_hex(path)?))
         };
         let (controller, identity) = match controller {
             C::Policy(train) => {
@@ -596,13 +592,12 @@ impl StagePlayer {
         index: usize,
         count: usize,
     ) -> Result<crate::shard::ShardHeader, String> {
-        Ok(crate::shard::ShardHeader {
-            shard: crate::shard::Shard::new(index, count)?,
-            total: scenario.evaluation_trials().unwrap_or(0),
-            scenario: scenario.hash(),
-            controller: self.identity.clone(),
-            time_limit_s: self.limit.unwrap_or(scenario.spec().limits.episode_s.get()),
-        })
+        Ok(crate::shard::ShardHeader::of(
+            crate::shard::Shard::new(index, count)?,
+            scenario,
+            self.identity.clone(),
+            self.limit,
+        ))
     }
 }
 
