@@ -128,12 +128,11 @@ struct HeaderFields {
 /// Checks that `path` is a checkpoint or policy file of a locomotion task ([`check`], and its
 /// header records a locomotion layout).
 pub fn check_locomotion(path: &Path) -> Result<(), String> {
-    check(path)?;
+    let blocks = checked(path)?;
     #[derive(serde::Deserialize)]
     struct Locomotion {
         locomotion_layout: Option<serde::de::IgnoredAny>,
     }
-    let blocks = read(path)?;
     match serde_json::from_slice::<Locomotion>(&blocks.header) {
         Ok(Locomotion {
             locomotion_layout: Some(_),
@@ -151,10 +150,15 @@ pub fn check_locomotion(path: &Path) -> Result<(), String> {
 /// learner's). Whether each field's value fits the learner is the learner's to say when it loads
 /// the file.
 pub fn check(path: &Path) -> Result<(), String> {
+    checked(path).map(|_| ())
+}
+
+/// [`check`], keeping the blocks read.
+fn checked(path: &Path) -> Result<Blocks, String> {
     let blocks = read(path)?;
     serde_json::from_slice::<HeaderFields>(&blocks.header)
-        .map(|_| ())
-        .map_err(|e| malformed_header(path, &e))
+        .map_err(|e| malformed_header(path, &e))?;
+    Ok(blocks)
 }
 
 #[cfg(test)]
