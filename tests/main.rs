@@ -75,5 +75,8 @@ mod docs;
 /// walking bench on scripted commands.
 mod locomotion;
 
+/// Data-parallel training: virtual ranks, MPI processes (feature `mpi`), resumes, stalls.
+mod ranks;
+
 /// One writer per run folder: a second writer exits 2, a killed run's lock blocks nothing.
 mod writers;

@@ -60,7 +60,9 @@ pub fn learner(
     let (adv, ret) = (col(batch, -1.0, 1.0), col(batch, -1.0, 1.0));
     let idx: Vec<usize> = (0..batch).collect();
     let mut step = || {
-        trainer.minibatch(&idx, &o, &a, &lp, &v, &adv, &ret, obs, act, 3e-4);
+        trainer
+            .minibatch(&idx, &o, &a, &lp, &v, &adv, &ret, obs, act, 3e-4)
+            .expect("a single-rank step exchanges nothing");
     };
     step();
     let clock = Instant::now();

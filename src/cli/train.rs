@@ -19,10 +19,18 @@ checkpoint.bin (every checkpoint_every updates and at the end) and log.csv (one 
 A stopped run resumes from its last checkpoint with --resume; resuming with a changed
 configuration is refused. Progress goes to standard error: a bar on a terminal, lines otherwise.
 
+Data-parallel runs (DD-PPO): K ranks each step the scenario's `envs` environments and combine
+every minibatch's gradients, so an update learns from K times the samples; --steps counts all
+ranks' steps. `--virtual-ranks K` runs the ranks as threads of one process; `mpiexec -n K
+engine train ...` (an engine built with `--features mpi`) runs them as MPI processes, with the
+same results bit for bit. Rank 0 writes the folder; a resume needs the same K.
+
 Examples:
   engine train scenarios/near_ball.ron --steps 300000 --out runs/near_ball
   engine train scenarios/near_ball.ron --resume runs/near_ball
-  engine train scenarios/full_region.ron --init-from runs/near_ball/checkpoint.bin --out runs/full")]
+  engine train scenarios/full_region.ron --init-from runs/near_ball/checkpoint.bin --out runs/full
+  engine train scenarios/near_ball.ron --virtual-ranks 2 --threads 1 --out runs/two_ranks
+  mpiexec -n 2 engine train scenarios/near_ball.ron --threads 1 --out runs/two_ranks")]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The training scenario (a shooting `Scenario(..)` or a `Locomotion(..)` task).
@@ -51,6 +59,14 @@ pub struct Args {
     /// The robot's drive file.
     #[arg(long, default_value = "assets/robots/r1/r1.ron")]
     robot: PathBuf,
+    /// Train as K data-parallel ranks, threads of this process (each with `envs` environments
+    /// and --threads worker threads).
+    #[arg(long, value_parser = num::count::<usize>)]
+    virtual_ranks: Option<usize>,
+    /// Seconds a rank waits for the others at an exchange before it stops the run (a stalled or
+    /// dead rank).
+    #[arg(long, default_value_t = 900.0, value_parser = num::positive)]
+    rank_timeout_s: f64,
 }
 
 /// Trains (or resumes) the run of `args`, printing the updates, the checkpoint and the log.
@@ -65,7 +81,12 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         init_from,
         resume,
         robot,
+        virtual_ranks,
+        rank_timeout_s,
     } = args;
+    let timeout = std::time::Duration::from_secs_f64(rank_timeout_s);
+    let (ranks, session) = ranks(virtual_ranks, timeout)?;
+    let lead = ranks.rank() == 0;
     let file = match crate::config::ConfigFile::load(&scenario)? {
         crate::config::ConfigFile::Scenario(s) => Loaded::Shooting(*s),
         crate::config::ConfigFile::Locomotion(l) => Loaded::Locomotion(*l),
@@ -101,8 +122,10 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         ppo.check(n)
             .map_err(|why| Failure::Usage(format!("--envs {n}: {why}")))?;
     }
-    if let Some(n) = steps {
-        note_rounding(target, n, envs);
+    if let Some(n) = steps
+        && lead
+    {
+        note_rounding(target, n, envs, ranks.count());
     }
     let o = crate::train::Overrides {
         steps,
@@ -125,8 +148,11 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         console: crate::train::Console::new(),
         total: 0,
     };
-    let done = crate::train::run_target(target, &robot, &o, &start, &out, &mut progress)
-        .map_err(Failure::from)?;
+    let done = crate::train::run_ranked(target, &robot, &o, &start, &out, &mut progress, ranks);
+    let done = done.map_err(|e| session.failed(Failure::from(e)))?;
+    if !lead {
+        return Ok(ExitCode::SUCCESS);
+    }
     if done.updates < progress.total {
         // Only a stop ends training before its updates: Ctrl-C, at a checkpoint.
         return Err(Failure::Interrupted(format!(
@@ -146,15 +172,86 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The MPI session of a rank launched by `mpiexec`, held until the run ends.
+#[derive(Default)]
+struct Session {
+    #[cfg(feature = "mpi")]
+    mpi: Option<crate::rl::mpi::MpiSession>,
+}
+
+impl Session {
+    /// A failed rank's error: under MPI, printed before the whole job is aborted (the other
+    /// ranks would wait for this one); otherwise returned.
+    fn failed(&self, f: Failure) -> Failure {
+        #[cfg(feature = "mpi")]
+        if let Some(s) = &self.mpi {
+            eprintln!("error: {f}; aborting every rank");
+            s.abort(1);
+        }
+        f
+    }
+}
+
+/// The ranks of this run: `--virtual-ranks K`, this process's place under an MPI launcher, or
+/// one.
+fn ranks(
+    virtual_ranks: Option<usize>,
+    timeout: std::time::Duration,
+) -> Result<(crate::train::Ranks, Session), Failure> {
+    use crate::train::Ranks;
+    let launched = crate::rl::collective::launched_size();
+    if let (Some(k), Some(n)) = (virtual_ranks, launched)
+        && n > 1
+    {
+        return Err(Failure::Usage(format!(
+            "--virtual-ranks {k} under an MPI launcher of {n} processes: use one or the other"
+        )));
+    }
+    if let Some(k) = virtual_ranks {
+        let ranks = match k {
+            1 => Ranks::One,
+            k => Ranks::Virtual(k, timeout),
+        };
+        return Ok((ranks, Session::default()));
+    }
+    match launched {
+        Some(n) if n > 1 => launched_ranks(n, timeout),
+        _ => Ok((Ranks::One, Session::default())),
+    }
+}
+
+#[cfg(feature = "mpi")]
+fn launched_ranks(
+    _n: usize,
+    timeout: std::time::Duration,
+) -> Result<(crate::train::Ranks, Session), Failure> {
+    let mpi = crate::rl::mpi::MpiSession::init().map_err(Failure::Usage)?;
+    let comm = mpi.ranks(timeout);
+    let session = Session { mpi: Some(mpi) };
+    Ok((crate::train::Ranks::Process(Box::new(comm)), session))
+}
+
+#[cfg(not(feature = "mpi"))]
+fn launched_ranks(
+    n: usize,
+    _timeout: std::time::Duration,
+) -> Result<(crate::train::Ranks, Session), Failure> {
+    Err(Failure::Usage(format!(
+        "started by an MPI launcher as one of {n} processes, but this engine was built without \
+         MPI: rebuild with `cargo build --release --features mpi` (or train in one process with \
+         --virtual-ranks {n})"
+    )))
+}
+
 /// Training runs whole updates: says so on standard error when `--steps n` is rounded up.
-fn note_rounding(target: Target<'_>, n: u64, envs: Option<usize>) {
+fn note_rounding(target: Target<'_>, n: u64, envs: Option<usize>, ranks: usize) {
     let t = target.training();
     let envs = envs.unwrap_or(t.envs).max(1);
-    let per = (t.ppo.rollout_len(envs) * envs) as u64;
+    let per = (t.ppo.rollout_len(envs) * envs * ranks) as u64;
     if n % per != 0 {
         eprintln!(
             "note: --steps {n} is rounded up to {} updates of {per} experiences \
-             ({} steps; buffer_size {} over {envs} environments)",
+             ({} steps; buffer_size {} over {envs} environments, {ranks} rank(s))",
             n.div_ceil(per),
             n.div_ceil(per) * per,
             t.ppo.buffer_size

@@ -13,9 +13,11 @@ use burn::store::ModuleRecord;
 use burn::tensor::{Bytes, Device};
 use serde::{Deserialize, Serialize};
 
+use super::collective::{Collective, Solo};
 use super::net::ActorCritic;
 use super::normalizer::Normalizer;
 use super::policy::Policy;
+use super::ppo::ranks::Streams;
 use super::ppo::{Counters, Shape, TrainSpec, Trainer};
 use super::vec_task::VecTask;
 use crate::config::locomotion::LocoLayout;
@@ -36,10 +38,17 @@ pub struct Header {
     pub counters: Counters,
     /// Observation normalisation.
     pub normalizer: Normalizer,
-    /// The policy stream (action noise, shuffles).
+    /// The policy stream (action noise, shuffles); rank 0's in a data-parallel run.
     pub rng: RngState,
-    /// The environments' streams at the checkpoint boundary, before its resets.
+    /// The environments' streams at the checkpoint boundary, before its resets (every rank's,
+    /// rank after rank, in a data-parallel run).
     pub env_rngs: Vec<RngState>,
+    /// The ranks of a data-parallel run (absent for one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ranks: Option<usize>,
+    /// The policy streams of ranks 1.. of a data-parallel run.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rank_rngs: Vec<RngState>,
     /// The observation and action layout the policy is bound to (absent in checkpoints of
     /// tasks other than the shooting task, and in those written before layouts were recorded:
     /// the paper's 59 observations and 12 residuals on the gait prior).
@@ -139,6 +148,22 @@ pub fn save<T: VecTask>(
     path: &Path,
     config_hash: &str,
 ) -> Result<(), String> {
+    let streams = Streams {
+        policy: vec![RngState::of(&trainer.rng)],
+        envs: trainer.boundary_rngs.iter().map(RngState::of).collect(),
+    };
+    save_streams(trainer, &streams, path, config_hash)
+}
+
+/// As [`save`], with every rank's `streams` ([`Trainer::all_streams`]): what rank 0 of a
+/// data-parallel run writes.
+pub fn save_streams<T: VecTask>(
+    trainer: &Trainer<T>,
+    streams: &Streams,
+    path: &Path,
+    config_hash: &str,
+) -> Result<(), String> {
+    let ranks = streams.policy.len();
     let header = Header {
         config_hash: config_hash.to_owned(),
         spec: trainer.spec.clone(),
@@ -153,8 +178,10 @@ pub fn save<T: VecTask>(
             episodes: trainer.episodes,
         },
         normalizer: trainer.norm.clone(),
-        rng: RngState::of(&trainer.rng),
-        env_rngs: trainer.boundary_rngs.iter().map(RngState::of).collect(),
+        rng: streams.policy[0].clone(),
+        env_rngs: streams.envs.clone(),
+        ranks: (ranks > 1).then_some(ranks),
+        rank_rngs: streams.policy[1..].to_vec(),
         layout: trainer.task.layout(),
         locomotion_layout: trainer.task.locomotion_layout(),
         locomotion_commands: trainer.task.locomotion_commands(),
@@ -222,6 +249,8 @@ impl Stored {
         let header = Header {
             rng: RngState::of(&rng::stream(0, rng::POLICY_STREAM)),
             env_rngs: Vec::new(),
+            ranks: None,
+            rank_rngs: Vec::new(),
             ..self.header.clone()
         };
         let json = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
@@ -260,6 +289,18 @@ pub fn resume<T: VecTask>(
     device: &Device,
     config_hash: &str,
 ) -> Result<Trainer<T>, String> {
+    resume_ranked(path, task, device, config_hash, Box::new(Solo))
+}
+
+/// As [`resume`], as rank `comm.rank()` of a data-parallel run: refused unless the run was
+/// stored by as many ranks.
+pub fn resume_ranked<T: VecTask>(
+    path: &Path,
+    task: T,
+    device: &Device,
+    config_hash: &str,
+    comm: Box<dyn Collective>,
+) -> Result<Trainer<T>, String> {
     let stored = read(path)?;
     let h = &stored.header;
     let at = |what: String| format!("{}: {what}", path.display());
@@ -278,13 +319,21 @@ pub fn resume<T: VecTask>(
             h.config_hash, config_hash
         )));
     }
+    let (rank, ranks) = (comm.rank(), comm.size());
+    if h.ranks.unwrap_or(1) != ranks {
+        return Err(at(format!(
+            "stored by a run of {} rank(s); this one has {ranks}: a data-parallel run resumes \
+             only with the ranks it was started with",
+            h.ranks.unwrap_or(1)
+        )));
+    }
     if (h.shape.obs_dim, h.shape.act_dim, h.env_rngs.len())
-        != (task.obs_dim(), task.act_dim(), task.envs())
+        != (task.obs_dim(), task.act_dim(), task.envs() * ranks)
     {
         return Err(at(format!(
             "stored for {} environments of {} observations and {} actions; this run has {}, {} \
              and {}",
-            h.env_rngs.len(),
+            h.env_rngs.len() / ranks,
             h.shape.obs_dim,
             h.shape.act_dim,
             task.envs(),
@@ -303,9 +352,16 @@ pub fn resume<T: VecTask>(
     let optim = super::ppo::optimizer(&h.spec.ppo)
         .from_bytes(Bytes::from_bytes_vec(stored.optim.clone()))
         .map_err(|e| at(format!("malformed optimiser state: {e:?}")))?;
-    let rng = h.rng.restore().map_err(at)?;
-    let envs = h
-        .env_rngs
+    let rng = match rank {
+        0 => &h.rng,
+        r => h
+            .rank_rngs
+            .get(r - 1)
+            .ok_or_else(|| at(format!("holds no stream of rank {r}")))?,
+    };
+    let rng = rng.restore().map_err(at)?;
+    let n = task.envs();
+    let envs = h.env_rngs[rank * n..(rank + 1) * n]
         .iter()
         .map(RngState::restore)
         .collect::<Result<Vec<_>, _>>()
@@ -326,6 +382,7 @@ pub fn resume<T: VecTask>(
         rng,
         envs,
         c,
+        comm,
     )
 }
 
@@ -337,6 +394,17 @@ pub fn init_from<T: VecTask>(
     spec: TrainSpec,
     task: T,
     device: &Device,
+) -> Result<Trainer<T>, String> {
+    init_from_ranked(path, spec, task, device, Box::new(Solo))
+}
+
+/// As [`init_from`], as rank `comm.rank()` of a data-parallel run.
+pub fn init_from_ranked<T: VecTask>(
+    path: &Path,
+    spec: TrainSpec,
+    task: T,
+    device: &Device,
+    comm: Box<dyn Collective>,
 ) -> Result<Trainer<T>, String> {
     let stored = read(path)?;
     let at = |what: String| format!("{}: {what}", path.display());
@@ -361,7 +429,7 @@ pub fn init_from<T: VecTask>(
     )
     .map_err(at)?;
     let model = stored.model(&device.clone().autodiff()).map_err(at)?;
-    let mut t = Trainer::new(spec, task, device)?;
+    let mut t = Trainer::new_ranked(spec, task, device, comm)?;
     t.model = model;
     t.norm = stored.header.normalizer.clone();
     if let Some(r) = &stored.header.return_normalizer {

@@ -9,12 +9,17 @@
 //! - [`toy`]: a small built-in task with a known solvable return;
 //! - [`policy`]: a trained policy for acting, and the policy edge where its output becomes the
 //!   applied action;
-//! - [`ppo`]: rollouts and updates; [`checkpoint`]: saving and resuming.
+//! - [`ppo`]: rollouts and updates; [`checkpoint`]: saving and resuming;
+//! - [`collective`]: the exchanges of a data-parallel run's ranks (threads of one process, or MPI
+//!   processes with the `mpi` feature, in `mpi`).
 
 pub mod checkpoint;
+pub mod collective;
 pub mod config;
 pub mod gae;
 pub mod loss;
+#[cfg(feature = "mpi")]
+pub mod mpi;
 pub mod net;
 pub mod normalizer;
 pub mod policy;

@@ -35,30 +35,20 @@ impl Normalizer {
 
     /// Folds in `rows` (row-major, `dim` values each).
     pub fn update(&mut self, rows: &[f32]) {
-        let d = self.dim();
-        if d == 0 || rows.is_empty() {
+        self.merge(&Moments::of(rows, self.dim()));
+    }
+
+    /// Folds in the moments of a batch (Chan et al.'s pairwise update).
+    pub fn merge(&mut self, m: &Moments) {
+        let (d, n) = (self.dim(), m.count);
+        if d == 0 || n == 0.0 {
             return;
-        }
-        let n = (rows.len() / d) as f64;
-        let mut mean = vec![0.0f64; d];
-        for row in rows.chunks_exact(d) {
-            for (m, &x) in mean.iter_mut().zip(row) {
-                *m += f64::from(x);
-            }
-        }
-        mean.iter_mut().for_each(|m| *m /= n);
-        let mut m2 = vec![0.0f64; d];
-        for row in rows.chunks_exact(d) {
-            for ((s, &x), m) in m2.iter_mut().zip(row).zip(&mean) {
-                let e = f64::from(x) - m;
-                *s += e * e;
-            }
         }
         let total = self.count + n;
         for k in 0..d {
-            let delta = mean[k] - self.mean[k];
+            let delta = m.mean[k] - self.mean[k];
             self.mean[k] += delta * n / total;
-            self.m2[k] += m2[k] + delta * delta * self.count * n / total;
+            self.m2[k] += m.m2[k] + delta * delta * self.count * n / total;
         }
         self.count = total;
     }
@@ -80,6 +70,64 @@ impl Normalizer {
         for (k, x) in row.iter_mut().enumerate() {
             let z = (f64::from(*x) - self.mean[k]) / (self.variance(k) + 1e-8).sqrt();
             *x = (z as f32).clamp(-CLIP, CLIP);
+        }
+    }
+}
+
+/// A batch's count, mean and sum of squared deviations per dimension (two passes, in f64).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Moments {
+    /// Rows.
+    pub count: f64,
+    /// Mean per dimension.
+    pub mean: Vec<f64>,
+    /// Sum of squared deviations from the mean, per dimension.
+    pub m2: Vec<f64>,
+}
+
+impl Moments {
+    /// The moments of `rows` (row-major, `d` values each).
+    pub fn of(rows: &[f32], d: usize) -> Moments {
+        if d == 0 || rows.is_empty() {
+            return Moments {
+                count: 0.0,
+                mean: vec![0.0; d],
+                m2: vec![0.0; d],
+            };
+        }
+        let n = (rows.len() / d) as f64;
+        let mut mean = vec![0.0f64; d];
+        for row in rows.chunks_exact(d) {
+            for (m, &x) in mean.iter_mut().zip(row) {
+                *m += f64::from(x);
+            }
+        }
+        mean.iter_mut().for_each(|m| *m /= n);
+        let mut m2 = vec![0.0f64; d];
+        for row in rows.chunks_exact(d) {
+            for ((s, &x), m) in m2.iter_mut().zip(row).zip(&mean) {
+                let e = f64::from(x) - m;
+                *s += e * e;
+            }
+        }
+        Moments { count: n, mean, m2 }
+    }
+
+    /// The moments as numbers: count, means, sums of squares.
+    pub fn values(&self) -> Vec<f64> {
+        let mut v = vec![self.count];
+        v.extend(&self.mean);
+        v.extend(&self.m2);
+        v
+    }
+
+    /// The moments of [`Moments::values`].
+    pub fn of_values(v: &[f64]) -> Moments {
+        let d = (v.len() - 1) / 2;
+        Moments {
+            count: v[0],
+            mean: v[1..1 + d].to_vec(),
+            m2: v[1 + d..].to_vec(),
         }
     }
 }
@@ -113,6 +161,22 @@ mod tests {
             assert!((norm.variance(k) - var).abs() < 1e-9, "variance {k}");
         }
         assert_eq!(norm.count, 1000.0);
+    }
+
+    #[test]
+    fn merging_batch_moments_in_order_equals_updating_with_the_batches() {
+        let rows: Vec<f32> = (0..60)
+            .map(|k| (k as f32 * 0.37).sin() * 3.0 + 1.0)
+            .collect();
+        let (mut a, mut b) = (Normalizer::new(3), Normalizer::new(3));
+        for chunk in rows.chunks(21) {
+            a.update(chunk);
+            let m = Moments::of(chunk, 3);
+            b.merge(&Moments::of_values(&m.values()));
+        }
+        assert_eq!(a, b, "bit for bit");
+        b.merge(&Moments::of(&[], 3));
+        assert_eq!(a, b, "an empty batch changes nothing");
     }
 
     #[test]

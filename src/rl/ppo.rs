@@ -14,6 +14,7 @@ use burn::tensor::{Device, Tensor};
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
+use super::collective::{Collective, Solo};
 use super::config::{Activation, NetConfig, PpoConfig};
 use super::gae::{StepEnd, advantages};
 use super::loss::{clipped_surrogate, value_loss};
@@ -50,7 +51,12 @@ impl TrainSpec {
     /// Updates a run of `envs` environments makes in all: `total_steps` over the experiences of
     /// one rollout, rounded up.
     pub fn total_updates(&self, envs: usize) -> u64 {
-        let per = (self.ppo.rollout_len(envs) * envs) as u64;
+        self.total_updates_over(envs, 1)
+    }
+
+    /// Updates a run of `ranks` ranks of `envs` environments each makes in all.
+    pub fn total_updates_over(&self, envs: usize, ranks: usize) -> u64 {
+        let per = (self.ppo.rollout_len(envs) * envs * ranks) as u64;
         self.total_steps.div_ceil(per).max(1)
     }
 }
@@ -203,11 +209,18 @@ pub struct Trainer<T: VecTask> {
     pub(super) ret_norm: Normalizer,
     /// Each environment's discounted return so far (restarted with each episode).
     ret_acc: Vec<f64>,
+    /// The ranks of a data-parallel run ([`ranks`]; [`Solo`] otherwise).
+    pub(super) comm: Box<dyn Collective>,
 }
 
 /// The environments' ball streams of a run.
 pub fn env_rngs(seed: u64, n: usize) -> Vec<ChaCha8Rng> {
-    (0..n)
+    env_rngs_from(seed, 0, n)
+}
+
+/// The ball streams of environments `first .. first + n` of a run (a rank's).
+pub fn env_rngs_from(seed: u64, first: usize, n: usize) -> Vec<ChaCha8Rng> {
+    (first..first + n)
         .map(|i| rng::env_stream(seed, rng::BALL_STREAM, i))
         .collect()
 }
@@ -222,6 +235,17 @@ pub(super) fn optimizer(ppo: &PpoConfig) -> ModuleOptimizer {
 impl<T: VecTask> Trainer<T> {
     /// A fresh run: networks from the `init` stream, every environment reset from its stream.
     pub fn new(spec: TrainSpec, task: T, device: &Device) -> Result<Trainer<T>, String> {
+        Trainer::new_ranked(spec, task, device, Box::new(Solo))
+    }
+
+    /// A fresh run as rank `comm.rank()` of a data-parallel run ([`ranks`]): the same networks
+    /// on every rank, this rank's environments and stream.
+    pub fn new_ranked(
+        spec: TrainSpec,
+        task: T,
+        device: &Device,
+        comm: Box<dyn Collective>,
+    ) -> Result<Trainer<T>, String> {
         spec.ppo.check(task.envs())?;
         let device = device.clone().autodiff();
         let mut init = rng::stream(spec.seed, rng::INIT_STREAM);
@@ -236,8 +260,8 @@ impl<T: VecTask> Trainer<T> {
         let optim = optimizer(&spec.ppo);
         let mut t = Trainer {
             norm: Normalizer::new(task.obs_dim()),
-            rng: rng::stream(spec.seed, rng::POLICY_STREAM),
-            env_rngs: env_rngs(spec.seed, n),
+            rng: ranks::rank_stream(spec.seed, comm.rank()),
+            env_rngs: env_rngs_from(spec.seed, comm.rank() * n, n),
             boundary_rngs: Vec::new(),
             spec,
             task,
@@ -251,6 +275,7 @@ impl<T: VecTask> Trainer<T> {
             seg_len: vec![0; n],
             ret_norm: Normalizer::new(1),
             ret_acc: vec![0.0; n],
+            comm,
         };
         t.boundary()?;
         Ok(t)
@@ -277,9 +302,11 @@ impl<T: VecTask> Trainer<T> {
         rng: ChaCha8Rng,
         boundary_rngs: Vec<ChaCha8Rng>,
         counters: &Counters,
+        comm: Box<dyn Collective>,
     ) -> Result<Trainer<T>, String> {
         let n = task.envs();
         let mut t = Trainer {
+            comm,
             ret_norm,
             ret_acc: vec![0.0; n],
             spec,
@@ -303,7 +330,7 @@ impl<T: VecTask> Trainer<T> {
 
     /// Updates the run will make in all.
     pub fn total_updates(&self) -> u64 {
-        self.spec.total_updates(self.task.envs())
+        self.spec.total_updates_over(self.task.envs(), self.ranks())
     }
 
     /// Whether the run has made all its updates.
@@ -341,13 +368,14 @@ impl<T: VecTask> Trainer<T> {
         let policy = self.policy();
         let mut r = self.rollout(&policy)?;
         self.bootstrap(&policy, &mut r);
-        self.steps += r.rewards.len() as u64;
+        self.steps += (r.rewards.len() * self.ranks()) as u64;
+        r.tally = self.all_episodes(std::mem::take(&mut r.tally))?;
         self.episodes += r.tally.count;
         if ppo.normalize_observations {
-            self.norm.update(&r.raw_obs);
+            self.fold_observations(&r.raw_obs)?;
         }
         if ppo.normalize_returns {
-            self.ret_norm.update(&r.disc_returns);
+            self.fold_returns(&r.disc_returns)?;
             let scale = (1.0 / (self.ret_norm.variance(0) + 1e-8).sqrt()) as f32;
             r.rewards.iter_mut().for_each(|x| *x *= scale);
         }
@@ -355,8 +383,8 @@ impl<T: VecTask> Trainer<T> {
         let learn_clock = std::time::Instant::now();
         let adv = self.gae(&r);
         let returns: Vec<f32> = adv.iter().zip(&r.values).map(|(a, v)| a + v).collect();
-        let explained_variance = explained_variance(&r.values, &returns);
-        let losses = self.learn(&r, &adv, &returns, lr);
+        let explained_variance = self.all_explained_variance(&r.values, &returns)?;
+        let losses = self.learn(&r, &adv, &returns, lr)?;
         r.timing.learn_s = learn_clock.elapsed().as_secs_f64();
         self.updates += 1;
         if self
@@ -585,7 +613,13 @@ impl<T: VecTask> Trainer<T> {
     }
 
     /// `epochs` passes of shuffled minibatches over the rollout; the mean loss terms.
-    fn learn(&mut self, r: &Rollout, adv: &[f32], returns: &[f32], lr: f64) -> LossStats {
+    fn learn(
+        &mut self,
+        r: &Rollout,
+        adv: &[f32],
+        returns: &[f32],
+        lr: f64,
+    ) -> Result<LossStats, String> {
         let ppo = self.spec.ppo.clone();
         let (d, a_dim) = (self.task.obs_dim(), self.task.act_dim());
         let total = returns.len();
@@ -611,15 +645,16 @@ impl<T: VecTask> Trainer<T> {
                     d,
                     a_dim,
                     lr,
-                );
+                )?;
                 sums.add(&m);
                 count += 1.0;
             }
         }
-        sums.mean(count)
+        self.all_losses(sums.mean(count))
     }
 
-    /// One gradient step on the samples `idx`; returns its loss terms.
+    /// One gradient step on the samples `idx` (with every rank's, in a data-parallel run);
+    /// returns its loss terms.
     #[allow(clippy::too_many_arguments, reason = "the rollout's columns")]
     pub fn minibatch(
         &mut self,
@@ -633,7 +668,7 @@ impl<T: VecTask> Trainer<T> {
         d: usize,
         a_dim: usize,
         lr: f64,
-    ) -> LossStats {
+    ) -> Result<LossStats, String> {
         let ppo = &self.spec.ppo;
         let b = idx.len();
         let gather = |src: &[f32], w: usize| -> Vec<f32> {
@@ -664,12 +699,16 @@ impl<T: VecTask> Trainer<T> {
             returns: vector(gather(returns, 1), dev),
             advantages: vector(a, dev),
         };
+        let max_norm = ppo.max_grad_norm as f32;
         let (terms, mut grads) =
             loss_gradients(&self.model, samples, ppo, self.spec.net.activation);
-        clip_global_norm(&mut grads, &self.model, ppo.max_grad_norm as f32);
+        self.mean_gradients(&mut grads)?;
+        clip_global_norm(&mut grads, &self.model, max_norm);
         // The optimiser takes the model by value; the clone shares its tensors.
         self.model = self.optim.step(lr, self.model.clone(), grads);
-        LossStats::from_terms(terms.map(|t| f64::from(values_of(t)[0])))
+        Ok(LossStats::from_terms(
+            terms.map(|t| f64::from(values_of(t)[0])),
+        ))
     }
 }
 
@@ -696,7 +735,7 @@ struct Rollout {
 
 /// The episodes that ended in a rollout.
 #[derive(Default)]
-struct Tally {
+pub(super) struct Tally {
     count: u64,
     return_sum: f64,
     wins: u64,
@@ -920,5 +959,8 @@ pub struct Shape {
     pub act_dim: usize,
 }
 
+pub mod ranks;
+#[cfg(test)]
+mod ranks_tests;
 #[cfg(test)]
 mod tests;

@@ -17,8 +17,11 @@ pub struct RunRecord {
     pub spec: TrainSpec,
     /// Environments.
     pub envs: usize,
-    /// Threads used.
+    /// Threads used (per rank).
     pub threads: usize,
+    /// Ranks of a data-parallel run, each with `envs` environments (absent for one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ranks: Option<usize>,
     /// The checkpoint the run started from, if any.
     pub init_from: Option<PathBuf>,
 }

@@ -17,9 +17,14 @@ use std::path::{Path, PathBuf};
 
 use burn::tensor::Device;
 
+mod ranks;
+
+pub use ranks::Ranks;
+
 use crate::config::locomotion::Locomotion;
 use crate::config::{Scenario, sha256_hex};
 use crate::rl::checkpoint;
+use crate::rl::collective::{Collective, Solo};
 use crate::rl::ppo::{EpisodeMeans, TrainSpec, Trainer, UpdateRow};
 use crate::rl::vec_task::VecTask;
 use crate::rl::workers::ShootingTask;
@@ -297,8 +302,28 @@ pub fn run_target(
     out: &Path,
     progress: &mut dyn Progress,
 ) -> Result<Outcome, TrainError> {
-    check_writable(out)?;
-    let _held = crate::run_folder::hold(out)?;
+    run_ranked(target, robot, o, start, out, progress, Ranks::One)
+}
+
+/// As [`run_target`], over `ranks` (a data-parallel run: [`ranks`]). Rank 0 holds the folder
+/// and writes every file; the other ranks read it when resuming.
+pub fn run_ranked(
+    target: Target<'_>,
+    robot: &Robot,
+    o: &Overrides,
+    start: &Start,
+    out: &Path,
+    progress: &mut dyn Progress,
+    ranks: Ranks,
+) -> Result<Outcome, TrainError> {
+    let lead = ranks.rank() == 0;
+    let _held = match lead {
+        true => {
+            check_writable(out)?;
+            Some(crate::run_folder::hold(out)?)
+        }
+        false => None,
+    };
     let record_path = out.join(RUN_RECORD);
     // A resume takes the stored run's settings unless told otherwise.
     let mut o = o.clone();
@@ -314,24 +339,26 @@ pub fn run_target(
     let (spec, envs, threads) = target_settings(target, &o);
     spec.ppo.check(envs)?;
     let hash = target_hash(target, &spec, envs);
-    // The locomotion task has no periodic evaluation (its files refuse `training.evaluate`).
-    let (task, periodic) = match target {
-        Target::Shooting(scenario) => {
-            let periodic = match scenario.training_evaluation() {
-                Some(loaded) => {
-                    let (eval, every, limit) = loaded.map_err(|e| e.to_string())?;
-                    Some(Periodic {
-                        every,
-                        scenario: eval,
-                        robot: robot.clone(),
-                        limit,
-                    })
-                }
-                None => None,
-            };
-            (ShootingTask::new(scenario, robot, envs, threads)?, periodic)
-        }
-        Target::Locomotion(l) => (ShootingTask::locomotion(l, robot, envs, threads)?, None),
+    // The locomotion task has no periodic evaluation (its files refuse `training.evaluate`); in
+    // a data-parallel run rank 0 plays it.
+    let periodic = match target {
+        Target::Shooting(scenario) if lead => match scenario.training_evaluation() {
+            Some(loaded) => {
+                let (eval, every, limit) = loaded.map_err(|e| e.to_string())?;
+                Some(Periodic {
+                    every,
+                    scenario: eval,
+                    robot: robot.clone(),
+                    limit,
+                })
+            }
+            None => None,
+        },
+        _ => None,
+    };
+    let task = || match target {
+        Target::Shooting(scenario) => ShootingTask::new(scenario, robot, envs, threads),
+        Target::Locomotion(l) => ShootingTask::locomotion(l, robot, envs, threads),
     };
     let run = RunParts {
         threads,
@@ -340,7 +367,13 @@ pub fn run_target(
         out,
         periodic: periodic.as_ref(),
     };
-    Ok(train_task(target, spec, task, &run, progress)?)
+    Ok(match ranks {
+        Ranks::One => train_task(target, spec, task()?, &run, progress)?,
+        Ranks::Process(comm) => train_rank(target, spec, task()?, comm, &run, progress)?,
+        Ranks::Virtual(k, timeout) => {
+            ranks::virtual_run(k, timeout, target, spec, &task, &run, progress)?
+        }
+    })
 }
 
 /// A training run's periodic deterministic evaluation (`training.evaluate`).
@@ -360,6 +393,7 @@ pub const EVAL_LOG_HEADER: &str =
     "update,env_steps,trials,goals,falls,timeouts,success_rate,fall_rate,mean_goal_time_s";
 
 /// How a run is set up, beside its settings and task.
+#[derive(Clone, Copy)]
 pub struct RunParts<'a> {
     /// Threads (does not change results).
     pub threads: usize,
@@ -416,6 +450,19 @@ pub fn train_task<T: VecTask>(
     parts: &RunParts<'_>,
     progress: &mut dyn Progress,
 ) -> Result<Outcome, String> {
+    train_rank(target, spec, task, Box::new(Solo), parts, progress)
+}
+
+/// As [`train_task`], as rank `comm.rank()` of a data-parallel run: rank 0 writes the folder's
+/// files and reports progress; every rank stops at the same checkpoint when any is asked to.
+pub fn train_rank<T: VecTask>(
+    target: Target<'_>,
+    spec: TrainSpec,
+    task: T,
+    comm: Box<dyn Collective>,
+    parts: &RunParts<'_>,
+    progress: &mut dyn Progress,
+) -> Result<Outcome, String> {
     let RunParts {
         threads,
         hash,
@@ -428,7 +475,13 @@ pub fn train_task<T: VecTask>(
     let log = out.join(LOG);
     let envs = task.envs();
     let terms = task.term_names();
-    let mut trainer = start_trainer(start, spec, task, &ckpt, out, &device, hash)?;
+    let (lead, ranks) = (comm.rank() == 0, comm.size());
+    let mut comm = comm;
+    same_run(&mut *comm, hash, &spec, start)?;
+    let mut trainer = start_trainer(start, spec, task, (&ckpt, out), &device, hash, comm)?;
+    if !lead {
+        return follow(trainer, progress);
+    }
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let record = RunRecord {
         config_hash: hash.to_owned(),
@@ -436,6 +489,7 @@ pub fn train_task<T: VecTask>(
         spec: trainer.spec.clone(),
         envs,
         threads,
+        ranks: (ranks > 1).then_some(ranks),
         init_from: match start {
             Start::InitFrom(p) => Some(p.clone()),
             _ => None,
@@ -466,9 +520,10 @@ pub fn train_task<T: VecTask>(
             .updates
             .is_multiple_of(trainer.spec.checkpoint_every);
         if boundary || trainer.finished() {
+            let streams = trainer.all_streams()?;
             file.flush()
                 .map_err(|e| format!("{}: {e}", log.display()))?;
-            checkpoint::save(&trainer, &ckpt, hash)?;
+            checkpoint::save_streams(&trainer, &streams, &ckpt, hash)?;
         }
         progress.update(&row, total);
         if let (Some(p), Some(f)) = (periodic, eval_file.as_mut())
@@ -487,7 +542,7 @@ pub fn train_task<T: VecTask>(
         // A stop waits for the next checkpoint: environments restart at checkpoints, so a
         // resume from one continues exactly as the uninterrupted run would.
         stopping |= progress.should_stop();
-        if stopping && boundary {
+        if boundary && trainer.any_rank(stopping)? {
             break;
         }
     }
@@ -500,20 +555,75 @@ pub fn train_task<T: VecTask>(
     })
 }
 
+/// Refuses ranks that were given different runs (configurations, budgets or starts), naming
+/// the first that differs from rank 0.
+fn same_run(
+    comm: &mut dyn Collective,
+    hash: &str,
+    spec: &TrainSpec,
+    start: &Start,
+) -> Result<(), String> {
+    if comm.size() == 1 {
+        return Ok(());
+    }
+    let mine = format!(
+        "configuration {hash}, {} steps, start {start:?}",
+        spec.total_steps
+    );
+    let all = comm.all_gather(mine.as_bytes())?;
+    match all.iter().position(|p| p != &all[0]) {
+        None => Ok(()),
+        Some(r) => Err(format!(
+            "rank {r} was given another run than rank 0 ({} against {}): every rank must run \
+             the same command",
+            String::from_utf8_lossy(&all[r]),
+            String::from_utf8_lossy(&all[0])
+        )),
+    }
+}
+
+/// Rank r > 0 of a data-parallel run: the same updates and exchanges as rank 0, writing nothing.
+fn follow<T: VecTask>(
+    mut trainer: Trainer<T>,
+    progress: &mut dyn Progress,
+) -> Result<Outcome, String> {
+    let mut rows = Vec::new();
+    let mut stopping = false;
+    while !trainer.finished() {
+        rows.push(trainer.update()?);
+        let boundary = trainer
+            .updates
+            .is_multiple_of(trainer.spec.checkpoint_every);
+        if boundary || trainer.finished() {
+            trainer.all_streams()?;
+        }
+        stopping |= progress.should_stop();
+        if boundary && trainer.any_rank(stopping)? {
+            break;
+        }
+    }
+    Ok(Outcome {
+        checkpoint: PathBuf::new(),
+        log: PathBuf::new(),
+        rows,
+        updates: trainer.updates,
+    })
+}
+
 /// The trainer a run starts with: resumed from the run folder's checkpoint `ckpt` (to the budget
 /// of `spec`), or new (fresh, or from the policy of a checkpoint file) where no run is there yet.
 fn start_trainer<T: VecTask>(
     start: &Start,
     spec: TrainSpec,
     task: T,
-    ckpt: &Path,
-    out: &Path,
+    (ckpt, out): (&Path, &Path),
     device: &Device,
     hash: &str,
+    comm: Box<dyn Collective>,
 ) -> Result<Trainer<T>, String> {
     Ok(match start {
         Start::Resume => {
-            let mut t = checkpoint::resume(ckpt, task, device, hash)?;
+            let mut t = checkpoint::resume_ranked(ckpt, task, device, hash, comm)?;
             // The budget may have grown (the hash leaves it out): the run goes on to the new
             // one, with a linearly decaying learning rate now decaying over the new budget.
             t.spec.total_steps = spec.total_steps;
@@ -528,8 +638,10 @@ fn start_trainer<T: VecTask>(
                 ));
             }
             match start {
-                Start::InitFrom(p) => checkpoint::init_from(p, spec.clone(), task, device)?,
-                _ => Trainer::new(spec.clone(), task, device)?,
+                Start::InitFrom(p) => {
+                    checkpoint::init_from_ranked(p, spec.clone(), task, device, comm)?
+                }
+                _ => Trainer::new_ranked(spec.clone(), task, device, comm)?,
             }
         }
     })
