@@ -44,6 +44,45 @@ pub fn launched_size() -> Option<usize> {
         .find_map(|k| std::env::var(k).ok()?.parse().ok())
 }
 
+/// A rank that keeps the wall-clock seconds its exchanges took (the log's `exchange_s`).
+pub struct Timed {
+    inner: Box<dyn Collective>,
+    /// Seconds spent in exchanges since the last [`Timed::take_seconds`].
+    seconds: f64,
+}
+
+impl Timed {
+    /// `inner`, timed.
+    pub fn new(inner: Box<dyn Collective>) -> Timed {
+        Timed {
+            inner,
+            seconds: 0.0,
+        }
+    }
+
+    /// The seconds spent in exchanges since the last call.
+    pub fn take_seconds(&mut self) -> f64 {
+        std::mem::take(&mut self.seconds)
+    }
+}
+
+impl Collective for Timed {
+    fn rank(&self) -> usize {
+        self.inner.rank()
+    }
+
+    fn size(&self) -> usize {
+        self.inner.size()
+    }
+
+    fn all_gather(&mut self, data: &[u8]) -> Result<Vec<Vec<u8>>, String> {
+        let clock = Instant::now();
+        let out = self.inner.all_gather(data);
+        self.seconds += clock.elapsed().as_secs_f64();
+        out
+    }
+}
+
 /// The one rank of a run that is not data-parallel.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Solo;

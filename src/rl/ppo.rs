@@ -14,7 +14,7 @@ use burn::tensor::{Device, Tensor};
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
-use super::collective::{Collective, Solo};
+use super::collective::{Collective, Solo, Timed};
 use super::config::{Activation, NetConfig, PpoConfig};
 use super::gae::{StepEnd, advantages};
 use super::loss::{clipped_surrogate, value_loss};
@@ -181,6 +181,10 @@ pub struct Timing {
     pub learn_s: f64,
     /// The whole update.
     pub total_s: f64,
+    /// Exchanges with the other ranks of a data-parallel run (inside the parts above; 0 for
+    /// one rank).
+    #[serde(default)]
+    pub exchange_s: f64,
 }
 
 /// The learner's state over a task.
@@ -210,7 +214,7 @@ pub struct Trainer<T: VecTask> {
     /// Each environment's discounted return so far (restarted with each episode).
     ret_acc: Vec<f64>,
     /// The ranks of a data-parallel run ([`ranks`]; [`Solo`] otherwise).
-    pub(super) comm: Box<dyn Collective>,
+    pub(super) comm: Timed,
 }
 
 /// The environments' ball streams of a run.
@@ -275,7 +279,7 @@ impl<T: VecTask> Trainer<T> {
             seg_len: vec![0; n],
             ret_norm: Normalizer::new(1),
             ret_acc: vec![0.0; n],
-            comm,
+            comm: Timed::new(comm),
         };
         t.boundary()?;
         Ok(t)
@@ -306,7 +310,7 @@ impl<T: VecTask> Trainer<T> {
     ) -> Result<Trainer<T>, String> {
         let n = task.envs();
         let mut t = Trainer {
-            comm,
+            comm: Timed::new(comm),
             ret_norm,
             ret_acc: vec![0.0; n],
             spec,
@@ -363,6 +367,7 @@ impl<T: VecTask> Trainer<T> {
     /// `checkpoint_every` updates) the environments start new episodes afterwards.
     pub fn update(&mut self) -> Result<UpdateRow, String> {
         let started = std::time::Instant::now();
+        self.comm.take_seconds();
         let ppo = self.spec.ppo.clone();
         let lr = self.learning_rate();
         let policy = self.policy();
@@ -418,9 +423,12 @@ impl<T: VecTask> Trainer<T> {
             clip_fraction: losses.clip_fraction,
             explained_variance,
             learning_rate: lr,
-            steps_per_second: returns.len() as f64 / started.elapsed().as_secs_f64(),
+            // Every rank's steps: the run's throughput.
+            steps_per_second: (returns.len() * self.ranks()) as f64
+                / started.elapsed().as_secs_f64(),
             timing: Timing {
                 total_s: started.elapsed().as_secs_f64(),
+                exchange_s: self.comm.take_seconds(),
                 ..r.timing
             },
         })

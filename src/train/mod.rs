@@ -202,12 +202,13 @@ pub fn target_hash(target: Target<'_>, spec: &TrainSpec, envs: usize) -> String 
 }
 
 /// The log's wall-clock columns: the only values that differ between identical runs.
-pub const WALL_CLOCK_COLUMNS: [&str; 5] = [
+pub const WALL_CLOCK_COLUMNS: [&str; 6] = [
     "steps_per_second",
     "env_s",
     "inference_s",
     "learn_s",
     "total_s",
+    "exchange_s",
 ];
 
 /// The log's column names for a task with these reward terms.
@@ -236,8 +237,8 @@ fn header(terms: &[String]) -> String {
             "learning_rate",
         ]
         .iter()
-        .chain(&WALL_CLOCK_COLUMNS)
-        .chain(&["physics_resets"])
+        .chain(&WALL_CLOCK_COLUMNS[..5])
+        .chain(&["physics_resets", "exchange_s"])
         .map(|s| (*s).to_owned()),
     );
     cols.join(",")
@@ -262,7 +263,7 @@ pub fn csv_row(row: &UpdateRow) -> String {
     }
     let t = &row.timing;
     out.push_str(&format!(
-        ",{},{},{},{},{},{},{},{:.1},{:.3},{:.3},{:.3},{:.3},{}",
+        ",{},{},{},{},{},{},{},{:.1},{:.3},{:.3},{:.3},{:.3},{},{:.4}",
         row.policy_loss,
         row.value_loss,
         row.entropy,
@@ -275,7 +276,8 @@ pub fn csv_row(row: &UpdateRow) -> String {
         t.inference_s,
         t.learn_s,
         t.total_s,
-        row.physics_resets
+        row.physics_resets,
+        t.exchange_s
     ));
     out
 }

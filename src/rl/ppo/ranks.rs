@@ -24,7 +24,7 @@ use burn::optim::GradientsParams;
 use burn::tensor::{Tensor, TensorData};
 
 use super::{LossStats, Tally, Trainer};
-use crate::rl::collective::{self, gather_f32, gather_f64};
+use crate::rl::collective::{self, Collective, gather_f32, gather_f64};
 use crate::rl::net::{ActorCritic, values_of};
 use crate::rl::normalizer::{Moments, Normalizer};
 use crate::rl::vec_task::{EpisodeStats, VecTask};
@@ -156,13 +156,13 @@ impl<T: VecTask> Trainer<T> {
     /// Folds this rank's rollout observations, and every other rank's, into the normaliser.
     pub(super) fn fold_observations(&mut self, raw: &[f32]) -> Result<(), String> {
         let m = Moments::of(raw, self.norm.dim());
-        self.norm.merge_ranks(&mut *self.comm, m)
+        self.norm.merge_ranks(&mut self.comm, m)
     }
 
     /// Folds every rank's discounted returns into the return normaliser.
     pub(super) fn fold_returns(&mut self, returns: &[f32]) -> Result<(), String> {
         let m = Moments::of(returns, 1);
-        self.ret_norm.merge_ranks(&mut *self.comm, m)
+        self.ret_norm.merge_ranks(&mut self.comm, m)
     }
 
     /// This rollout's finished episodes over all ranks (rank order).
@@ -170,7 +170,7 @@ impl<T: VecTask> Trainer<T> {
         if self.ranks() == 1 {
             return Ok(mine);
         }
-        let parts = gather_f64(&mut *self.comm, &mine.values())?;
+        let parts = gather_f64(&mut self.comm, &mine.values())?;
         let mut all = Tally {
             terms: vec![0.0; mine.terms.len()],
             ..Tally::default()
@@ -190,8 +190,8 @@ impl<T: VecTask> Trainer<T> {
         if self.ranks() == 1 {
             return Ok(super::explained_variance(values, returns));
         }
-        let v = gather_f32(&mut *self.comm, values)?.concat();
-        let r = gather_f32(&mut *self.comm, returns)?.concat();
+        let v = gather_f32(&mut self.comm, values)?.concat();
+        let r = gather_f32(&mut self.comm, returns)?.concat();
         Ok(super::explained_variance(&v, &r))
     }
 
@@ -207,7 +207,7 @@ impl<T: VecTask> Trainer<T> {
             mine.approx_kl,
             mine.clip_fraction,
         ];
-        let parts = gather_f64(&mut *self.comm, &m)?;
+        let parts = gather_f64(&mut self.comm, &m)?;
         let k = parts.len() as f64;
         let sum = |j: usize| parts[1..].iter().fold(parts[0][j], |s, p| s + p[j]) / k;
         Ok(LossStats {
@@ -243,7 +243,7 @@ impl<T: VecTask> Trainer<T> {
             // A parameter the loss does not reach has a zero gradient.
             flat.extend(g.unwrap_or_else(|| vec![0.0; n]));
         }
-        let parts = gather_f32(&mut *self.comm, &flat)?;
+        let parts = gather_f32(&mut self.comm, &flat)?;
         let k = parts.len() as f32;
         let mut sum = parts[0].clone();
         for p in &parts[1..] {
@@ -271,7 +271,7 @@ impl<T: VecTask> Trainer<T> {
         if self.ranks() == 1 {
             return Ok(yes);
         }
-        collective::any(&mut *self.comm, yes)
+        collective::any(&mut self.comm, yes)
     }
 
     /// Every rank's streams at the last checkpoint boundary (the same on every rank).
