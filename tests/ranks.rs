@@ -100,20 +100,27 @@ fn virtual_ranks_resume_to_the_uninterrupted_run_and_one_rank_is_a_plain_run() {
 #[test]
 fn a_rank_kept_waiting_past_the_deadline_stops_the_run_with_a_clear_error() {
     let dir = scratch("stall");
-    // Rank 0 plays the periodic evaluation after every update (seconds) while rank 1 waits.
-    let o = engine(&[
-        "train",
-        "tests/fixtures/train/tiny_evaluated.ron",
-        "--virtual-ranks",
-        "2",
-        "--rank-timeout-s",
-        "0.05",
-        "--out",
-        &display(&dir),
-    ]);
+    // Rank 1 stalls for 3 s before its first exchange; rank 0 waits 0.5 s.
+    let o = Command::new(env!("CARGO_BIN_EXE_engine"))
+        .args([
+            "train",
+            TINY,
+            "--virtual-ranks",
+            "2",
+            "--rank-timeout-s",
+            "0.5",
+        ])
+        .args(["--out", &display(&dir)])
+        .env("ENGINE_TEST_STALL_RANK", "1:3")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("engine runs");
     assert!(!o.status.success());
     let e = stderr(&o);
-    assert!(e.contains("did not answer within 0.05 s"), "{e}");
+    assert!(
+        e.contains("rank 0 of 2: rank(s) [1] did not answer within 0.5 s"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -154,12 +161,19 @@ fn mpiexec() -> String {
 /// time.
 #[cfg(feature = "mpi")]
 fn mpi(args: &[&str]) -> Output {
+    mpi_with(args, ("ENGINE_TEST_UNUSED", ""))
+}
+
+/// [`mpi`] with one more environment variable for every rank.
+#[cfg(feature = "mpi")]
+fn mpi_with(args: &[&str], (key, value): (&str, &str)) -> Output {
     static ONE_JOB: std::sync::Mutex<()> = std::sync::Mutex::new(());
     let _one = ONE_JOB.lock().unwrap_or_else(|e| e.into_inner());
     Command::new(mpiexec())
         .args(["-launcher", "fork", "-iface", "lo", "-n", "2"])
         .arg(env!("CARGO_BIN_EXE_engine"))
         .args(args)
+        .env(key, value)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("mpiexec runs")
@@ -210,18 +224,23 @@ fn two_mpi_processes_equal_two_virtual_ranks_bit_for_bit_and_resume() {
 #[test]
 fn an_mpi_rank_kept_waiting_past_the_deadline_aborts_the_job_with_a_clear_error() {
     let dir = scratch("mpi_stall");
-    let o = mpi(&[
-        "train",
-        "tests/fixtures/train/tiny_evaluated.ron",
-        "--rank-timeout-s",
-        "0.05",
-        "--out",
-        &display(&dir),
-    ]);
+    // Rank 1 stalls for 3 s before its first exchange; rank 0 waits 0.5 s.
+    let o = mpi_with(
+        &[
+            "train",
+            TINY,
+            "--rank-timeout-s",
+            "0.5",
+            "--out",
+            &display(&dir),
+        ],
+        ("ENGINE_TEST_STALL_RANK", "1:3"),
+    );
     assert!(!o.status.success());
     let e = stderr(&o);
     assert!(
-        e.contains("did not answer within 0.05 s") && e.contains("aborting"),
+        e.contains("rank 0 of 2: another rank did not answer within 0.5 s")
+            && e.contains("aborting"),
         "{e}"
     );
     std::fs::remove_dir_all(&dir).ok();

@@ -479,6 +479,9 @@ pub fn train_rank<T: VecTask>(
     let terms = task.term_names();
     let (lead, ranks) = (comm.rank() == 0, comm.size());
     let mut comm = comm;
+    if ranks > 1 {
+        ranks::injected_stall(comm.rank());
+    }
     same_run(&mut *comm, hash, &spec, start)?;
     let mut trainer = start_trainer(start, spec, task, (&ckpt, out), &device, hash, comm)?;
     if !lead {

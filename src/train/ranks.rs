@@ -46,6 +46,23 @@ impl Ranks {
     }
 }
 
+/// The variable that makes one rank stall before its first exchange, `RANK:SECONDS` (how the
+/// tests check the deadline of a stalled rank, deterministically).
+pub const STALL_VARIABLE: &str = "ENGINE_TEST_STALL_RANK";
+
+/// Sleeps here when [`STALL_VARIABLE`] names `rank`.
+pub(super) fn injected_stall(rank: usize) {
+    let Ok(text) = std::env::var(STALL_VARIABLE) else {
+        return;
+    };
+    if let Some((r, s)) = text.split_once(':')
+        && r.parse() == Ok(rank)
+        && let Ok(seconds) = s.parse::<f64>()
+    {
+        std::thread::sleep(Duration::from_secs_f64(seconds));
+    }
+}
+
 /// Error messages that only say another rank stopped: the rank that stopped says why.
 fn echoes_another(e: &str) -> bool {
     e.contains("has stopped (see its error)")
