@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 use mpi::Count;
 use mpi::datatype::PartitionMut;
 use mpi::environment::Universe;
+use mpi::request::{Request, Scope};
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::{Communicator, CommunicatorCollectives};
 
@@ -56,10 +57,19 @@ pub struct MpiRanks {
 }
 
 impl MpiRanks {
-    /// Polls `test` until it reports completion; past the deadline, says which exchange
-    /// stalled and aborts every rank.
-    fn finish(&self, started: Instant, what: &str, mut test: impl FnMut() -> bool) {
-        while !test() {
+    /// Waits for `req` to complete; past the deadline, says which exchange stalled and aborts
+    /// every rank.
+    fn finish<'a, D: ?Sized, S: Scope<'a>>(
+        &self,
+        started: Instant,
+        what: &str,
+        mut req: Request<'a, D, S>,
+    ) {
+        loop {
+            match req.test() {
+                Ok(_) => return,
+                Err(pending) => req = pending,
+            }
             if started.elapsed() > self.timeout {
                 eprintln!(
                     "error: {} (exchange {}, {what}); aborting every rank",
@@ -89,20 +99,10 @@ impl Collective for MpiRanks {
         let mine = [Count::try_from(data.len()).map_err(|_| "a part over 2 GiB")?];
         let mut counts: Vec<Count> = vec![0; size];
         mpi::request::scope(|scope| {
-            let mut req = Some(self.world.immediate_all_gather_into(
-                scope,
-                &mine[..],
-                &mut counts[..],
-            ));
-            self.finish(started, "the parts' lengths", || {
-                match req.take().map(mpi::request::Request::test) {
-                    Some(Ok(_)) | None => true,
-                    Some(Err(r)) => {
-                        req = Some(r);
-                        false
-                    }
-                }
-            });
+            let req = self
+                .world
+                .immediate_all_gather_into(scope, &mine[..], &mut counts[..]);
+            self.finish(started, "the parts' lengths", req);
         });
         let displs: Vec<Count> = counts
             .iter()
@@ -117,20 +117,10 @@ impl Collective for MpiRanks {
         {
             let mut partition = PartitionMut::new(&mut buf[..], &counts[..], &displs[..]);
             mpi::request::scope(|scope| {
-                let mut req = Some(self.world.immediate_all_gather_varcount_into(
-                    scope,
-                    data,
-                    &mut partition,
-                ));
-                self.finish(started, "the parts", || {
-                    match req.take().map(mpi::request::Request::test) {
-                        Some(Ok(_)) | None => true,
-                        Some(Err(r)) => {
-                            req = Some(r);
-                            false
-                        }
-                    }
-                });
+                let req =
+                    self.world
+                        .immediate_all_gather_varcount_into(scope, data, &mut partition);
+                self.finish(started, "the parts", req);
             });
         }
         Ok(displs

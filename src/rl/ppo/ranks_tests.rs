@@ -3,21 +3,10 @@
 
 use std::time::Duration;
 
-use super::tests::{toy, toy_spec};
+use super::tests::{comparable, toy, toy_spec};
 use super::*;
 use crate::rl::collective::{VirtualRank, virtual_ranks};
 use crate::rl::toy::PointReach;
-
-/// The rows without the wall-clock columns.
-fn comparable(rows: &[UpdateRow]) -> Vec<UpdateRow> {
-    rows.iter()
-        .map(|r| UpdateRow {
-            steps_per_second: 0.0,
-            timing: Timing::default(),
-            ..r.clone()
-        })
-        .collect()
-}
 
 /// Observations to compare policies on.
 fn probe() -> Vec<f32> {

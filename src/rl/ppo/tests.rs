@@ -99,8 +99,8 @@ pub(crate) fn toy(n: usize) -> PointReach {
     PointReach::new(n, &mut rngs)
 }
 
-/// The rows without the wall-clock column.
-fn comparable(rows: &[UpdateRow]) -> Vec<UpdateRow> {
+/// The rows without the wall-clock columns.
+pub(super) fn comparable(rows: &[UpdateRow]) -> Vec<UpdateRow> {
     rows.iter()
         .map(|r| UpdateRow {
             steps_per_second: 0.0,
