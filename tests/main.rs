@@ -78,5 +78,8 @@ mod locomotion;
 /// Data-parallel training: virtual ranks, MPI processes (feature `mpi`), resumes, stalls.
 mod ranks;
 
+/// The adaptive ball distribution in training: logged weights, exact resume.
+mod adaptive;
+
 /// One writer per run folder: a second writer exits 2, a killed run's lock blocks nothing.
 mod writers;

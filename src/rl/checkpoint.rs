@@ -65,6 +65,9 @@ pub struct Header {
     /// critic's values are in its units).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub return_normalizer: Option<Normalizer>,
+    /// What an adaptive ball distribution has learnt (runs that draw their balls so).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball_state: Option<crate::sampling::adaptive::AdaptiveState>,
 }
 
 /// Refuses a task whose layout differs from the stored policy's, naming both.
@@ -190,6 +193,7 @@ pub fn save_streams<T: VecTask>(
             .ppo
             .normalize_returns
             .then(|| trainer.ret_norm.clone()),
+        ball_state: trainer.task.ball_state(),
     };
     let json = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
     let model = trainer
@@ -251,6 +255,7 @@ impl Stored {
             env_rngs: Vec::new(),
             ranks: None,
             rank_rngs: Vec::new(),
+            ball_state: None,
             ..self.header.clone()
         };
         let json = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
@@ -367,6 +372,11 @@ pub fn resume_ranked<T: VecTask>(
         .collect::<Result<Vec<_>, _>>()
         .map_err(at)?;
     let c = &h.counters;
+    let mut task = task;
+    if let Some(state) = &h.ball_state {
+        // Before the restored trainer's first resets, which draw with these weights.
+        task.restore_ball_state(state.clone()).map_err(at)?;
+    }
     Trainer::restored(
         h.spec.clone(),
         task,

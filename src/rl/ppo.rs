@@ -102,6 +102,9 @@ pub struct UpdateRow {
     /// Where this update's wall-clock time went (with `steps_per_second`, the only values that
     /// differ between identical runs).
     pub timing: Timing,
+    /// The cell weights an adaptive ball distribution set after this update, in the order of
+    /// [`VecTask::ball_cells`] (empty for other distributions).
+    pub ball_weights: Vec<f64>,
 }
 
 /// Per-episode means over the episodes that ended in one rollout: the figures to watch where the
@@ -391,6 +394,14 @@ impl<T: VecTask> Trainer<T> {
         let explained_variance = self.all_explained_variance(&r.values, &returns)?;
         let losses = self.learn(&r, &adv, &returns, lr)?;
         r.timing.learn_s = learn_clock.elapsed().as_secs_f64();
+        // Every rank's episodes, so every rank's balls follow the same weights.
+        let outcomes: Vec<([f64; 2], bool)> = r
+            .tally
+            .stats
+            .iter()
+            .filter_map(|s| s.ball_start.map(|b| (b, s.success)))
+            .collect();
+        let ball_weights = self.task.adapt_balls(&outcomes)?;
         self.updates += 1;
         if self
             .updates
@@ -431,6 +442,7 @@ impl<T: VecTask> Trainer<T> {
                 exchange_s: self.comm.take_seconds(),
                 ..r.timing
             },
+            ball_weights,
         })
     }
 

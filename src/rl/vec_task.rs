@@ -35,6 +35,10 @@ pub struct EpisodeStats {
     /// Whether a physics blow-up cut the episode: the learner bootstraps its last step from the
     /// last sane observation and leaves it out of the episode figures.
     pub physics_reset: bool,
+    /// Whether it reached its goal.
+    pub success: bool,
+    /// Where its ball started, `(x, y)` metres (none for tasks without a ball).
+    pub ball_start: Option<[f64; 2]>,
 }
 
 /// N environments for the learner.
@@ -73,5 +77,27 @@ pub trait VecTask: Send {
     /// The commands a locomotion task draws (none for other tasks).
     fn locomotion_commands(&self) -> Option<crate::config::locomotion::CommandSpec> {
         None
+    }
+    /// The cells of an adaptive ball distribution, whose weights the log shows (none where the
+    /// balls are not drawn adaptively).
+    fn ball_cells(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// After an update: folds its ended episodes, `(ball start, scored)` each, into an adaptive
+    /// ball distribution and sets the cell weights the next episodes draw with; returns them
+    /// (empty where the balls are not drawn adaptively).
+    fn adapt_balls(&mut self, _outcomes: &[([f64; 2], bool)]) -> Result<Vec<f64>, String> {
+        Ok(Vec::new())
+    }
+    /// What the adaptive ball distribution has learnt, for a checkpoint.
+    fn ball_state(&self) -> Option<crate::sampling::adaptive::AdaptiveState> {
+        None
+    }
+    /// Continues an adaptive ball distribution from a checkpoint's state.
+    fn restore_ball_state(
+        &mut self,
+        _state: crate::sampling::adaptive::AdaptiveState,
+    ) -> Result<(), String> {
+        Err("this task draws no balls adaptively".to_owned())
     }
 }

@@ -32,6 +32,10 @@ pub trait Shard {
     fn rewards(&self) -> &[f32];
     /// Environment `k`'s episode end in the last step, once, with its final observation.
     fn take_end(&mut self, k: usize) -> Option<(EpisodeEnd, &[f32])>;
+    /// Sets the cell weights of an adaptive ball distribution for the episodes that start next.
+    fn set_ball_weights(&mut self, _weights: &[f64]) -> Result<(), String> {
+        Err("this task draws no balls".to_owned())
+    }
     /// Wall-clock seconds spent inside the physics world's steps so far (measurement only).
     fn physics_seconds(&self) -> f64;
 }
@@ -70,6 +74,10 @@ impl Shard for VecEnv {
 
     fn physics_seconds(&self) -> f64 {
         self.physics_wall_seconds()
+    }
+
+    fn set_ball_weights(&mut self, weights: &[f64]) -> Result<(), String> {
+        VecEnv::set_ball_weights(self, weights).map_err(|e| e.to_string())
     }
 }
 
@@ -128,6 +136,9 @@ enum Command {
     Step(Vec<f32>, Vec<ChaCha8Rng>),
     /// Start new episodes everywhere from these streams, in a fresh world.
     Reset(Vec<ChaCha8Rng>),
+    /// Draw the balls of the episodes that start from now on with these cell weights (kept
+    /// across resets).
+    BallWeights(Vec<f64>),
 }
 
 /// A shard's answer: its environments' buffers after the command, and the streams back.
@@ -175,6 +186,7 @@ impl Worker {
                     }
                 };
                 let (obs_len, act_len) = (env.obs_len(), env.act_len());
+                let mut weights: Option<Vec<f64>> = None;
                 for command in cmd_rx {
                     let clock = std::time::Instant::now();
                     let physics_before = env.physics_seconds();
@@ -189,9 +201,29 @@ impl Worker {
                             // checkpoint the same in a resumed run as in the run that went on.
                             let r = build().and_then(|fresh| {
                                 env = fresh;
+                                if let Some(w) = &weights {
+                                    env.set_ball_weights(w)?;
+                                }
                                 env.reset_all(&mut rngs)
                             });
                             (r, rngs)
+                        }
+                        Command::BallWeights(w) => {
+                            let r = env.set_ball_weights(&w);
+                            weights = Some(w);
+                            let reply = Reply {
+                                busy: (0.0, 0.0),
+                                obs: Vec::new(),
+                                final_obs: Vec::new(),
+                                rewards: Vec::new(),
+                                ends: Vec::new(),
+                                rngs: Vec::new(),
+                                error: r.err(),
+                            };
+                            if reply_tx.send(reply).is_err() {
+                                return;
+                            }
+                            continue;
                         }
                     };
                     let busy = clock.elapsed().as_secs_f64();
@@ -258,6 +290,8 @@ fn end_of(info: EpisodeInfo) -> EpisodeEnd {
         kick_entries: info.kick_entries() as u32,
         phase_decisions: info.phase_decisions,
         physics_reset: info.physics_reset,
+        success: info.outcome == End::Goal,
+        ball_start: Some([info.ball_start.x, info.ball_start.y]),
     };
     EpisodeEnd {
         // A blow-up is no outcome of the policy's: cut like a timeout, not a terminal state.
@@ -279,6 +313,8 @@ pub struct ShardedTask {
     loco_layout: Option<LocoLayout>,
     loco_commands: Option<CommandSpec>,
     term_names: Vec<String>,
+    /// The adaptive ball distribution, where the scenario draws its balls so.
+    balls: Option<AdaptiveBalls>,
     /// Seconds the shards were busy and, of them, in physics steps, summed over the shards
     /// (measurement only).
     busy: (f64, f64),
@@ -290,6 +326,30 @@ pub struct ShardedTask {
 
 /// The shooting task as the learner sees it.
 pub type ShootingTask = ShardedTask;
+
+/// An adaptive ball distribution's settings, what it has learnt, and its cells.
+struct AdaptiveBalls {
+    spec: crate::sampling::adaptive::AdaptiveSpec,
+    state: crate::sampling::adaptive::AdaptiveState,
+    partition: std::sync::Arc<crate::partition::Partition>,
+    areas: Vec<f64>,
+}
+
+impl AdaptiveBalls {
+    /// The scenario's adaptive ball distribution, if it has one.
+    fn of(scenario: &Scenario) -> Option<AdaptiveBalls> {
+        let crate::sampling::Distribution::Adaptive(spec) = &scenario.spec().ball else {
+            return None;
+        };
+        let (partition, areas) = scenario.sampler().adaptive_cells()?;
+        Some(AdaptiveBalls {
+            spec: spec.clone(),
+            state: crate::sampling::adaptive::AdaptiveState::new(areas.len()),
+            partition,
+            areas,
+        })
+    }
+}
 
 /// `envs` split into at most `threads` shards of nearly equal size.
 fn shard_sizes(envs: usize, threads: usize) -> Vec<usize> {
@@ -331,13 +391,25 @@ impl ShardedTask {
             .collect();
         let layout = scenario.policy_layout();
         let (obs_len, act_len) = (layout.observation_len(), layout.action_len());
-        Ok(ShardedTask::of(
-            workers,
-            (obs_len, act_len),
-            Some(layout),
-            None,
-            term_names,
-        ))
+        let mut t = ShardedTask::of(workers, (obs_len, act_len), Some(layout), None, term_names);
+        t.balls = AdaptiveBalls::of(scenario);
+        Ok(t)
+    }
+
+    /// Sends every shard the ball cell weights `w` and waits for them to take them.
+    fn send_ball_weights(&mut self, w: &[f64]) -> Result<(), String> {
+        for worker in &self.workers {
+            worker.send(Command::BallWeights(w.to_vec()))?;
+        }
+        let mut error = None;
+        for worker in &self.workers {
+            let reply = worker
+                .replies
+                .recv()
+                .map_err(|_| "a shard thread stopped".to_owned())?;
+            error = error.or(reply.error);
+        }
+        error.map_or(Ok(()), Err)
     }
 
     /// `envs` environments of the locomotion task `task` over `threads` shards.
@@ -386,6 +458,7 @@ impl ShardedTask {
             loco_layout,
             loco_commands: None,
             term_names,
+            balls: None,
             busy: (0.0, 0.0),
             obs: vec![0.0; envs * obs_len],
             final_obs: vec![0.0; envs * obs_len],
@@ -485,6 +558,56 @@ impl VecTask for ShardedTask {
 
     fn locomotion_layout(&self) -> Option<LocoLayout> {
         self.loco_layout.clone()
+    }
+
+    fn ball_cells(&self) -> Vec<String> {
+        self.balls
+            .as_ref()
+            .map(|b| b.partition.cell_names())
+            .unwrap_or_default()
+    }
+
+    fn adapt_balls(&mut self, outcomes: &[([f64; 2], bool)]) -> Result<Vec<f64>, String> {
+        let Some(b) = self.balls.as_mut() else {
+            return Ok(Vec::new());
+        };
+        let cells: Vec<(usize, bool)> = outcomes
+            .iter()
+            .map(|&([x, y], scored)| {
+                (
+                    b.partition.cell_of(crate::geometry::Point::new(x, y)),
+                    scored,
+                )
+            })
+            .collect();
+        b.state.observe(&b.spec, &cells);
+        let w = b.state.weights(&b.spec, &b.areas);
+        self.send_ball_weights(&w)?;
+        Ok(w)
+    }
+
+    fn ball_state(&self) -> Option<crate::sampling::adaptive::AdaptiveState> {
+        self.balls.as_ref().map(|b| b.state.clone())
+    }
+
+    fn restore_ball_state(
+        &mut self,
+        state: crate::sampling::adaptive::AdaptiveState,
+    ) -> Result<(), String> {
+        let b = self
+            .balls
+            .as_mut()
+            .ok_or("the stored run drew its balls adaptively; this scenario does not")?;
+        if state.fast.len() != b.areas.len() {
+            return Err(format!(
+                "the stored adaptive state has {} cells; this scenario's partition {}",
+                state.fast.len(),
+                b.areas.len()
+            ));
+        }
+        b.state = state;
+        let w = b.state.weights(&b.spec, &b.areas);
+        self.send_ball_weights(&w)
     }
 
     fn locomotion_commands(&self) -> Option<CommandSpec> {

@@ -6,6 +6,7 @@
 //! and a distribution that cannot produce a point (an empty region, a region outside the field,
 //! a difference that removes everything) is refused at load time rather than looping.
 
+pub mod adaptive;
 mod resolve;
 mod sampler;
 
@@ -61,6 +62,10 @@ pub enum Distribution {
         /// The distribution the points are drawn from.
         from: Box<Distribution>,
     },
+    /// Only in training, and only as the whole distribution: the cells of a partition drawn with
+    /// weights that follow the training rollouts' outcomes ([`adaptive`]), then a point uniform
+    /// in the cell drawn.
+    Adaptive(adaptive::AdaptiveSpec),
     /// Only in a curriculum `Train` stage's `ball`: the cell a `Diagnose` stage chose, uniform,
     /// with `other_cells_share` of the draws taken uniformly from the partition's other cells (to
     /// limit forgetting; 0 restricts training to the chosen cell as the paper did).

@@ -80,8 +80,12 @@ impl Distribution {
     /// Checks the distribution and builds its sampler. `Chosen` is refused: a curriculum
     /// replaces it with the diagnosed cells before it resolves the distribution.
     pub fn resolve(&self, ctx: &SamplingContext<'_>) -> Result<BallSampler, Problem> {
+        let root = match self {
+            Distribution::Adaptive(spec) => adaptive_node(spec, ctx)?.node,
+            other => node(other, ctx, &Spent(Default::default()))?.node,
+        };
         Ok(BallSampler {
-            root: node(self, ctx, &Spent(Default::default()))?.node,
+            root,
             field: ctx.field,
         })
     }
@@ -89,7 +93,10 @@ impl Distribution {
     /// The expected number of underlying uniform draws one ball position costs (1 for a
     /// rectangle or a point list; more where draws are rejected), as checked at load.
     pub fn draws_per_point(&self, ctx: &SamplingContext<'_>) -> Result<f64, Problem> {
-        Ok(node(self, ctx, &Spent(Default::default()))?.cost)
+        Ok(match self {
+            Distribution::Adaptive(spec) => adaptive_node(spec, ctx)?.cost,
+            other => node(other, ctx, &Spent(Default::default()))?.cost,
+        })
     }
 }
 
@@ -160,6 +167,14 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>, spent: &Spent) -> Result<Bu
         Distribution::Mixture(parts) => mixture_node(parts, ctx, spent),
         Distribution::Difference { from, minus } => difference_node(from, minus, ctx, spent),
         Distribution::Frozen { n, seed, from } => frozen_node(*n, *seed, from, ctx, spent),
+        Distribution::Adaptive(spec) => Err(Problem::at(
+            &spec.partition,
+            ErrorKind::Invalid(
+                "`Adaptive` weights the cells of a whole ball distribution, so it cannot be a \
+                 part of another (a mixture, a difference, a frozen set)"
+                    .into(),
+            ),
+        )),
         Distribution::Chosen { diagnosis, .. } => Err(Problem::at(
             diagnosis,
             ErrorKind::Invalid(format!(
@@ -167,6 +182,53 @@ fn node(d: &Distribution, ctx: &SamplingContext<'_>, spent: &Spent) -> Result<Bu
             )),
         )),
     }
+}
+
+/// An `Adaptive` distribution: one uniform shape per cell of its partition (each checked as a
+/// `Cells` region of one cell), drawn by area until the learner sets the weights.
+fn adaptive_node(
+    spec: &super::adaptive::AdaptiveSpec,
+    ctx: &SamplingContext<'_>,
+) -> Result<Built, Problem> {
+    let name = &spec.partition;
+    let part = ctx.partitions.iter().find(|p| p.name() == name);
+    let Some(part) = part else {
+        // The same error as a `Cells` region naming an unknown partition.
+        return Err(cells_shape(name, &[], ctx, true)
+            .err()
+            .expect("an unknown partition is refused"));
+    };
+    let mut cells = Vec::new();
+    let (mut areas, mut cost) = (Vec::new(), 0.0);
+    for cell in part.cell_names() {
+        let (shape, c) = cells_shape(name, std::slice::from_ref(&cell), ctx, true)?;
+        let i = part.cell_index(&cell).expect("a cell of the partition");
+        let area = part.cell_area_in(i, &ctx.field);
+        cost += area * c;
+        areas.push(area);
+        cells.push(shape);
+    }
+    let total: f64 = areas.iter().sum();
+    Ok(Built {
+        node: Node::Adaptive {
+            cells,
+            cumulative: cumulative(&areas),
+            areas,
+            partition: Arc::clone(part),
+        },
+        cost: cost / total,
+    })
+}
+
+/// Running sums of `weights`.
+pub(super) fn cumulative(weights: &[f64]) -> Vec<f64> {
+    weights
+        .iter()
+        .scan(0.0, |acc, w| {
+            *acc += w;
+            Some(*acc)
+        })
+        .collect()
 }
 
 /// A `Points` list: names unique, every point inside the field.

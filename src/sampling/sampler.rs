@@ -46,6 +46,16 @@ pub(super) enum Node {
         from: Box<Node>,
         minus: Shape,
     },
+    /// The cells of a partition by weight, then a point uniform in the cell drawn.
+    Adaptive {
+        /// One shape per cell, in the partition's order.
+        cells: Vec<Shape>,
+        /// Running sums of the cells' weights.
+        cumulative: Vec<f64>,
+        /// The cells' areas inside the field.
+        areas: Vec<f64>,
+        partition: Arc<Partition>,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -75,6 +85,33 @@ impl BallSampler {
     /// The next ball position.
     pub fn sample<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<Point, SampleError> {
         self.root.sample(rng, &self.field)
+    }
+
+    /// The partition and the cells' areas of an `Adaptive` distribution (none for the others).
+    pub fn adaptive_cells(&self) -> Option<(Arc<Partition>, Vec<f64>)> {
+        match &self.root {
+            Node::Adaptive {
+                areas, partition, ..
+            } => Some((Arc::clone(partition), areas.clone())),
+            _ => None,
+        }
+    }
+
+    /// Sets the cells' draw weights of an `Adaptive` distribution (one per cell, not all zero);
+    /// the other distributions have none.
+    pub fn set_cell_weights(&mut self, weights: &[f64]) -> Result<(), SampleError> {
+        match &mut self.root {
+            Node::Adaptive {
+                cells, cumulative, ..
+            } if weights.len() == cells.len() && weights.iter().any(|w| *w > 0.0) => {
+                *cumulative = super::resolve::cumulative(weights);
+                Ok(())
+            }
+            _ => Err(SampleError(format!(
+                "{} cell weights for a distribution that does not take them",
+                weights.len()
+            ))),
+        }
     }
 
     /// The next `n` ball positions.
@@ -169,6 +206,9 @@ impl Node {
                 let i = pick(rng, cumulative);
                 parts[i].sample(rng, field)
             }
+            Node::Adaptive {
+                cells, cumulative, ..
+            } => cells[pick(rng, cumulative)].sample(rng, field),
             Node::Difference { from, minus } => {
                 let minus = &*minus;
                 reject(

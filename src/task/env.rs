@@ -44,6 +44,9 @@ pub struct EpisodeInfo {
     /// [`crate::sim::States::is_sane`]): its outcome is `Failure`, its last step earned nothing,
     /// and its final observation is the last sane one.
     pub physics_reset: bool,
+    /// Where the ball started (what an adaptive ball distribution learns from; not in rows).
+    #[serde(skip)]
+    pub ball_start: Point,
 }
 
 impl EpisodeInfo {
@@ -104,6 +107,8 @@ pub type PhysicsProbe = Box<dyn FnMut(PhysicsEdge) + Send>;
 
 struct EnvState {
     machine: PhaseMachine,
+    /// The ball's start.
+    ball_start: Point,
     /// The smoothed action u of Eq. 1 (the 12 residuals, then the prior's command outputs).
     u: Vec<f32>,
     gait_t: u64,
@@ -242,6 +247,7 @@ impl VecEnv {
     fn fresh_state(&self, ball: Point) -> EnvState {
         EnvState {
             machine: PhaseMachine::new(ball, &self.aim),
+            ball_start: ball,
             u: vec![0.0; self.layout.action_len()],
             gait_t: 0,
             c_g: phase_scales(&self.scenario.spec().task.actions, Phase::MoveToKickPoint).1 as f32,
@@ -495,6 +501,12 @@ impl VecEnv {
         )
     }
 
+    /// Sets the cell weights of an adaptive ball distribution (see
+    /// [`crate::sampling::adaptive`]) for the balls drawn from now on.
+    pub fn set_ball_weights(&mut self, weights: &[f64]) -> Result<(), SampleError> {
+        self.sampler.set_cell_weights(weights)
+    }
+
     /// Starts a new episode in every environment, environment `i` drawing its ball from
     /// `rngs[i % rngs.len()]`.
     pub fn reset_all<R: Rng>(&mut self, rngs: &mut [R]) -> Result<(), SampleError> {
@@ -694,6 +706,7 @@ impl VecEnv {
             decisions: env.decisions,
             phase_decisions: env.phase_decisions,
             physics_reset,
+            ball_start: env.ball_start,
         }
     }
 

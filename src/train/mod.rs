@@ -211,8 +211,8 @@ pub const WALL_CLOCK_COLUMNS: [&str; 6] = [
     "exchange_s",
 ];
 
-/// The log's column names for a task with these reward terms.
-fn header(terms: &[String]) -> String {
+/// The log's column names for a task with these reward terms and adaptive ball cells.
+fn header(terms: &[String], cells: &[String]) -> String {
     let mut cols: Vec<String> = [
         "update",
         "env_steps",
@@ -241,6 +241,7 @@ fn header(terms: &[String]) -> String {
         .chain(&["physics_resets", "exchange_s"])
         .map(|s| (*s).to_owned()),
     );
+    cols.extend(cells.iter().map(|c| format!("ball_weight_{c}")));
     cols.join(",")
 }
 
@@ -279,6 +280,9 @@ pub fn csv_row(row: &UpdateRow) -> String {
         row.physics_resets,
         t.exchange_s
     ));
+    for w in &row.ball_weights {
+        out.push_str(&format!(",{w}"));
+    }
     out
 }
 
@@ -506,7 +510,8 @@ pub fn train_rank<T: VecTask>(
         write_atomic(&out.join(RUN_RECORD), json.as_bytes())?;
     }
     // The log holds exactly the checkpoint's updates before this invocation appends.
-    let mut file = open_log(&log, &terms, start, trainer.updates)?;
+    let cells = trainer.task.ball_cells();
+    let mut file = open_log(&log, (&terms, &cells), start, trainer.updates)?;
     // The periodic evaluation's log, likewise truncated to the checkpoint's updates.
     let eval_log = out.join(EVAL_LOG);
     let mut eval_file = match periodic {
@@ -656,11 +661,11 @@ fn start_trainer<T: VecTask>(
 /// resuming, and opens it for appending.
 fn open_log(
     log: &Path,
-    terms: &[String],
+    (terms, cells): (&[String], &[String]),
     start: &Start,
     updates: u64,
 ) -> Result<std::fs::File, String> {
-    let mut lines = vec![header(terms)];
+    let mut lines = vec![header(terms, cells)];
     if let Start::Resume = start {
         let text = std::fs::read_to_string(log).unwrap_or_default();
         // A log written before a column was added gets empty (unknown) trailing fields.

@@ -356,6 +356,15 @@ fn protocol(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
         .or_near("perturb")
         .locate(o.at(o.protocol)));
     }
+    if matches!(spec.protocol, Protocol::Evaluation { .. })
+        && matches!(spec.ball, crate::sampling::Distribution::Adaptive(_))
+    {
+        return Err(Problem::new(ErrorKind::Invalid(
+            "`Adaptive` follows the training rollouts' outcomes, so it is a training distribution: an evaluation draws its balls from a fixed one".into(),
+        ))
+        .or_near("Adaptive")
+        .locate(o.at(o.ball)));
+    }
     if let Protocol::Evaluation {
         trials: Trials::Rounds(_),
         ..

@@ -50,7 +50,7 @@ pub struct Streams {
 }
 
 /// The values of an [`EpisodeStats`] as a rank sends them.
-const STATS_LEN: usize = 9;
+const STATS_LEN: usize = 12;
 
 fn stats_values(s: &EpisodeStats) -> [f64; STATS_LEN] {
     let p = s.phase_decisions;
@@ -64,6 +64,9 @@ fn stats_values(s: &EpisodeStats) -> [f64; STATS_LEN] {
         p[2] as f64,
         p[3] as f64,
         f64::from(u8::from(s.physics_reset)),
+        f64::from(u8::from(s.success)),
+        s.ball_start.map_or(f64::NAN, |b| b[0]),
+        s.ball_start.map_or(f64::NAN, |b| b[1]),
     ]
 }
 
@@ -75,6 +78,8 @@ fn stats_of(v: &[f64]) -> EpisodeStats {
         kick_entries: v[3] as u32,
         phase_decisions: [v[4] as u64, v[5] as u64, v[6] as u64, v[7] as u64],
         physics_reset: v[8] != 0.0,
+        success: v[9] != 0.0,
+        ball_start: (!v[10].is_nan()).then(|| [v[10], v[11]]),
     }
 }
 
