@@ -82,3 +82,38 @@ fn adaptive_weights_are_logged_follow_the_outcomes_and_resume_exactly() {
     );
     std::fs::remove_dir_all(&root).ok();
 }
+
+#[test]
+fn a_curriculum_stage_on_the_adaptive_distribution_plots_its_weights() {
+    let out = std::env::temp_dir().join(format!("soccer_adaptive_run_{}", std::process::id()));
+    std::fs::remove_dir_all(&out).ok();
+    ok(&engine(&[
+        "run",
+        "tests/fixtures/curricula/tiny_adaptive.ron",
+        "--out",
+        &display(&out),
+    ]));
+    let (names, rows) = weights(&out.join("adaptive"));
+    assert_eq!((names.len(), rows.len()), (4, 4));
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report");
+    assert!(
+        report.contains("![ball weights of adaptive](plots/adaptive_ball_weights.png)"),
+        "{report}"
+    );
+    for ext in ["png", "svg"] {
+        let plot = out
+            .join("plots")
+            .join(format!("adaptive_ball_weights.{ext}"));
+        assert!(
+            std::fs::metadata(&plot).is_ok_and(|m| m.len() > 1000),
+            "{plot:?}"
+        );
+    }
+    // Rebuilt from the stored rows and logs, the report is the same bytes.
+    ok(&engine(&["report", &display(&out)]));
+    assert_eq!(
+        std::fs::read_to_string(out.join("report.md")).expect("report"),
+        report
+    );
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -95,6 +95,14 @@ fn training(out: &mut String, r: &Report) {
              ![periodic evaluations](plots/training_evaluations.png)\n\n",
         );
     }
+    for t in r.training.iter().filter(|t| t.ball_weights.is_some()) {
+        out.push_str(&format!(
+            "The adaptive ball distribution of `{0}`: each cell's draw weight after each update \
+             (`ball_weight_<cell>` in its log):\n\n\
+             ![ball weights of {0}](plots/{0}_ball_weights.png)\n\n",
+            t.stage
+        ));
+    }
 }
 
 fn time_text(t: Option<MeanSd>) -> String {

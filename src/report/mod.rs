@@ -45,6 +45,9 @@ pub struct TrainLog {
     /// The periodic deterministic evaluations (`eval_log.csv`): environment steps, success rate
     /// and fall rate of each; none when the stage had none.
     pub evaluations: Option<(Vec<u64>, Vec<f64>, Vec<f64>)>,
+    /// An adaptive ball distribution's cells and the weights set after each update (the
+    /// `ball_weight_<cell>` columns); none for other distributions.
+    pub ball_weights: Option<(Vec<String>, Vec<Vec<f64>>)>,
 }
 
 /// A finished evaluation with what the report needs of its scenario.
@@ -349,15 +352,24 @@ fn read_log(stage: &str, dir: &Path) -> Result<TrainLog, String> {
     let (steps, ret, success) = (col("env_steps")?, col("mean_return")?, col("success_rate")?);
     let mut log = TrainLog {
         stage: stage.to_owned(),
-        total_updates: record.spec.total_updates(record.envs),
+        total_updates: record
+            .spec
+            .total_updates_over(record.envs, record.ranks.unwrap_or(1)),
         env_steps: Vec::new(),
         mean_return: Vec::new(),
         success_rate: Vec::new(),
         episodes: None,
         evaluations: None,
+        ball_weights: None,
     };
     let episode_cols = col("mean_length").ok().zip(col("fall_rate").ok());
     let mut episodes = (Vec::new(), Vec::new());
+    let weight_cols: Vec<(usize, String)> = header
+        .iter()
+        .enumerate()
+        .filter_map(|(k, h)| Some((k, h.strip_prefix("ball_weight_")?.to_owned())))
+        .collect();
+    let mut weights = Vec::new();
     for (k, line) in lines.enumerate() {
         let fields: Vec<&str> = line.split(',').collect();
         let bad = || format!("{}: line {}: malformed row", path.display(), k + 2);
@@ -370,8 +382,19 @@ fn read_log(stage: &str, dir: &Path) -> Result<TrainLog, String> {
             episodes.0.push(get(length)?.parse().map_err(|_| bad())?);
             episodes.1.push(get(falls)?.parse().map_err(|_| bad())?);
         }
+        if !weight_cols.is_empty() {
+            let row: Result<Vec<f64>, String> = weight_cols
+                .iter()
+                .map(|(i, _)| get(*i)?.parse().map_err(|_| bad()))
+                .collect();
+            weights.push(row?);
+        }
     }
     log.episodes = episode_cols.map(|_| episodes);
+    if !weight_cols.is_empty() {
+        let cells = weight_cols.into_iter().map(|(_, c)| c).collect();
+        log.ball_weights = Some((cells, weights));
+    }
     let eval_path = dir.join(EVAL_LOG);
     if eval_path.is_file() {
         let text = std::fs::read_to_string(&eval_path)

@@ -49,6 +49,15 @@ pub fn plots(report: &Report) -> Result<Vec<Plot>, String> {
             &|a| training(a, report, &EVALUATIONS),
         )?);
     }
+    for t in &report.training {
+        if let Some(w) = &t.ball_weights {
+            out.push(render(
+                format!("{}_ball_weights", t.stage),
+                TRAINING_SIZE,
+                &|a| ball_weights(a, t, w),
+            )?);
+        }
+    }
     for c in &report.comparisons {
         let (Some(ea), Some(eb)) = (report.evaluation(&c.a), report.evaluation(&c.b)) else {
             continue;
@@ -122,6 +131,70 @@ fn cells(area: Area<'_, '_>, c: &CompareStats, a: &Evaluation, b: &Evaluation) -
 
 fn training(area: Area<'_, '_>, r: &Report, panels: &Panels) -> Drawn {
     on_area!(area, draw_training(r, panels))
+}
+
+fn ball_weights(area: Area<'_, '_>, t: &super::TrainLog, w: &BallWeights) -> Drawn {
+    on_area!(area, draw_ball_weights(t, w))
+}
+
+/// An adaptive distribution's cells and their weights, update by update.
+type BallWeights = (Vec<String>, Vec<Vec<f64>>);
+
+/// `plots/<stage>_ball_weights`: each cell's draw weight after each update of the stage.
+fn draw_ball_weights<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    t: &super::TrainLog,
+    (cells, rows): &BallWeights,
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let x_max = (t.env_steps.last().copied().unwrap_or(0) as f64 * 1.03).max(1.0);
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            format!(
+                "{}: adaptive ball distribution, weight of each cell",
+                t.stage
+            ),
+            (FAMILY, 18),
+        )
+        .margin(10)
+        .x_label_area_size(36)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..x_max, 0.0..1.0)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(238, 238, 238))
+        .x_desc("environment steps")
+        .y_desc("draw weight")
+        .label_style((FAMILY, 13))
+        .x_label_formatter(&|v| steps_text(*v))
+        .draw()
+        .map_err(err)?;
+    for (k, cell) in cells.iter().enumerate() {
+        let colour = Palette99::pick(k).to_rgba();
+        let points: Curve = t
+            .env_steps
+            .iter()
+            .zip(rows)
+            .map(|(s, r)| (*s as f64, r[k]))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(points, colour.stroke_width(2)))
+            .map_err(err)?
+            .label(cell.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font((FAMILY, 13))
+        .draw()
+        .map_err(err)?;
+    Ok(())
 }
 
 /// One panel of a training plot: its caption, the values of a stage's log, a scale and a
