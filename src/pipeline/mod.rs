@@ -508,7 +508,7 @@ fn run_evaluate(
     stop: &crate::interrupt::Stop,
 ) -> Result<(), String> {
     use crate::report::text::{rows_csv, summary};
-    let played = StagePlayer::new(curriculum, dir, controller, time_limit_s)?;
+    let played = StagePlayer::new(curriculum, dir, (scenario, controller), time_limit_s)?;
     let rows = match shards::merged(stage_dir, &played.shard_of(scenario, 0, 1)?)? {
         Some(rows) => rows,
         None => {
@@ -547,11 +547,16 @@ struct StagePlayer {
 }
 
 impl StagePlayer {
-    /// The controller of an `Evaluate` stage of `curriculum` run in `dir`.
+    /// The controller of an `Evaluate` stage of `curriculum` run in `dir`. The baseline walks
+    /// with the stage scenario's walking skill and rules where its walk prior names them
+    /// (`scenarios/skill_prior/`), else with the shipped walker and rules.
     fn new(
         curriculum: &Curriculum,
         dir: &Path,
-        controller: &crate::config::curriculum::ControllerSpec,
+        (scenario, controller): (
+            &crate::config::Scenario,
+            &crate::config::curriculum::ControllerSpec,
+        ),
         time_limit_s: Option<f64>,
     ) -> Result<StagePlayer, String> {
         use crate::config::curriculum::ControllerSpec as C;
@@ -569,10 +574,24 @@ impl StagePlayer {
                 (Controller::from_checkpoint(&path)?, file_identity(&path)?)
             }
             C::GaitOnly => (Controller::GaitOnly, "gait-only".to_owned()),
-            C::Baseline => (
-                Controller::Baseline(Box::new(crate::baseline::Baseline::shipped())),
-                "baseline:shipped".to_owned(),
-            ),
+            C::Baseline => {
+                let files = scenario.walk_prior_files();
+                let own = files.filter(|f| f.skill.is_some() || f.rules.is_some());
+                let identity = match own {
+                    None => "baseline:shipped".to_owned(),
+                    Some(f) => {
+                        let digest = |p: &Option<std::path::PathBuf>, none: &str| match p {
+                            Some(p) => crate::config::sha256_file_hex(p),
+                            None => Ok(none.to_owned()),
+                        };
+                        let skill = digest(&f.skill, "walker")?;
+                        let rules = digest(&f.rules_path, "shipped")?;
+                        format!("baseline:skill:{skill}:rules:{rules}")
+                    }
+                };
+                let baseline = crate::baseline::Baseline::of_scenario(scenario)?;
+                (Controller::Baseline(Box::new(baseline)), identity)
+            }
         };
         let limit = time_limit_s.or(match controller {
             Controller::Baseline(_) => Some(crate::baseline::TIME_LIMIT_S),

@@ -67,8 +67,13 @@ pub(super) fn play(
     let scenario = curriculum
         .scenario(scenario)
         .expect("the checker loaded every scenario");
-    let player = StagePlayer::new(curriculum, dir, controller, time_limit_s.map(|t| t.get()))
-        .map_err(failed)?;
+    let player = StagePlayer::new(
+        curriculum,
+        dir,
+        (scenario, controller),
+        time_limit_s.map(|t| t.get()),
+    )
+    .map_err(failed)?;
     let header = player
         .shard_of(scenario, shard.index, shard.count)
         .map_err(failed)?;
