@@ -117,3 +117,47 @@ fn a_curriculum_stage_on_the_adaptive_distribution_plots_its_weights() {
     );
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn a_curriculum_baseline_walks_on_the_skill_its_scenario_names_and_reports() {
+    let out = std::env::temp_dir().join(format!("soccer_rules_on_skill_{}", std::process::id()));
+    std::fs::remove_dir_all(&out).ok();
+    ok(&engine(&[
+        "run",
+        "tests/fixtures/curricula/tiny_rules_on_skill.ron",
+        "--out",
+        &display(&out),
+    ]));
+    assert!(out.join("report.md").is_file());
+    let staged = std::fs::read_to_string(out.join("rules").join("rows.csv")).expect("rows");
+    let eval = |extra: &[&str], file: &Path| {
+        let mut args = vec![
+            "eval",
+            "tests/fixtures/eval/three_points_on_skill.ron",
+            "--baseline",
+            "--time-limit",
+            "6",
+        ];
+        args.extend(extra);
+        let f = display(file);
+        args.extend(["--out", &f]);
+        ok(&engine(&args));
+        std::fs::read_to_string(file).expect("rows")
+    };
+    let on_skill = eval(
+        &[
+            "--walk-skill",
+            "policies/walk_skill.bin",
+            "--rules",
+            "assets/walking/skill_kick_rules.ron",
+        ],
+        &out.join("skill.csv"),
+    );
+    assert_eq!(staged, on_skill);
+    assert_ne!(
+        staged,
+        eval(&[], &out.join("walker.csv")),
+        "not the walker's rows"
+    );
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -783,6 +783,29 @@ impl Scenario {
         super::to_ron("Scenario", &self.spec)
     }
 
+    /// [`Scenario::to_ron`] with the walk prior's skill and rules files named by absolute
+    /// paths, so that the text loads from any folder (a run folder's stored `scenario.ron`,
+    /// which the report reads again).
+    pub fn to_ron_anywhere(&self) -> String {
+        let mut spec = self.spec.clone();
+        if let (Some(f), crate::control::Prior::Walk(w)) =
+            (&self.walk_prior, &mut spec.task.actions.prior)
+        {
+            let absolute = |p: &Option<PathBuf>| {
+                p.as_ref()
+                    .map(|p| std::path::absolute(p).unwrap_or_else(|_| p.clone()))
+                    .map(|p| p.display().to_string())
+            };
+            if f.skill.is_some() {
+                w.skill = absolute(&f.skill);
+            }
+            if f.rules_path.is_some() {
+                w.rules = absolute(&f.rules_path);
+            }
+        }
+        super::to_ron("Scenario", &spec)
+    }
+
     /// SHA-256 of the resolved scenario's RON, in hex: changes whenever anything that affects a
     /// run changes.
     pub fn hash(&self) -> String {

@@ -524,7 +524,10 @@ fn run_evaluate(
         }
     };
     let text = summary(scenario, &rows);
-    write_atomic(&stage_dir.join(SCENARIO), scenario.to_ron().as_bytes())?;
+    write_atomic(
+        &stage_dir.join(SCENARIO),
+        scenario.to_ron_anywhere().as_bytes(),
+    )?;
     eprint!("{text}");
     write_atomic(
         &stage_dir.join(ROWS_CSV),
