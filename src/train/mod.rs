@@ -489,7 +489,14 @@ pub fn train_rank<T: VecTask>(
     same_run(&mut *comm, hash, &spec, start)?;
     let mut trainer = start_trainer(start, spec, task, (&ckpt, out), &device, hash, comm)?;
     if !lead {
-        return follow(trainer, progress);
+        // Rank r > 0: the same updates and exchanges as rank 0, writing nothing.
+        let rows = train_loop(&mut trainer, None, progress)?;
+        return Ok(Outcome {
+            checkpoint: PathBuf::new(),
+            log: PathBuf::new(),
+            rows,
+            updates: trainer.updates,
+        });
     }
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let record = RunRecord {
@@ -511,7 +518,7 @@ pub fn train_rank<T: VecTask>(
     }
     // The log holds exactly the checkpoint's updates before this invocation appends.
     let cells = trainer.task.ball_cells();
-    let mut file = open_log(&log, (&terms, &cells), start, trainer.updates)?;
+    let file = open_log(&log, (&terms, &cells), start, trainer.updates)?;
     // The periodic evaluation's log, likewise truncated to the checkpoint's updates.
     let eval_log = out.join(EVAL_LOG);
     let mut eval_file = match periodic {
@@ -519,34 +526,79 @@ pub fn train_rank<T: VecTask>(
         None => None,
     };
 
+    let mut lead = Lead {
+        file,
+        log: &log,
+        ckpt: &ckpt,
+        hash,
+        eval: periodic
+            .zip(eval_file.as_mut())
+            .map(|(p, f)| (p, f, eval_log.as_path())),
+        threads,
+    };
+    let rows = train_loop(&mut trainer, Some(&mut lead), progress)?;
+    Ok(Outcome {
+        checkpoint: ckpt,
+        log,
+        rows,
+        updates: trainer.updates,
+    })
+}
+
+/// What rank 0 writes while it trains: the log, the checkpoints, the periodic evaluation.
+struct Lead<'a> {
+    file: std::fs::File,
+    log: &'a Path,
+    ckpt: &'a Path,
+    hash: &'a str,
+    eval: Option<(&'a Periodic, &'a mut std::fs::File, &'a Path)>,
+    threads: usize,
+}
+
+/// Updates until the run is done or a stop reaches a checkpoint, every rank alike; `lead` (rank
+/// 0's) writes the files and reports progress. Returns the rows of these updates.
+fn train_loop<T: VecTask>(
+    trainer: &mut Trainer<T>,
+    mut lead: Option<&mut Lead<'_>>,
+    progress: &mut dyn Progress,
+) -> Result<Vec<UpdateRow>, String> {
     let total = trainer.total_updates();
-    progress.start(trainer.updates, total, trainer.steps);
+    if lead.is_some() {
+        progress.start(trainer.updates, total, trainer.steps);
+    }
     let mut rows = Vec::new();
     let mut stopping = false;
     while !trainer.finished() {
         let row = trainer.update()?;
-        writeln!(file, "{}", csv_row(&row)).map_err(|e| format!("{}: {e}", log.display()))?;
         let boundary = trainer
             .updates
             .is_multiple_of(trainer.spec.checkpoint_every);
+        if let Some(l) = lead.as_deref_mut() {
+            writeln!(l.file, "{}", csv_row(&row))
+                .map_err(|e| format!("{}: {e}", l.log.display()))?;
+        }
         if boundary || trainer.finished() {
             let streams = trainer.all_streams()?;
-            file.flush()
-                .map_err(|e| format!("{}: {e}", log.display()))?;
-            checkpoint::save_streams(&trainer, &streams, &ckpt, hash)?;
+            if let Some(l) = lead.as_deref_mut() {
+                l.file
+                    .flush()
+                    .map_err(|e| format!("{}: {e}", l.log.display()))?;
+                checkpoint::save_streams(trainer, &streams, l.ckpt, l.hash)?;
+            }
         }
-        progress.update(&row, total);
-        if let (Some(p), Some(f)) = (periodic, eval_file.as_mut())
-            && trainer.updates.is_multiple_of(p.every)
-        {
-            let line = periodic_row(&trainer, p, threads)?;
-            writeln!(f, "{line}").map_err(|e| format!("{}: {e}", eval_log.display()))?;
-            f.flush()
-                .map_err(|e| format!("{}: {e}", eval_log.display()))?;
-            progress.note(&format!(
-                "evaluation after update {}: {line}",
-                trainer.updates
-            ));
+        if let Some(l) = lead.as_deref_mut() {
+            progress.update(&row, total);
+            if let Some((p, f, path)) = l.eval.as_mut()
+                && trainer.updates.is_multiple_of(p.every)
+            {
+                let line = periodic_row(trainer, p, l.threads)?;
+                writeln!(f, "{line}").map_err(|e| format!("{}: {e}", path.display()))?;
+                f.flush().map_err(|e| format!("{}: {e}", path.display()))?;
+                progress.note(&format!(
+                    "evaluation after update {}: {line}",
+                    trainer.updates
+                ));
+            }
         }
         rows.push(row);
         // A stop waits for the next checkpoint: environments restart at checkpoints, so a
@@ -556,13 +608,10 @@ pub fn train_rank<T: VecTask>(
             break;
         }
     }
-    progress.finish();
-    Ok(Outcome {
-        checkpoint: ckpt,
-        log,
-        rows,
-        updates: trainer.updates,
-    })
+    if lead.is_some() {
+        progress.finish();
+    }
+    Ok(rows)
 }
 
 /// Refuses ranks that were given different runs (configurations, budgets or starts), naming
@@ -590,34 +639,6 @@ fn same_run(
             String::from_utf8_lossy(&all[0])
         )),
     }
-}
-
-/// Rank r > 0 of a data-parallel run: the same updates and exchanges as rank 0, writing nothing.
-fn follow<T: VecTask>(
-    mut trainer: Trainer<T>,
-    progress: &mut dyn Progress,
-) -> Result<Outcome, String> {
-    let mut rows = Vec::new();
-    let mut stopping = false;
-    while !trainer.finished() {
-        rows.push(trainer.update()?);
-        let boundary = trainer
-            .updates
-            .is_multiple_of(trainer.spec.checkpoint_every);
-        if boundary || trainer.finished() {
-            trainer.all_streams()?;
-        }
-        stopping |= progress.should_stop();
-        if boundary && trainer.any_rank(stopping)? {
-            break;
-        }
-    }
-    Ok(Outcome {
-        checkpoint: PathBuf::new(),
-        log: PathBuf::new(),
-        rows,
-        updates: trainer.updates,
-    })
 }
 
 /// The trainer a run starts with: resumed from the run folder's checkpoint `ckpt` (to the budget
