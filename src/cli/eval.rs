@@ -13,8 +13,8 @@ use super::player::Player;
 #[command(after_help = "\
 Rows (CSV: index, x, y, the cell in every partition, outcome, time_s, attempts, touches) go to
 --out or standard output; the summary (goals with the 95 % Wilson interval, falls, timeouts,
-failures, mean time to goal, per-cell rates of the first partition) to standard error. The rows
-do not depend on --envs or --threads.
+failures, mean time to goal, goals from the first shot, per-cell rates of the first partition)
+to standard error. The rows do not depend on --envs or --threads.
 
 With --shard I/N (or --shard slurm, or --shards N in a Kubernetes Indexed Job) it plays one
 contiguous block of the trials; `engine merge` joins the shard files into exactly the rows one

@@ -61,7 +61,7 @@ impl End {
 }
 
 /// A summary table of rows: successes with the Wilson interval, falls, timeouts, failures, mean
-/// time over successes, and the rate per cell of the first partition.
+/// time over successes, goals from the first shot, and the rate per cell of the first partition.
 pub fn summary(scenario: &Scenario, rows: &[TrialRow]) -> String {
     use crate::stats::{MeanSd, Rate};
     let count = |o: End| rows.iter().filter(|r| r.outcome == o).count();
@@ -87,6 +87,14 @@ pub fn summary(scenario: &Scenario, rows: &[TrialRow]) -> String {
         count(End::Timeout),
         count(End::Failure),
     );
+    // A goal after one effective touch was scored by the first shot, though the ball may have
+    // rolled in after the next attempt began (PostKick waits `post_kick_wait_s` at most).
+    let by_first_shot = rows.iter().filter(|r| r.scored() && r.touches == 1);
+    out.push_str(&format!(
+        "goals from the first shot {} (one effective touch), {} of them within the first attempt\n",
+        by_first_shot.clone().count(),
+        by_first_shot.filter(|r| r.attempts == 1).count(),
+    ));
     if let Some(positions) = crate::report::tables::positions(scenario, rows) {
         // Table V form: one line per position of the fixed set, over its rounds.
         let m = positions.len();
