@@ -269,7 +269,7 @@ pub fn command(r: &Rules, v: &View, aim: &Aim, m: &mut Memory) -> WalkCommand {
 
 /// The command of the phase's rule, before [`command`] keeps turns going one way.
 fn plan(r: &Rules, v: &View, aim: &Aim, m: &mut Memory) -> WalkCommand {
-    let shot = (aim.goal.y - v.ball.y).atan2(aim.goal.x - v.ball.x);
+    let shot = (aim.goal.y - v.ball.y).atan2(aim.goal.x - v.ball.x) + r.aim_offset_deg.to_radians();
     match v.phase {
         Phase::MoveToKickPoint => {
             let target = around_ball(r, v, v.kick_point, &mut m.side);

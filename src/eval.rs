@@ -118,7 +118,6 @@ pub fn evaluate_trials(
     let envs = n.div_ceil(wave_count.min(n));
     let limit = time_limit_s.unwrap_or(scenario.spec().limits.episode_s.get());
     let waves: Vec<&[(Point, StartOffsets)]> = starts.chunks(envs).collect();
-    let threads = threads.clamp(1, waves.len().max(1));
     let wave = |controller: &Controller, k: usize| {
         if stop.requested() {
             return Err("interrupted".to_owned());
@@ -132,17 +131,29 @@ pub fn evaluate_trials(
             None,
         )
     };
-    let mut done: Vec<(usize, Result<Vec<TrialRow>, String>)> = if threads == 1 {
-        (0..waves.len()).map(|k| (k, wave(controller, k))).collect()
+    over_threads(waves.len(), threads, controller, wave)
+}
+
+/// Runs waves `0..waves` of `wave`, wave k on thread k mod `threads` with a copy of
+/// `controller` each, and joins their items in wave order (the first error, in wave order,
+/// wins).
+pub(crate) fn over_threads<T: Send>(
+    waves: usize,
+    threads: usize,
+    controller: &Controller,
+    wave: impl Fn(&Controller, usize) -> Result<Vec<T>, String> + Sync,
+) -> Result<Vec<T>, String> {
+    let threads = threads.clamp(1, waves.max(1));
+    let mut done: Vec<(usize, Result<Vec<T>, String>)> = if threads == 1 {
+        (0..waves).map(|k| (k, wave(controller, k))).collect()
     } else {
         std::thread::scope(|s| {
             let workers: Vec<_> = (0..threads)
                 .map(|t| {
                     let mine = controller.clone();
                     let wave = &wave;
-                    let n = waves.len();
                     s.spawn(move || {
-                        (t..n)
+                        (t..waves)
                             .step_by(threads)
                             .map(|k| (k, wave(&mine, k)))
                             .collect::<Vec<_>>()
@@ -156,11 +167,11 @@ pub fn evaluate_trials(
         })
     };
     done.sort_by_key(|(k, _)| *k);
-    let mut rows = Vec::with_capacity(starts.len());
-    for (_, wave_rows) in done {
-        rows.extend(wave_rows?);
+    let mut out = Vec::new();
+    for (_, items) in done {
+        out.extend(items?);
     }
-    Ok(rows)
+    Ok(out)
 }
 
 /// Every trial's ball position and start offsets, in trial order.
@@ -236,36 +247,14 @@ fn run_wave(
     // Balls drawn at resets are replaced by the trials' positions at once.
     let mut scratch = crate::rng::stream(0, "unused");
     let n = chunk.len();
-    let played;
-    let scenario = match controller {
-        Controller::Policy(_, Some(layout)) => {
-            played = scenario.with_policy_layout(layout)?;
-            &played
-        }
-        _ => scenario,
-    };
-    let mut env = VecEnv::new(scenario, robot, n, &mut scratch).map_err(|e| e.to_string())?;
-    let (d, a_len) = (env.obs_len(), env.act_len());
-    let mut flat = vec![0.0f32; BATCH * d];
-    env.set_time_limit(limit);
-    if let Controller::Baseline(b) = controller {
-        env.use_baseline(b, robot);
-    }
+    let (mut env, scenario) = controller_env(scenario, robot, controller, n, limit)?;
+    let scenario = &scenario;
+    let a_len = env.act_len();
     for (i, &(p, o)) in chunk.iter().enumerate() {
         env.reset_moved(i, Point::new(p.x + o.ball.x, p.y + o.ball.y), o.robot);
     }
     let mut ended: Vec<Option<TrialRow>> = vec![None; n];
-    let mut actions = vec![vec![0.0f32; a_len]; n];
-    if let Controller::Policy(policy, _) = controller
-        && (policy.obs_dim() != d || policy.act_dim() != a_len)
-    {
-        return Err(format!(
-            "the policy maps {} observations to {} actions, but this scenario's task has {d} \
-             observations and {a_len} actions",
-            policy.obs_dim(),
-            policy.act_dim()
-        ));
-    }
+    let mut actor = Actor::new(&env);
     if let Some(frames) = record.as_deref_mut() {
         env.keep_end_snapshots();
         frames.push(Recorded {
@@ -274,20 +263,8 @@ fn run_wave(
         });
     }
     while ended.iter().any(Option::is_none) {
-        if let Controller::Policy(policy, _) = controller {
-            for (obs, acts) in env.obs.chunks(BATCH).zip(actions.chunks_mut(BATCH)) {
-                flat.iter_mut().for_each(|v| *v = 0.0);
-                for (k, o) in obs.iter().enumerate() {
-                    flat[k * d..(k + 1) * d].copy_from_slice(o);
-                }
-                let a = policy.act(&flat, BATCH);
-                for (k, act) in acts.iter_mut().enumerate() {
-                    act.copy_from_slice(&a[k * a_len..(k + 1) * a_len]);
-                }
-            }
-        }
-        env.step(&actions, &mut scratch)
-            .map_err(|e| e.to_string())?;
+        let actions = actor.act(controller, &env);
+        env.step(actions, &mut scratch).map_err(|e| e.to_string())?;
         if let Some(frames) = record.as_deref_mut()
             && ended[0].is_none()
         {
@@ -325,6 +302,77 @@ fn run_wave(
         .into_iter()
         .map(|r| r.expect("every trial of the wave ended"))
         .collect())
+}
+
+/// A world of `n` environments of `scenario` for `controller`: the scenario with the policy's
+/// own layout where its checkpoint records one (returned beside the world), the baseline playing
+/// where it plays, each episode limited to `limit` seconds; a policy whose sizes do not fit the
+/// task is refused.
+pub(crate) fn controller_env(
+    scenario: &Scenario,
+    robot: &Robot,
+    controller: &Controller,
+    n: usize,
+    limit: f64,
+) -> Result<(VecEnv, Scenario), String> {
+    let scenario = match controller {
+        Controller::Policy(_, Some(layout)) => scenario.with_policy_layout(layout)?,
+        _ => scenario.clone(),
+    };
+    let mut scratch = crate::rng::stream(0, "unused");
+    let mut env = VecEnv::new(&scenario, robot, n, &mut scratch).map_err(|e| e.to_string())?;
+    env.set_time_limit(limit);
+    if let Controller::Baseline(b) = controller {
+        env.use_baseline(b, robot);
+    }
+    let (d, a_len) = (env.obs_len(), env.act_len());
+    if let Controller::Policy(policy, _) = controller
+        && (policy.obs_dim() != d || policy.act_dim() != a_len)
+    {
+        return Err(format!(
+            "the policy maps {} observations to {} actions, but this scenario's task has {d} \
+             observations and {a_len} actions",
+            policy.obs_dim(),
+            policy.act_dim()
+        ));
+    }
+    Ok((env, scenario))
+}
+
+/// The controller's actions for every environment of a world: a policy's deterministic mean
+/// actions, in padded batches of [`BATCH`] rows (so a row's actions do not depend on how many
+/// environments there are); zeros where the baseline or the gait alone plays.
+pub(crate) struct Actor {
+    flat: Vec<f32>,
+    actions: Vec<Vec<f32>>,
+}
+
+impl Actor {
+    /// An actor for the environments of `env`.
+    pub(crate) fn new(env: &VecEnv) -> Actor {
+        Actor {
+            flat: vec![0.0; BATCH * env.obs_len()],
+            actions: vec![vec![0.0; env.act_len()]; env.len()],
+        }
+    }
+
+    /// The actions for `env`'s observations now.
+    pub(crate) fn act(&mut self, controller: &Controller, env: &VecEnv) -> &[Vec<f32>] {
+        let (d, a_len) = (env.obs_len(), env.act_len());
+        if let Controller::Policy(policy, _) = controller {
+            for (obs, acts) in env.obs.chunks(BATCH).zip(self.actions.chunks_mut(BATCH)) {
+                self.flat.iter_mut().for_each(|v| *v = 0.0);
+                for (k, o) in obs.iter().enumerate() {
+                    self.flat[k * d..(k + 1) * d].copy_from_slice(o);
+                }
+                let a = policy.act(&self.flat, BATCH);
+                for (k, act) in acts.iter_mut().enumerate() {
+                    act.copy_from_slice(&a[k * a_len..(k + 1) * a_len]);
+                }
+            }
+        }
+        &self.actions
+    }
 }
 
 /// The cell of `p` in every partition of `scenario`.

@@ -56,6 +56,9 @@ mod report;
 /// The shipped policy's pinned rows.
 mod policy;
 
+/// `engine bench kick`: kick starts behind the ball, shot figures, rows independent of waves.
+mod kick;
+
 /// The baseline's walking skill (stand, walk, turn) and its rules scoring from P1.
 mod walk;
 

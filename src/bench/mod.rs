@@ -5,10 +5,12 @@
 //! - [`env`]: environment-steps per second of the shooting environment, and the physics' share;
 //! - [`soak`]: random actions through the learner's task interface, counting non-finite values;
 //! - [`ppo`]: the learner's gradient step and inference, and one full training update;
+//! - [`kick`]: a controller's shot on its own: ball speed, direction, goals, falls after it;
 //! - [`walk`]: a walking skill on random commands: tracking errors, distance and falls;
 //! - [`train`]: the real training loop for some seconds: decisions/s and where the wall goes.
 
 pub mod env;
+pub mod kick;
 pub mod physics;
 pub mod ppo;
 pub mod soak;

@@ -20,6 +20,8 @@ Examples:
   engine bench walk --commands 100
   engine bench train scenarios/walk_prior/full_region.ron --seconds 60
   engine bench walk --skill policies/walk_skill.bin --vx -0.5,1 --vy -0.5,0.5 --yaw -1.5,1.5 --pushes 0.5,4
+  engine bench kick scenarios/skill_prior/eval_200.ron --baseline --walk-skill policies/walk_skill.bin --rules assets/walking/skill_kick_rules.ron
+  engine bench kick scenarios/skill_prior/eval_200.ron --policy policies/candidates/skill_kick_control_seed1.bin
   engine bench soak --decisions 1000000      # zero non-finite values reach the learner")]
 pub struct Args {
     /// What to measure.
@@ -35,6 +37,10 @@ pub enum Kind {
     /// pushes; per command family the speed and yaw-rate tracking errors after the first second,
     /// the distance covered and the falls.
     Walk(WalkArgs),
+    /// A controller's shot on its own: from the behind-ball point of balls drawn from the
+    /// scenario's distribution (seeded start errors), the ball's speed and direction after the
+    /// first touch, shots on target, goals and falls within 2 s of the touch.
+    Kick(super::kick::KickArgs),
     /// The learner: a PPO gradient step on a minibatch (forward, backward, Adam) and batched
     /// inference, for the scenario's networks; then one full training update on the shooting task
     /// with its time split into environments, inference and learning.
@@ -266,6 +272,7 @@ fn load(scenario: &Path, robot: &Path) -> Result<(Scenario, crate::robot::Robot)
 pub fn exec(args: Args) -> Result<ExitCode, Failure> {
     match args.what {
         Kind::Walk(a) => walk(a),
+        Kind::Kick(a) => super::kick::exec(a),
         Kind::Ppo(a) => ppo(a),
         Kind::Env(a) => env(a),
         Kind::Soak(a) => soak(a),

@@ -27,6 +27,7 @@ pub mod bench;
 pub mod eval;
 pub mod export;
 pub mod failure;
+pub mod kick;
 pub mod layout;
 pub mod merge;
 pub mod num;

@@ -45,6 +45,22 @@ impl Player {
         self.policy.as_deref()
     }
 
+    /// Who plays, in words: the policy file, the gait prior, or the baseline's rules and walker.
+    pub fn describe(&self) -> String {
+        match &self.policy {
+            Some(p) => format!("the policy {}", p.display()),
+            None if self.gait_only => "the gait prior alone".to_owned(),
+            None => format!(
+                "the rules {} on {}",
+                self.rules.display(),
+                match &self.walk_skill {
+                    Some(p) => format!("the learned skill {}", p.display()),
+                    None => format!("the walker {}", self.walk_gains.display()),
+                }
+            ),
+        }
+    }
+
     /// Who plays, as an evaluation shard records it (no spaces): `policy:<sha256 of the file>`,
     /// `gait-only`, or `baseline:gains=<sha256>,rules=<sha256>,skill=<sha256 or none>`, the
     /// digests of the files' bytes.
@@ -74,16 +90,14 @@ impl Player {
         robot: &std::path::Path,
         limit: Option<f64>,
     ) -> Result<Play, Failure> {
-        let scenario = Scenario::load(scenario)?;
-        let robot = crate::robot::Robot::load(robot)?;
-        let (controller, limit) = self.load(limit)?;
-        if let crate::eval::Controller::Baseline(b) = &controller
-            && let Some(skill) = &b.skill
-        {
-            skill
-                .check_step(scenario.spec().physics.dt_s.get())
-                .map_err(Failure::Usage)?;
-        }
+        let (scenario, robot, controller) = self.load_with(scenario, robot)?;
+        // The baseline plays 80 s unless told otherwise (paper section IV-E).
+        let limit = match &controller {
+            crate::eval::Controller::Baseline(_) => {
+                Some(limit.unwrap_or(crate::baseline::TIME_LIMIT_S))
+            }
+            _ => limit,
+        };
         if scenario.evaluation_trials().is_none() {
             return Err(Failure::Usage(format!(
                 "{}: not an evaluation scenario (its protocol is Training)",
@@ -93,31 +107,42 @@ impl Player {
         Ok((scenario, robot, controller, limit))
     }
 
-    /// The controller and the time limit it plays with (`limit`, or the baseline's 80 s).
-    fn load(&self, limit: Option<f64>) -> Result<(crate::eval::Controller, Option<f64>), Failure> {
+    /// Loads the scenario at `scenario` (of either protocol), the robot and the controller; a
+    /// learned walking skill trained at another physics step than the scenario's is refused.
+    pub fn load_with(
+        &self,
+        scenario: &std::path::Path,
+        robot: &std::path::Path,
+    ) -> Result<(Scenario, crate::robot::Robot, crate::eval::Controller), Failure> {
+        let scenario = Scenario::load(scenario)?;
+        let robot = crate::robot::Robot::load(robot)?;
+        let controller = self.load()?;
+        if let crate::eval::Controller::Baseline(b) = &controller
+            && let Some(skill) = &b.skill
+        {
+            skill
+                .check_step(scenario.spec().physics.dt_s.get())
+                .map_err(Failure::Usage)?;
+        }
+        Ok((scenario, robot, controller))
+    }
+
+    /// The controller.
+    fn load(&self) -> Result<crate::eval::Controller, Failure> {
         use crate::eval::Controller;
         Ok(match &self.policy {
-            Some(path) => (
-                Controller::from_checkpoint(path).map_err(Failure::Usage)?,
-                limit,
-            ),
-            None if self.gait_only => (Controller::GaitOnly, limit),
-            None if self.baseline => {
-                let b = crate::baseline::Baseline {
-                    walk: crate::walk::WalkGains::load(&self.walk_gains)?,
-                    rules: crate::baseline::Rules::load(&self.rules)?,
-                    skill: match &self.walk_skill {
-                        Some(p) => {
-                            Some(crate::baseline::LearnedSkill::load(p).map_err(Failure::Usage)?)
-                        }
-                        None => None,
-                    },
-                };
-                (
-                    Controller::Baseline(Box::new(b)),
-                    Some(limit.unwrap_or(crate::baseline::TIME_LIMIT_S)),
-                )
-            }
+            Some(path) => Controller::from_checkpoint(path).map_err(Failure::Usage)?,
+            None if self.gait_only => Controller::GaitOnly,
+            None if self.baseline => Controller::Baseline(Box::new(crate::baseline::Baseline {
+                walk: crate::walk::WalkGains::load(&self.walk_gains)?,
+                rules: crate::baseline::Rules::load(&self.rules)?,
+                skill: match &self.walk_skill {
+                    Some(p) => {
+                        Some(crate::baseline::LearnedSkill::load(p).map_err(Failure::Usage)?)
+                    }
+                    None => None,
+                },
+            })),
             None => unreachable!("clap requires a controller"),
         })
     }

@@ -47,9 +47,19 @@ pub struct Rules {
     pub kick_slide: f64,
     /// Largest yaw rate while kicking, rad/s.
     pub kick_yaw_rate: f64,
+    /// The shot is aimed this far left of the line from the ball to the goal centre, degrees
+    /// (a kick's own bias to one side taken out; 0 when absent). It turns FaceGoal's and
+    /// KickTrain's heading; the phase machine's heading tolerance still counts from the line.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub aim_offset_deg: f64,
     /// Time constant of the heading the rules steer by, seconds: the base sways in yaw with
     /// every step, and steering on that sway would feed it.
     pub heading_filter_s: f64,
+}
+
+/// Whether `v` is zero (a field left out of a file).
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Rules {
