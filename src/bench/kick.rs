@@ -370,7 +370,7 @@ fn mean_median(mut v: Vec<f64>) -> (f64, f64) {
         return (0.0, 0.0);
     }
     v.sort_by(f64::total_cmp);
-    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let mean = v.iter().sum::<f64>() / v.len() as f64 + 0.0;
     let m = v.len() / 2;
     let median = if v.len() % 2 == 1 {
         v[m]
@@ -388,7 +388,7 @@ impl KickSummary {
         KickSummary {
             kicks: kicks.len(),
             touched: touched.len(),
-            touch_s: touched.iter().filter_map(|k| k.touch_s).sum::<f64>() / n,
+            touch_s: touched.iter().filter_map(|k| k.touch_s).sum::<f64>() / n + 0.0,
             speed: mean_median(touched.iter().map(|k| k.speed_m_s).collect()),
             direction_deg: mean_median(
                 touched
@@ -397,7 +397,7 @@ impl KickSummary {
                     .collect(),
             ),
             on_target: touched.iter().filter(|k| k.on_target).count(),
-            distance_m: touched.iter().map(|k| k.distance_m).sum::<f64>() / n,
+            distance_m: touched.iter().map(|k| k.distance_m).sum::<f64>() / n + 0.0,
             goals: kicks.iter().filter(|k| k.goal).count(),
             falls_after: kicks.iter().filter(|k| k.fell_after_s.is_some()).count(),
             falls_before: kicks.iter().filter(|k| k.fell_before).count(),
