@@ -52,12 +52,18 @@ pub struct LearnedSkill {
     pub policy: std::sync::Arc<crate::rl::policy::Policy>,
     /// Its layout.
     pub layout: crate::config::locomotion::LocoLayout,
+    /// The commands it was trained on (forward, lateral speed, yaw rate; None where its
+    /// checkpoint does not say).
+    pub trained: Option<[(f64, f64); 3]>,
+    /// Whether the commands it is given are clamped to `trained` (a walking prior's
+    /// `clamp_command`).
+    pub clamp: bool,
 }
 
 impl PartialEq for LearnedSkill {
     /// The same file of the same layout.
     fn eq(&self, other: &Self) -> bool {
-        self.path == other.path && self.layout == other.layout
+        self.path == other.path && self.layout == other.layout && self.clamp == other.clamp
     }
 }
 
@@ -77,11 +83,16 @@ impl LearnedSkill {
 
     /// Reads the skill of a locomotion checkpoint or policy file.
     pub fn load(path: &Path) -> Result<LearnedSkill, String> {
-        match crate::locomotion::Skill::load(path)?.0 {
+        let (skill, commands) = crate::locomotion::Skill::load(path)?;
+        let range = |b: crate::config::num::Bounds| (b.lo(), b.hi());
+        match skill {
             crate::locomotion::Skill::Learned(policy, layout) => Ok(LearnedSkill {
                 path: path.to_owned(),
                 policy: std::sync::Arc::new(*policy),
                 layout: *layout,
+                trained: commands
+                    .map(|c| [range(c.vx_m_s), range(c.vy_m_s), range(c.yaw_rate_rad_s)]),
+                clamp: false,
             }),
             crate::locomotion::Skill::Walker(_) => unreachable!("a file holds a learned skill"),
         }
@@ -98,8 +109,18 @@ impl Baseline {
                 b.rules = r.clone();
             }
             if let Some(p) = &f.skill {
-                let skill = LearnedSkill::load(p)?;
+                let mut skill = LearnedSkill::load(p)?;
                 skill.check_step(scenario.spec().physics.dt_s.get())?;
+                if let crate::control::Prior::Walk(w) = &scenario.spec().task.actions.prior {
+                    skill.clamp = w.clamp_command;
+                }
+                if skill.clamp && skill.trained.is_none() {
+                    return Err(format!(
+                        "{}: clamp_command needs the commands the skill was trained on, and its \
+                         checkpoint does not store them",
+                        p.display()
+                    ));
+                }
                 b.skill = Some(skill);
             }
         }
@@ -138,6 +159,8 @@ pub struct Agent {
     /// The learned skill walking the commands, when there is one.
     skill: Option<crate::locomotion::SkillPlayer>,
     rules: Rules,
+    /// The ranges the command is clamped to (forward, lateral, yaw rate), when it is.
+    limits: Option<[(f64, f64); 3]>,
     /// The filtered heading, radians.
     heading: Option<f64>,
     memory: Memory,
@@ -155,6 +178,11 @@ impl Agent {
                 crate::locomotion::SkillPlayer::new(s.policy.clone(), &s.layout, robot, dt as f32)
             }),
             rules: baseline.rules.clone(),
+            limits: baseline
+                .skill
+                .as_ref()
+                .filter(|s| s.clamp)
+                .and_then(|s| s.trained),
             heading: None,
             memory: Memory::default(),
             dt,
@@ -218,6 +246,9 @@ impl Agent {
             vy: c.vy * scale[1],
             yaw_rate: c.yaw_rate * scale[2],
         };
+        if let Some(limits) = self.limits {
+            self.command = clamp_command(self.command, &limits);
+        }
         match &mut self.skill {
             None => self
                 .walker
@@ -231,6 +262,16 @@ impl Agent {
                 t
             }
         }
+    }
+}
+
+/// `c` with each component clamped to its range of `limits` (forward, lateral, yaw rate).
+fn clamp_command(c: WalkCommand, limits: &[(f64, f64); 3]) -> WalkCommand {
+    let [vx, vy, yaw] = limits;
+    WalkCommand {
+        vx: c.vx.clamp(vx.0, vx.1),
+        vy: c.vy.clamp(vy.0, vy.1),
+        yaw_rate: c.yaw_rate.clamp(yaw.0, yaw.1),
     }
 }
 
@@ -395,6 +436,18 @@ fn around_ball(r: &Rules, v: &View, target: Point, side: &mut Option<f64>) -> Po
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_clamped_command_stays_within_the_trained_ranges() {
+        let limits = [(-0.5, 1.0), (-0.5, 0.5), (-1.5, 1.5)];
+        let c = |vx, vy, yaw_rate| WalkCommand { vx, vy, yaw_rate };
+        assert_eq!(
+            clamp_command(c(1.05, -0.2, -1.8), &limits),
+            c(1.0, -0.2, -1.5)
+        );
+        assert_eq!(clamp_command(c(-0.7, 0.6, 0.3), &limits), c(-0.5, 0.5, 0.3));
+        assert_eq!(clamp_command(c(0.7, 0.0, 1.2), &limits), c(0.7, 0.0, 1.2));
+    }
 
     fn aim() -> Aim {
         Aim {

@@ -118,6 +118,12 @@ pub struct WalkPrior {
     /// very skill, not only its path.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub skill_sha256: Option<String>,
+    /// Clamp the scaled command to the ranges the learned skill was trained on (its
+    /// checkpoint's command distribution), so that the gains cannot ask it for a speed or turn
+    /// it never learned; false by default (the policies trained before keep their layout). A
+    /// scenario that sets it names a `skill`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub clamp_command: bool,
 }
 
 /// A value appended after the paper's 59 observation values (a scenario's

@@ -450,3 +450,22 @@ fn bench_train_times_the_real_loop_and_splits_its_wall() {
         );
     }
 }
+
+#[test]
+fn a_walking_prior_that_clamps_its_command_clamps_it_to_the_skill_s_trained_ranges() {
+    use soccer_engine::baseline::Baseline;
+    use soccer_engine::config::Scenario;
+    let load = |p: &str| Scenario::load(p.as_ref()).unwrap_or_else(|e| panic!("{e}"));
+    let clamped = Baseline::of_scenario(&load("scenarios/skill_prior/full_region_clamped.ron"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let skill = clamped.skill.expect("the scenario names a skill");
+    assert!(skill.clamp);
+    // policies/walk_skill.bin was trained on vx -0.5..1 m/s, vy ±0.5 m/s, yaw ±1.5 rad/s.
+    assert_eq!(skill.trained, Some([(-0.5, 1.0), (-0.5, 0.5), (-1.5, 1.5)]));
+    let plain = Baseline::of_scenario(&load("scenarios/skill_prior/full_region.ron"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(
+        !plain.skill.expect("a skill").clamp,
+        "off unless a scenario sets it"
+    );
+}

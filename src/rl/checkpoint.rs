@@ -72,8 +72,18 @@ pub struct Header {
 
 /// Refuses a task whose layout differs from the stored policy's, naming both.
 fn check_layout(stored: Option<&PolicyLayout>, task: Option<&PolicyLayout>) -> Result<(), String> {
+    check_layout_by(stored, task, |a, b| a == b)
+}
+
+/// [`check_layout`] for a run started from a stored policy: the layouts `same` says start one
+/// another ([`PolicyLayout::starts`]).
+fn check_layout_by(
+    stored: Option<&PolicyLayout>,
+    task: Option<&PolicyLayout>,
+    same: impl Fn(&PolicyLayout, &PolicyLayout) -> bool,
+) -> Result<(), String> {
     match (stored, task) {
-        (Some(a), Some(b)) if a != b => Err(format!(
+        (Some(a), Some(b)) if !same(a, b) => Err(format!(
             "the stored policy's layout ({}) differs from this run's ({}): a policy is bound to \
              the observation and action layout it was trained with",
             describe(a),
@@ -431,7 +441,12 @@ pub fn init_from_ranked<T: VecTask>(
             spec.net.hidden
         )));
     }
-    check_layout(stored.header.layout.as_ref(), task.layout().as_ref()).map_err(at)?;
+    check_layout_by(
+        stored.header.layout.as_ref(),
+        task.layout().as_ref(),
+        PolicyLayout::starts,
+    )
+    .map_err(at)?;
     check_locomotion_by(
         stored.header.locomotion_layout.as_ref(),
         task.locomotion_layout().as_ref(),
@@ -474,6 +489,7 @@ mod tests {
                 skill: None,
                 rules: None,
                 skill_sha256: None,
+                clamp_command: false,
             })
         };
         let (a, b) = (layout(walk(0.2)), layout(walk(0.3)));
@@ -489,5 +505,29 @@ mod tests {
         assert!(e.contains("gait prior") && e.contains("walk prior"), "{e}");
         // Checkpoints of other tasks record none: only their shapes are checked.
         assert!(check_layout(None, Some(&a)).is_ok());
+    }
+
+    #[test]
+    fn a_policy_starts_a_run_that_clamps_its_command_but_does_not_resume_one() {
+        let a = layout(Prior::Walk(WalkPrior {
+            vx_gain: NonNegative::new(0.5).expect("non-negative"),
+            vy_gain: NonNegative::new(0.5).expect("non-negative"),
+            yaw_rate_gain: NonNegative::new(0.5).expect("non-negative"),
+            skill: Some("skill.bin".into()),
+            rules: None,
+            skill_sha256: None,
+            clamp_command: false,
+        }));
+        let mut clamped = a.clone();
+        if let Prior::Walk(w) = &mut clamped.actions.prior {
+            w.clamp_command = true;
+        }
+        assert!(check_layout_by(Some(&a), Some(&clamped), PolicyLayout::starts).is_ok());
+        assert!(check_layout(Some(&a), Some(&clamped)).is_err());
+        let mut faster = a.clone();
+        if let Prior::Walk(w) = &mut faster.actions.prior {
+            w.vx_gain = NonNegative::new(0.6).expect("non-negative");
+        }
+        assert!(check_layout_by(Some(&a), Some(&faster), PolicyLayout::starts).is_err());
     }
 }

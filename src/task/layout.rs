@@ -144,6 +144,20 @@ pub struct PolicyLayout {
 }
 
 impl PolicyLayout {
+    /// Whether a policy of `self` may start a run of `other` (`init_from`): the same layout, up
+    /// to whether the walking prior clamps its command to the skill's trained ranges (the same
+    /// networks on the same inputs; a resume asks for the very same layout).
+    pub fn starts(&self, other: &PolicyLayout) -> bool {
+        let unclamped = |l: &PolicyLayout| {
+            let mut l = l.clone();
+            if let crate::control::Prior::Walk(w) = &mut l.actions.prior {
+                w.clamp_command = false;
+            }
+            l
+        };
+        unclamped(self) == unclamped(other)
+    }
+
     /// Action values per decision.
     pub fn action_len(&self) -> usize {
         self.actions.action_len()

@@ -209,6 +209,15 @@ fn walk_prior(
     let crate::control::Prior::Walk(w) = prior else {
         return Ok(None);
     };
+    if w.clamp_command && w.skill.is_none() {
+        return Err(Problem::new(ErrorKind::Invalid(
+            "the walk prior's clamp_command clamps to a learned skill's trained ranges: \
+                 name the skill (`skill: \"FILE\"`)"
+                .into(),
+        ))
+        .or_near("clamp_command")
+        .locate(source));
+    }
     if w.skill.is_none() && w.rules.is_none() {
         return Ok(None);
     }
