@@ -107,6 +107,63 @@ fn the_report_of_the_paper_fixture_shows_its_tables_and_plots_and_rebuilds_byte_
 }
 
 #[test]
+fn a_published_run_folder_leaves_the_checkpoints_behind_and_rebuilds_the_same_report() {
+    let dir = scratch("publish_from");
+    copy_tree(Path::new("tests/fixtures/report_run"), &dir);
+    // What a real run also holds: checkpoints, the lock, a superseded stage.
+    std::fs::write(dir.join("full_region/checkpoint.bin"), b"weights").expect("checkpoint");
+    std::fs::write(dir.join(".lock"), b"").expect("lock");
+    std::fs::create_dir_all(dir.join("superseded/full_region")).expect("superseded");
+    std::fs::write(dir.join("superseded/full_region/log.csv"), b"old").expect("old log");
+    let original = report::write(&dir).unwrap_or_else(|e| panic!("{e}"));
+    let out = scratch("publish_to").join("published");
+    let shown = |p: &Path| p.display().to_string();
+    let done = crate::util::engine(&["report", &shown(&dir), "--publish", &shown(&out)]);
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let mut files = Vec::new();
+    let mut stack = vec![out.clone()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).expect("published folder") {
+            let p = e.expect("entry").path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                files.push(p);
+            }
+        }
+    }
+    assert!(
+        files.iter().any(|f| f.ends_with("full_region/log.csv")),
+        "{files:?}"
+    );
+    assert!(
+        files.iter().any(|f| f.ends_with("eval_full/rows.json")),
+        "{files:?}"
+    );
+    assert!(
+        !files.iter().any(|f| {
+            let name = f.file_name().expect("name").to_string_lossy();
+            name.ends_with(".bin") || name.starts_with('.')
+        }) && !out.join("superseded").exists(),
+        "no checkpoint, lock or superseded stage: {files:?}"
+    );
+    assert!(
+        written(&dir, &original.files) == written(&out, &original.files),
+        "the published folder's report is the run's, byte for byte"
+    );
+    // A second publish into the same folder is refused rather than mixing two runs.
+    let again = crate::util::engine(&["report", &shown(&dir), "--publish", &shown(&out)]);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("not empty"));
+    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_dir_all(out.parent().expect("scratch")).ok();
+}
+
+#[test]
 fn a_run_interrupted_between_stages_resumes_to_the_same_report() {
     let curriculum = Path::new("tests/fixtures/curricula/tiny.ron");
     let robot = PathBuf::from("assets/robots/r1/r1.ron");

@@ -15,17 +15,40 @@ several seeds (its seed_<S> run folders), it writes there the report pooling the
 evaluation per seed with the interquartile mean over seeds and its stratified-bootstrap 95 %
 interval, and each comparison's probability of improvement beside the per-seed McNemar tests.
 
-Example:
-  engine report runs/quickstart")]
+With --publish OUT it first copies the run folder into OUT without its checkpoints (`*.bin`),
+lock and superseded stages, then writes the report there: a folder to commit under docs/ that
+`engine report OUT` rebuilds byte for byte.
+
+Examples:
+  engine report runs/quickstart
+  engine report runs/skill_shooter --publish docs/skill_shooter_run")]
 pub struct Args {
     /// The run folder, or the parent of a run for several seeds.
     dir: PathBuf,
+    /// Copy what the report reads into this new (or empty) folder and write the report there.
+    #[arg(long)]
+    publish: Option<PathBuf>,
 }
 
 /// Writes the report of the run folder of `args` (or the pooled report of a parent of seeds'
 /// runs) and prints the files written.
 pub fn exec(args: Args) -> Result<ExitCode, Failure> {
-    let dir = args.dir;
+    let dir = match &args.publish {
+        Some(out) => {
+            if !args.dir.join(crate::run_folder::CURRICULUM).is_file()
+                && !crate::report::seeds::is_parent(&args.dir)
+            {
+                return Err(Failure::Usage(format!(
+                    "{}: neither a run folder (no {}) nor the parent of a run for several seeds",
+                    args.dir.display(),
+                    crate::run_folder::CURRICULUM
+                )));
+            }
+            crate::run_folder::publish(&args.dir, out).map_err(Failure::Failed)?;
+            out.clone()
+        }
+        None => args.dir,
+    };
     let files = if crate::report::seeds::is_parent(&dir) {
         crate::report::seeds::write(&dir).map(|w| w.files)
     } else {

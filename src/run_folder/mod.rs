@@ -132,6 +132,77 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
     })
 }
 
+/// Copies what `engine report` reads from the run folder `run` (or the parent of a run for
+/// several seeds) into `out`, a folder that does not exist yet or is empty: every file but the
+/// checkpoints (`*.bin`), the lock and other names starting with `.`, and the [`SUPERSEDED`]
+/// stage folders. The copy is small enough to commit and rebuilds the same report. Returns the
+/// files copied, relative to `out`, in a stable order.
+pub fn publish(run: &Path, out: &Path) -> Result<Vec<PathBuf>, String> {
+    if !run.is_dir() {
+        return Err(format!("{}: not a folder", run.display()));
+    }
+    if let Ok(mut entries) = std::fs::read_dir(out)
+        && entries.next().is_some()
+    {
+        return Err(format!(
+            "{}: the folder to publish into is not empty; remove it or choose another (nothing \
+             there is overwritten)",
+            out.display()
+        ));
+    }
+    let canonical =
+        |p: &Path| std::fs::canonicalize(p).map_err(|e| format!("{}: {e}", p.display()));
+    let created = !out.exists();
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
+    if canonical(out)?.starts_with(canonical(run)?) {
+        if created {
+            let _ = std::fs::remove_dir(out);
+        }
+        return Err(format!(
+            "{}: the folder to publish into lies inside the run folder {}",
+            out.display(),
+            run.display()
+        ));
+    }
+    let mut copied = Vec::new();
+    copy_published(run, out, Path::new(""), &mut copied)?;
+    Ok(copied)
+}
+
+/// [`publish`] of the folder `rel` below `from`, into the same place below `to`.
+fn copy_published(
+    from: &Path,
+    to: &Path,
+    rel: &Path,
+    copied: &mut Vec<PathBuf>,
+) -> Result<(), String> {
+    let dir = from.join(rel);
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .map(|e| {
+            e.map(|e| e.path())
+                .map_err(|e| format!("{}: {e}", dir.display()))
+        })
+        .collect::<Result<_, _>>()?;
+    entries.sort();
+    for path in entries {
+        let name = path.file_name().expect("a folder entry has a name");
+        let text = name.to_string_lossy();
+        if text.starts_with('.') || text == SUPERSEDED {
+            continue;
+        }
+        let rel = rel.join(name);
+        if path.is_dir() {
+            copy_published(from, to, &rel, copied)?;
+        } else if path.extension().is_none_or(|e| e != "bin") {
+            let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+            write_atomic(&to.join(&rel), &bytes)?;
+            copied.push(rel);
+        }
+    }
+    Ok(())
+}
+
 /// What keeps `path` from being read as a file: missing, a folder, or not a regular file (a
 /// device, a FIFO, a socket); `None` when it is a regular file.
 pub fn file_problem(path: &Path) -> Option<String> {
