@@ -127,6 +127,36 @@ pub fn heading(rot: bevy::math::Quat) -> f32 {
     x.y.atan2(x.x)
 }
 
+/// The goal mouth on the ground: its centre, the direction along the goal line, half its width.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mouth {
+    /// Centre of the goal line.
+    pub centre: Point,
+    /// Unit vector along the goal line.
+    pub along: Point,
+    /// Half the width between the posts, metres.
+    pub half_width: f64,
+}
+
+impl Mouth {
+    /// Whether the ray from `from` through `to` crosses the goal line between the posts, ahead
+    /// of `from`.
+    pub fn entered_by(&self, from: Point, to: Point) -> bool {
+        let d = (to.x - from.x, to.y - from.y);
+        let a = (self.along.x, self.along.y);
+        let cross = |u: (f64, f64), v: (f64, f64)| u.0 * v.1 - u.1 * v.0;
+        let denom = cross(d, a);
+        if denom.abs() < 1e-12 {
+            return false; // parallel to the goal line
+        }
+        // from + s·d = centre + u·a
+        let w = (self.centre.x - from.x, self.centre.y - from.y);
+        let s = cross(w, a) / denom;
+        let u = cross(w, d) / denom;
+        s > 0.0 && u.abs() <= self.half_width
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -13,7 +13,7 @@ use rand::{Rng, RngExt};
 use crate::config::Scenario;
 use crate::config::scenario::RobotOffset;
 use crate::eval::{Actor, Controller, controller_env, over_threads};
-use crate::geometry::{Point, wrap_angle};
+use crate::geometry::{Mouth, Point, wrap_angle};
 use crate::robot::Robot;
 use crate::task::behind_ball_target;
 use crate::task::rewards::End;
@@ -172,7 +172,7 @@ fn wave(
         Point::new(spec.robot.x_m.get(), spec.robot.y_m.get()),
         spec.robot.yaw_deg.get().to_radians(),
     );
-    let mouth = Mouth::of(spec);
+    let mouth = spec.field.goal.mouth();
     for (i, k) in starts.iter().enumerate() {
         let robot_move = RobotOffset {
             dx: k.robot.x - start.0.x,
@@ -287,47 +287,6 @@ pub fn direction_error(from: Point, to: Point, target: Point) -> Option<f64> {
     }
     let aim = (target.y - from.y).atan2(target.x - from.x);
     Some(wrap_angle(went.1.atan2(went.0) - aim))
-}
-
-/// The goal mouth on the ground: its centre, the direction along the goal line, half its width.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Mouth {
-    /// Centre of the goal line.
-    pub centre: Point,
-    /// Unit vector along the goal line.
-    pub along: Point,
-    /// Half the width between the posts, metres.
-    pub half_width: f64,
-}
-
-impl Mouth {
-    /// The goal mouth of a scenario.
-    pub fn of(spec: &crate::config::ScenarioSpec) -> Mouth {
-        let g = &spec.field.goal;
-        let facing = g.facing_deg.get().to_radians();
-        Mouth {
-            centre: Point::new(g.x_m.get(), g.y_m.get()),
-            along: Point::new(-facing.sin(), facing.cos()),
-            half_width: g.mouth_width_m.get() / 2.0,
-        }
-    }
-
-    /// Whether the ray from `from` through `to` crosses the goal line between the posts, ahead
-    /// of `from`.
-    pub fn entered_by(&self, from: Point, to: Point) -> bool {
-        let d = (to.x - from.x, to.y - from.y);
-        let a = (self.along.x, self.along.y);
-        let cross = |u: (f64, f64), v: (f64, f64)| u.0 * v.1 - u.1 * v.0;
-        let denom = cross(d, a);
-        if denom.abs() < 1e-12 {
-            return false; // parallel to the goal line
-        }
-        // from + s·d = centre + u·a
-        let w = (self.centre.x - from.x, self.centre.y - from.y);
-        let s = cross(w, a) / denom;
-        let u = cross(w, d) / denom;
-        s > 0.0 && u.abs() <= self.half_width
-    }
 }
 
 /// A uniform draw in [-max, max] (no draw for 0).

@@ -310,6 +310,18 @@ pub struct GoalSpec {
     pub depth_m: Positive,
 }
 
+impl GoalSpec {
+    /// The goal mouth on the ground.
+    pub fn mouth(&self) -> crate::geometry::Mouth {
+        let facing = self.facing_deg.get().to_radians();
+        crate::geometry::Mouth {
+            centre: crate::geometry::Point::new(self.x_m.get(), self.y_m.get()),
+            along: crate::geometry::Point::new(-facing.sin(), facing.cos()),
+            half_width: self.mouth_width_m.get() / 2.0,
+        }
+    }
+}
+
 /// The robot's start pose, restored at every reset.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -11,7 +11,7 @@ use super::episode::{EndRules, episode_end};
 use super::layout::{OBSERVATION_LEN, PolicyLayout};
 use super::observe::{ObsInput, observe};
 use super::phases::{Aim, Phase, PhaseChange, PhaseInput, PhaseMachine};
-use super::rewards::{End, StepView, reward};
+use super::rewards::{End, Launch, StepView, reward};
 use crate::config::Scenario;
 use crate::config::scenario::RobotOffset;
 use crate::config::scenario::ScenarioSpec;
@@ -629,6 +629,17 @@ impl VecEnv {
             self.aim.goal.y - input.ball.y,
         );
         let glen = gx.hypot(gy).max(1e-9);
+        let machine = &self.envs[i].machine;
+        let launch =
+            (phase == Phase::KickTrain && machine.phase != Phase::KickTrain && machine.touched)
+                .then(|| {
+                    let velocity = Point::new(f64::from(v[0]), f64::from(v[1]));
+                    let ahead = Point::new(input.ball.x + velocity.x, input.ball.y + velocity.y);
+                    Launch {
+                        on_target: spec.field.goal.mouth().entered_by(input.ball, ahead),
+                        speed: velocity.x.hypot(velocity.y),
+                    }
+                });
         let view = StepView {
             phase,
             kick_point_distance: (before.0, after.0),
@@ -640,6 +651,7 @@ impl VecEnv {
             tilt: f64::from(s.tilt[i]),
             first_touch,
             touched: self.envs[i].machine.touched || first_touch,
+            launch,
             end,
         };
         self.rewards[i] = reward(&spec.rewards, &view, &mut self.envs[i].sums) as f32;

@@ -53,6 +53,9 @@ pub enum RewardTerm {
     BallToGoalProgress,
     /// r_vg: reward ball velocity towards the goal (kick reward).
     BallVelocityToGoal,
+    /// r_aim (beyond the paper): reward a shot that leaves the foot on target, once per
+    /// attempt, as the contact ends (kick reward).
+    ShotOnTarget,
     /// r_goal: reward a goal, once, at the end of the episode (terminal).
     GoalScored,
     /// r_fall: penalise a fall, once, at the end of the episode (terminal; negative weight).
@@ -76,7 +79,7 @@ pub enum RewardCategory {
 
 impl RewardTerm {
     /// Every kind, in Table II order (with the two terms the text adds after their category's).
-    pub const ALL: [RewardTerm; 13] = [
+    pub const ALL: [RewardTerm; 14] = [
         RewardTerm::Alive,
         RewardTerm::TimePenalty,
         RewardTerm::BodyPosture,
@@ -87,6 +90,7 @@ impl RewardTerm {
         RewardTerm::FirstEffectiveTouch,
         RewardTerm::BallToGoalProgress,
         RewardTerm::BallVelocityToGoal,
+        RewardTerm::ShotOnTarget,
         RewardTerm::GoalScored,
         RewardTerm::Fall,
         RewardTerm::Timeout,
@@ -100,7 +104,9 @@ impl RewardTerm {
             KickPointProgress | HeadingAlignment | FootToBallProgress | KickingStability => {
                 RewardCategory::Stage
             }
-            FirstEffectiveTouch | BallToGoalProgress | BallVelocityToGoal => RewardCategory::Kick,
+            FirstEffectiveTouch | BallToGoalProgress | BallVelocityToGoal | ShotOnTarget => {
+                RewardCategory::Kick
+            }
             GoalScored | Fall | Timeout => RewardCategory::Terminal,
         }
     }
@@ -119,6 +125,7 @@ impl RewardTerm {
             FirstEffectiveTouch => "r_hit",
             BallToGoalProgress => "r_bg",
             BallVelocityToGoal => "r_vg",
+            ShotOnTarget => "r_aim",
             GoalScored => "r_goal",
             Fall => "r_fall",
             Timeout => "r_timeout",
@@ -149,8 +156,19 @@ pub struct StepView {
     pub first_touch: bool,
     /// Whether the attempt's ball has been touched (kick rewards apply after contact).
     pub touched: bool,
+    /// The shot, on the step the attempt's contact ends (KickTrain left after a touch).
+    pub launch: Option<Launch>,
     /// How the episode ended during this step, if it did.
     pub end: Option<End>,
+}
+
+/// A shot as it leaves the foot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Launch {
+    /// Whether the line of the ball's velocity crosses the goal line between the posts.
+    pub on_target: bool,
+    /// The ball's planar speed, m/s.
+    pub speed: f64,
 }
 
 /// How an episode ends.
@@ -252,6 +270,20 @@ pub fn ball_velocity_to_goal(s: &StepView) -> f64 {
     }
 }
 
+/// The ball speed at which [`shot_on_target`] pays in full, m/s: about what the walking
+/// skill's kick through the ball reaches.
+pub const FULL_SHOT_SPEED: f64 = 2.5;
+
+/// Reward a shot on target as the contact ends: its speed over [`FULL_SHOT_SPEED`], at most 1,
+/// when the line of the ball's velocity crosses the goal line between the posts, else 0 (r_aim,
+/// beyond the paper). The speed keeps a tap on target from paying as much as a shot.
+pub fn shot_on_target(s: &StepView) -> f64 {
+    match s.launch {
+        Some(l) if l.on_target => (l.speed / FULL_SHOT_SPEED).min(1.0),
+        _ => 0.0,
+    }
+}
+
 // -- terminal
 
 /// Reward a goal: 1 on the final step (r_goal, Table II).
@@ -286,6 +318,7 @@ pub fn term_value(term: RewardTerm, s: &StepView) -> f64 {
         RewardTerm::FirstEffectiveTouch => first_effective_touch(s),
         RewardTerm::BallToGoalProgress => ball_to_goal_progress(s),
         RewardTerm::BallVelocityToGoal => ball_velocity_to_goal(s),
+        RewardTerm::ShotOnTarget => shot_on_target(s),
         RewardTerm::GoalScored => goal_scored(s),
         RewardTerm::Fall => fall(s),
         RewardTerm::Timeout => timeout(s),
@@ -321,8 +354,30 @@ mod tests {
             tilt: 0.1,
             first_touch: false,
             touched: false,
+            launch: None,
             end: None,
         }
+    }
+
+    #[test]
+    fn a_shot_on_target_pays_by_its_speed_once_as_the_contact_ends() {
+        let mut s = view(Phase::PostKick);
+        assert_eq!(shot_on_target(&s), 0.0, "no launch this step");
+        s.launch = Some(Launch {
+            on_target: true,
+            speed: 1.25,
+        });
+        assert!(close(shot_on_target(&s), 0.5));
+        s.launch = Some(Launch {
+            on_target: true,
+            speed: 4.0,
+        });
+        assert!(close(shot_on_target(&s), 1.0), "capped at the full speed");
+        s.launch = Some(Launch {
+            on_target: false,
+            speed: 4.0,
+        });
+        assert_eq!(shot_on_target(&s), 0.0, "wide pays nothing");
     }
 
     fn close(a: f64, b: f64) -> bool {
