@@ -640,6 +640,20 @@ impl VecEnv {
                         speed: velocity.x.hypot(velocity.y),
                     }
                 });
+        let strike_offset_m = first_touch.then(|| {
+            let foot = |f: usize| {
+                let p = s.feet_pos[i][f];
+                Point::new(f64::from(p[0]), f64::from(p[1]))
+            };
+            let (a, b) = (foot(0), foot(1));
+            let foot = if a.distance(input.ball) <= b.distance(input.ball) {
+                a
+            } else {
+                b
+            };
+            let (ux, uy) = (gx / glen, gy / glen);
+            ux * (input.ball.y - foot.y) - uy * (input.ball.x - foot.x)
+        });
         let view = StepView {
             phase,
             kick_point_distance: (before.0, after.0),
@@ -652,6 +666,7 @@ impl VecEnv {
             first_touch,
             touched: self.envs[i].machine.touched || first_touch,
             launch,
+            strike_offset_m,
             end,
         };
         self.rewards[i] = reward(&spec.rewards, &view, &mut self.envs[i].sums) as f32;

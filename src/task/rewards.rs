@@ -56,6 +56,9 @@ pub enum RewardTerm {
     /// r_aim (beyond the paper): reward a shot that leaves the foot on target, once per
     /// attempt, as the contact ends (kick reward).
     ShotOnTarget,
+    /// r_strike (beyond the paper): reward the first effective touch of an attempt by how near
+    /// the ball is to the striking foot's centre across the line to the goal (kick reward).
+    StrikeCentring,
     /// r_goal: reward a goal, once, at the end of the episode (terminal).
     GoalScored,
     /// r_fall: penalise a fall, once, at the end of the episode (terminal; negative weight).
@@ -79,7 +82,7 @@ pub enum RewardCategory {
 
 impl RewardTerm {
     /// Every kind, in Table II order (with the two terms the text adds after their category's).
-    pub const ALL: [RewardTerm; 14] = [
+    pub const ALL: [RewardTerm; 15] = [
         RewardTerm::Alive,
         RewardTerm::TimePenalty,
         RewardTerm::BodyPosture,
@@ -91,6 +94,7 @@ impl RewardTerm {
         RewardTerm::BallToGoalProgress,
         RewardTerm::BallVelocityToGoal,
         RewardTerm::ShotOnTarget,
+        RewardTerm::StrikeCentring,
         RewardTerm::GoalScored,
         RewardTerm::Fall,
         RewardTerm::Timeout,
@@ -104,9 +108,8 @@ impl RewardTerm {
             KickPointProgress | HeadingAlignment | FootToBallProgress | KickingStability => {
                 RewardCategory::Stage
             }
-            FirstEffectiveTouch | BallToGoalProgress | BallVelocityToGoal | ShotOnTarget => {
-                RewardCategory::Kick
-            }
+            FirstEffectiveTouch | BallToGoalProgress | BallVelocityToGoal | ShotOnTarget
+            | StrikeCentring => RewardCategory::Kick,
             GoalScored | Fall | Timeout => RewardCategory::Terminal,
         }
     }
@@ -126,6 +129,7 @@ impl RewardTerm {
             BallToGoalProgress => "r_bg",
             BallVelocityToGoal => "r_vg",
             ShotOnTarget => "r_aim",
+            StrikeCentring => "r_strike",
             GoalScored => "r_goal",
             Fall => "r_fall",
             Timeout => "r_timeout",
@@ -158,6 +162,9 @@ pub struct StepView {
     pub touched: bool,
     /// The shot, on the step the attempt's contact ends (KickTrain left after a touch).
     pub launch: Option<Launch>,
+    /// On the step of the first effective touch: the ball's offset from the nearer foot across
+    /// the line from the ball to the goal centre, metres (+ to the left of the line).
+    pub strike_offset_m: Option<f64>,
     /// How the episode ended during this step, if it did.
     pub end: Option<End>,
 }
@@ -284,6 +291,19 @@ pub fn shot_on_target(s: &StepView) -> f64 {
     }
 }
 
+/// The offset from the foot's centre at which [`strike_centring`] pays e⁻¹, metres: struck
+/// within 5 cm, the fast-kick control's first shots leave within about 7° of the line to the
+/// goal, and 15-28° beyond it (docs/results/learned-shooter.md).
+pub const STRIKE_OFFSET_SCALE_M: f64 = 0.05;
+
+/// Reward a centred strike: exp(-(offset / [`STRIKE_OFFSET_SCALE_M`])²) on the step of the first
+/// effective touch, the offset being the ball's from the nearer foot across the line to the goal
+/// (r_strike, beyond the paper).
+pub fn strike_centring(s: &StepView) -> f64 {
+    s.strike_offset_m
+        .map_or(0.0, |d| (-(d / STRIKE_OFFSET_SCALE_M).powi(2)).exp())
+}
+
 // -- terminal
 
 /// Reward a goal: 1 on the final step (r_goal, Table II).
@@ -319,6 +339,7 @@ pub fn term_value(term: RewardTerm, s: &StepView) -> f64 {
         RewardTerm::BallToGoalProgress => ball_to_goal_progress(s),
         RewardTerm::BallVelocityToGoal => ball_velocity_to_goal(s),
         RewardTerm::ShotOnTarget => shot_on_target(s),
+        RewardTerm::StrikeCentring => strike_centring(s),
         RewardTerm::GoalScored => goal_scored(s),
         RewardTerm::Fall => fall(s),
         RewardTerm::Timeout => timeout(s),
@@ -355,8 +376,21 @@ mod tests {
             first_touch: false,
             touched: false,
             launch: None,
+            strike_offset_m: None,
             end: None,
         }
+    }
+
+    #[test]
+    fn a_centred_strike_pays_one_and_an_offset_one_less() {
+        let mut s = view(Phase::KickTrain);
+        assert_eq!(strike_centring(&s), 0.0, "no touch this step");
+        s.strike_offset_m = Some(0.0);
+        assert!(close(strike_centring(&s), 1.0));
+        s.strike_offset_m = Some(-STRIKE_OFFSET_SCALE_M);
+        assert!(close(strike_centring(&s), (-1.0f64).exp()));
+        s.strike_offset_m = Some(0.15);
+        assert!(strike_centring(&s) < 1e-3);
     }
 
     #[test]
