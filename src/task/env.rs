@@ -164,6 +164,16 @@ pub struct VecEnv {
     physics_resets: u64,
 }
 
+/// The planar position of environment `i`'s foot nearer to `ball` (the left one on a tie).
+fn nearer_foot(s: &States, i: usize, ball: Point) -> Point {
+    let [a, b] = s.feet_pos[i].map(|p| Point::new(f64::from(p[0]), f64::from(p[1])));
+    if a.distance(ball) <= b.distance(ball) {
+        a
+    } else {
+        b
+    }
+}
+
 impl VecEnv {
     /// Builds `n` environments of `scenario` with `robot`; ball positions come from the
     /// scenario's distribution through `rng`.
@@ -488,14 +498,10 @@ impl VecEnv {
     fn distances(&self, i: usize, input: &PhaseInput) -> Distances {
         let s = &self.world.states;
         let machine = &self.envs[i].machine;
-        let foot = |f: usize| {
-            let p = s.feet_pos[i][f];
-            Point::new(f64::from(p[0]), f64::from(p[1])).distance(input.ball)
-        };
         let shoot = (self.aim.goal.y - input.ball.y).atan2(self.aim.goal.x - input.ball.x);
         (
             input.base.distance(machine.kick_point),
-            foot(0).min(foot(1)),
+            nearer_foot(s, i, input.ball).distance(input.ball),
             input.ball.distance(self.aim.goal),
             crate::geometry::wrap_angle(shoot - input.yaw).abs(),
         )
@@ -641,16 +647,7 @@ impl VecEnv {
                     }
                 });
         let strike_offset_m = first_touch.then(|| {
-            let foot = |f: usize| {
-                let p = s.feet_pos[i][f];
-                Point::new(f64::from(p[0]), f64::from(p[1]))
-            };
-            let (a, b) = (foot(0), foot(1));
-            let foot = if a.distance(input.ball) <= b.distance(input.ball) {
-                a
-            } else {
-                b
-            };
+            let foot = nearer_foot(s, i, input.ball);
             let (ux, uy) = (gx / glen, gy / glen);
             ux * (input.ball.y - foot.y) - uy * (input.ball.x - foot.x)
         });
