@@ -124,6 +124,15 @@ pub struct WalkPrior {
     /// scenario that sets it names a `skill`.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub clamp_command: bool,
+    /// A kick of its own (beyond the paper): a shooting policy file (relative as `skill`) of
+    /// this very layout, trained on kicks (a scenario's `task.kick_drill`), that plays the
+    /// KickTrain and PostKick phases in place of the policy trained here; its actions go through
+    /// the same smoothing (Eq. 1) and walk prior. None by default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kick: Option<String>,
+    /// SHA-256 of the kick policy's file, filled in when the scenario is read, as `skill_sha256`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kick_sha256: Option<String>,
 }
 
 /// A value appended after the paper's 59 observation values (a scenario's

@@ -8,10 +8,12 @@ fn setup(kicks: usize) -> KickSetup {
     KickSetup {
         kicks,
         seed: 3,
-        back_m: 0.0,
-        lateral_m: 0.05,
-        along_m: 0.1,
-        heading_deg: 5.0,
+        spread: soccer_engine::task::KickStartSpread {
+            back_m: 0.0,
+            lateral_m: 0.05,
+            along_m: 0.1,
+            heading_deg: 5.0,
+        },
         deadline_s: 6.0,
         follow_s: 4.0,
         envs: 8,
@@ -112,4 +114,102 @@ fn bench_kick_refuses_a_bad_count() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--kicks"), "{}", stderr(&o));
+}
+
+/// `n` environments of `scenario` with the R1, drawing from seed 5's ball stream.
+fn drill_env(
+    scenario: &str,
+    n: usize,
+) -> (
+    soccer_engine::task::env::VecEnv,
+    soccer_engine::rng::ChaCha8Rng,
+) {
+    let scenario = Scenario::load(std::path::Path::new(scenario)).expect("loads");
+    let robot = soccer_engine::robot::Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("r1");
+    let mut r = soccer_engine::rng::stream(5, soccer_engine::rng::BALL_STREAM);
+    let env = soccer_engine::task::env::VecEnv::new(&scenario, &robot, n, &mut r).expect("env");
+    (env, r)
+}
+
+#[test]
+fn a_kick_drill_starts_near_the_behind_ball_point_and_ends_with_the_first_attempt() {
+    use soccer_engine::task::rewards::End;
+    let (mut env, mut r) = drill_env("scenarios/skill_prior/kick_drill.ron", 4);
+    let goal = Point::new(7.0, 0.0);
+    let check_start = |env: &soccer_engine::task::env::VecEnv, i: usize| {
+        let s = &env.world().states;
+        let (b, p) = (s.ball_pos[i], s.base_pos[i]);
+        let ball = Point::new(f64::from(b[0]), f64::from(b[1]));
+        let shot = (goal.y - ball.y).atan2(goal.x - ball.x);
+        let (c, n) = (shot.cos(), shot.sin());
+        let (dx, dy) = (ball.x - f64::from(p[0]), ball.y - f64::from(p[1]));
+        let (behind, side) = (c * dx + n * dy, -n * dx + c * dy);
+        // 0.65 m (Eq. 3) and 0.2 m back, ±0.15 m along, ±0.12 m sideways (kick_drill.ron); a
+        // few centimetres for the base's origin against the robot's placement.
+        assert!(
+            (behind - 0.85).abs() <= 0.15 + 0.03,
+            "{behind} m behind the ball"
+        );
+        assert!(side.abs() <= 0.12 + 0.03, "{side} m off the shot line");
+    };
+    for i in 0..env.len() {
+        check_start(&env, i);
+    }
+    let actions = vec![vec![0.0; env.act_len()]; env.len()];
+    let (mut ended, mut touched) = (0, 0);
+    for _ in 0..2000 {
+        env.step(&actions, &mut r).expect("steps");
+        for i in 0..env.len() {
+            if let Some(info) = env.infos[i].take() {
+                // The episode ends as its second attempt would begin, or before.
+                assert!(info.attempts <= 2, "{} attempts", info.attempts);
+                assert_eq!(info.outcome == End::Failure, info.attempts == 2, "{info:?}");
+                assert!(info.time_s <= 8.0 + 1e-9);
+                ended += 1;
+                touched += usize::from(info.touches > 0);
+                check_start(&env, i);
+            }
+        }
+        if ended >= 8 {
+            break;
+        }
+    }
+    assert!(ended >= 8, "{ended} drill episodes ended");
+    assert!(
+        touched >= 4,
+        "the rules kick in most drills: {touched} of {ended}"
+    );
+}
+
+#[test]
+fn a_kick_policy_plays_the_kick_phases_in_place_of_the_actions_given() {
+    use soccer_engine::task::kick::kick_phase;
+    let (mut with_kick, mut ra) = drill_env("tests/fixtures/kick_policy_drill.ron", 2);
+    let (mut plain, mut rb) = drill_env("scenarios/skill_prior/kick_drill.ron", 2);
+    let kick = soccer_engine::rl::checkpoint::read(
+        "policies/candidates/skill_kick_control_seed1.bin".as_ref(),
+    )
+    .expect("reads")
+    .policy(&burn::tensor::Device::flex())
+    .expect("a policy");
+    let given = vec![vec![0.3; with_kick.act_len()]; 2];
+    let mut kicked = 0;
+    for _ in 0..600 {
+        // What the kick policy does, done by hand.
+        let by_hand: Vec<Vec<f32>> = (0..2)
+            .map(|i| {
+                if kick_phase(plain.phase(i)) {
+                    kicked += 1;
+                    kick.act(&plain.obs[i], 1)
+                } else {
+                    given[i].clone()
+                }
+            })
+            .collect();
+        with_kick.step(&given, &mut ra).expect("steps");
+        plain.step(&by_hand, &mut rb).expect("steps");
+        assert_eq!(with_kick.obs, plain.obs);
+        assert_eq!(with_kick.rewards, plain.rewards);
+    }
+    assert!(kicked > 50, "{kicked} decisions in a kick phase");
 }

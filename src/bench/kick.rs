@@ -8,15 +8,14 @@
 //! Kicks run side by side in waves of environments, each wave in a fresh world (as evaluation
 //! trials do, [`crate::eval`]), so every kick depends only on its draw and the controller.
 
-use rand::{Rng, RngExt};
-
 use crate::config::Scenario;
 use crate::config::scenario::RobotOffset;
 use crate::eval::{Actor, Controller, controller_env, over_threads};
 use crate::geometry::{Mouth, Point, wrap_angle};
 use crate::robot::Robot;
-use crate::task::behind_ball_target;
+use crate::task::phases::Aim;
 use crate::task::rewards::End;
+use crate::task::{KickStartSpread, kick_start};
 
 /// The name of the random stream the kicks are drawn from.
 pub const KICK_STREAM: &str = "kick";
@@ -39,16 +38,8 @@ pub struct KickSetup {
     pub kicks: usize,
     /// Seed of the ball positions and the start errors.
     pub seed: u64,
-    /// How far behind p_k, on the line from the goal through the ball, the robot starts, metres
-    /// (0: on p_k, so the kick starts at once; further back it walks up to p_k first, as in an
-    /// episode).
-    pub back_m: f64,
-    /// Largest sideways error of the robot's start from p_k, metres (uniform in ±).
-    pub lateral_m: f64,
-    /// Largest error of the robot's start along the line through the ball, metres (uniform in ±).
-    pub along_m: f64,
-    /// Largest heading error of the start from the shot direction, degrees (uniform in ±).
-    pub heading_deg: f64,
+    /// How far the robot's start lies from p_k.
+    pub spread: KickStartSpread,
     /// Seconds a kick may take to touch the ball before it counts as no kick.
     pub deadline_s: f64,
     /// Most seconds the ball is followed after the touch, until it rests, scores, leaves the
@@ -104,29 +95,19 @@ pub struct Kick {
 /// then the start errors, all from the seed's [`KICK_STREAM`].
 pub fn draw_starts(scenario: &Scenario, setup: &KickSetup) -> Result<Vec<KickStart>, String> {
     let spec = scenario.spec();
-    let goal = Point::new(spec.field.goal.x_m.get(), spec.field.goal.y_m.get());
     let facing = spec.field.goal.facing_deg.get().to_radians();
-    let into_goal = Point::new(-facing.cos(), -facing.sin());
-    let d = spec.task.behind_ball_m.get();
+    let aim = Aim {
+        goal: Point::new(spec.field.goal.x_m.get(), spec.field.goal.y_m.get()),
+        into_goal: Point::new(-facing.cos(), -facing.sin()),
+        behind_ball_m: spec.task.behind_ball_m.get(),
+    };
     let mut rng = crate::rng::stream(setup.seed, KICK_STREAM);
     let mut sampler = scenario.sampler();
     (0..setup.kicks)
         .map(|_| {
             let ball = sampler.sample(&mut rng).map_err(|e| e.to_string())?;
-            let p_k = behind_ball_target(ball, goal, d, into_goal);
-            let shot = (ball.y - p_k.y).atan2(ball.x - p_k.x);
-            let (side, along) = (
-                symmetric(&mut rng, setup.lateral_m),
-                symmetric(&mut rng, setup.along_m),
-            );
-            let turn = symmetric(&mut rng, setup.heading_deg).to_radians();
-            let (c, s) = (shot.cos(), shot.sin());
-            let along = along - setup.back_m;
-            Ok(KickStart {
-                ball,
-                robot: Point::new(p_k.x + along * c - side * s, p_k.y + along * s + side * c),
-                yaw: wrap_angle(shot + turn),
-            })
+            let (robot, yaw) = kick_start(ball, &aim, &setup.spread, &mut rng);
+            Ok(KickStart { ball, robot, yaw })
         })
         .collect()
 }
@@ -287,15 +268,6 @@ pub fn direction_error(from: Point, to: Point, target: Point) -> Option<f64> {
     }
     let aim = (target.y - from.y).atan2(target.x - from.x);
     Some(wrap_angle(went.1.atan2(went.0) - aim))
-}
-
-/// A uniform draw in [-max, max] (no draw for 0).
-fn symmetric<R: Rng>(rng: &mut R, max: f64) -> f64 {
-    if max > 0.0 {
-        rng.random_range(-max..=max)
-    } else {
-        0.0
-    }
 }
 
 /// The summary of a set of kicks.

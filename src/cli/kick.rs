@@ -69,10 +69,12 @@ pub fn exec(a: KickArgs) -> Result<ExitCode, Failure> {
     let setup = KickSetup {
         kicks: a.kicks,
         seed: a.seed,
-        back_m: a.back,
-        lateral_m: a.lateral,
-        along_m: a.along,
-        heading_deg: a.heading,
+        spread: crate::task::KickStartSpread {
+            back_m: a.back,
+            lateral_m: a.lateral,
+            along_m: a.along,
+            heading_deg: a.heading,
+        },
         deadline_s: a.deadline,
         follow_s: a.follow,
         envs: a.envs,

@@ -171,6 +171,13 @@ pub struct TaskSpec {
     /// MoveToKickPoint radius begins in FaceGoal, with the gait off). None by default.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub training_min_kick_point_m: Option<Positive>,
+    /// Beyond the paper: a kick drill, to train a kick of its own (a walk prior's `kick`). Every
+    /// episode whose ball is drawn (training's, not an evaluation trial's) starts the robot near
+    /// the ball's behind-ball point p_k within this spread, facing the goal, as `engine bench
+    /// kick` does; and every episode ends with its first attempt (a miss is a failure), so that
+    /// all of it is one kick and what follows it. None by default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kick_drill: Option<crate::task::KickStartSpread>,
     /// Values appended after the paper's 59 observation values, in order (default none: the
     /// paper's observation).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -455,6 +462,9 @@ pub struct WalkPriorFiles {
     pub rules: Option<crate::config::rules::Rules>,
     /// The rules' file.
     pub rules_path: Option<PathBuf>,
+    /// The kick policy's file (checked to be a checkpoint or policy file; its layout is checked
+    /// against the scenario's where the environments are built).
+    pub kick: Option<PathBuf>,
 }
 
 /// Which file of the `base` chain each section came from.
@@ -696,6 +706,7 @@ impl Scenario {
             let shown = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
             w.skill = shown(&f.skill).or(w.skill.take());
             w.rules = shown(&f.rules_path).or(w.rules.take());
+            w.kick = shown(&f.kick).or(w.kick.take());
         }
         layout
     }
@@ -813,6 +824,9 @@ impl Scenario {
             }
             if f.rules_path.is_some() {
                 w.rules = absolute(&f.rules_path);
+            }
+            if f.kick.is_some() {
+                w.kick = absolute(&f.kick);
             }
         }
         super::to_ron("Scenario", &spec)

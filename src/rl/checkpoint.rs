@@ -490,6 +490,8 @@ mod tests {
                 rules: None,
                 skill_sha256: None,
                 clamp_command: false,
+                kick: None,
+                kick_sha256: None,
             })
         };
         let (a, b) = (layout(walk(0.2)), layout(walk(0.3)));
@@ -517,6 +519,8 @@ mod tests {
             rules: None,
             skill_sha256: None,
             clamp_command: false,
+            kick: None,
+            kick_sha256: None,
         }));
         let mut clamped = a.clone();
         if let Prior::Walk(w) = &mut clamped.actions.prior {

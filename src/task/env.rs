@@ -162,6 +162,8 @@ pub struct VecEnv {
     end_snapshots: Option<Vec<Option<Snapshot>>>,
     /// Episodes cut by a physics blow-up so far.
     physics_resets: u64,
+    /// The kick policy playing the kick phases, when the walk prior names one.
+    kick: Option<super::kick::KickPlayer>,
 }
 
 /// The planar position of environment `i`'s foot nearer to `ball` (the left one on a tie).
@@ -194,6 +196,10 @@ impl VecEnv {
         };
         let nominal: [f32; LEG_JOINTS] = std::array::from_fn(|k| robot.nominal[k] as f32);
         let layout = scenario.policy_layout();
+        let kick = match scenario.walk_prior_files().and_then(|f| f.kick.as_ref()) {
+            Some(path) => Some(super::kick::KickPlayer::load(path, &layout).map_err(SampleError)?),
+            None => None,
+        };
         let mut env = VecEnv {
             world: SimWorld::new(robot, goal, params, n),
             scenario: std::sync::Arc::new(scenario.clone()),
@@ -222,13 +228,35 @@ impl VecEnv {
             end_snapshots: None,
             physics_resets: 0,
             layout,
+            kick,
         };
         for i in 0..n {
-            let ball = env.draw(rng)?;
+            let (ball, robot) = env.drawn_start(rng)?;
             env.envs.push(env.fresh_state(ball));
-            env.place(i, ball, RobotOffset::ZERO);
+            env.place(i, ball, robot);
         }
         Ok(env)
+    }
+
+    /// A drawn episode's start: a ball ([`VecEnv::draw`]) and, in a kick drill, the robot near
+    /// its behind-ball point ([`crate::task::kick_start`], from the same stream), else at the
+    /// scenario's start.
+    fn drawn_start<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+    ) -> Result<(Point, RobotOffset), SampleError> {
+        let ball = self.draw(rng)?;
+        let Some(spread) = self.scenario.spec().task.kick_drill else {
+            return Ok((ball, RobotOffset::ZERO));
+        };
+        let (at, yaw) = super::kick_start(ball, &self.aim, &spread, rng);
+        let r = &self.scenario.spec().robot;
+        let moved = RobotOffset {
+            dx: at.x - r.x_m.get(),
+            dy: at.y - r.y_m.get(),
+            yaw: crate::geometry::wrap_angle(yaw - r.yaw_deg.get().to_radians()),
+        };
+        Ok((ball, moved))
     }
 
     /// A ball from the scenario's distribution; with a training protocol and
@@ -518,8 +546,8 @@ impl VecEnv {
     pub fn reset_all<R: Rng>(&mut self, rngs: &mut [R]) -> Result<(), SampleError> {
         for i in 0..self.len() {
             let k = i % rngs.len();
-            let ball = self.draw(&mut rngs[k])?;
-            self.place(i, ball, RobotOffset::ZERO);
+            let (ball, robot) = self.drawn_start(&mut rngs[k])?;
+            self.place(i, ball, robot);
         }
         Ok(())
     }
@@ -566,11 +594,22 @@ impl VecEnv {
         Ok(())
     }
 
-    /// Eq. 1 for every environment, once per decision.
+    /// Eq. 1 for every environment, once per decision; an environment in a kick phase takes
+    /// the kick policy's action in place of the one given, where there is a kick policy.
     fn smooth<A: AsRef<[f32]>>(&mut self, actions: &[A]) {
         let alpha = self.scenario.spec().task.actions.smoothing_alpha.get() as f32;
-        for (env, action) in self.envs.iter_mut().zip(actions) {
-            let action = action.as_ref();
+        let kicks = match &self.kick {
+            Some(k) => {
+                let phases: Vec<Phase> = self.envs.iter().map(|e| e.machine.phase).collect();
+                k.actions(&phases, &self.obs)
+            }
+            None => Vec::new(),
+        };
+        for (i, (env, action)) in self.envs.iter_mut().zip(actions).enumerate() {
+            let action = match kicks.get(i) {
+                Some(Some(kick)) => kick.as_slice(),
+                _ => action.as_ref(),
+            };
             assert_eq!(action.len(), env.u.len(), "one value per action");
             control::smooth_actions(&mut env.u, action, alpha);
             env.decisions += 1;
@@ -626,7 +665,10 @@ impl VecEnv {
             self.envs[i].phases.push(change);
         }
         let first_touch = self.envs[i].machine.touches > touched_before;
-        let end = episode_end(&self.world.states, i, rules, t);
+        // A kick drill's episode is its first attempt.
+        let drill_over = spec.task.kick_drill.is_some() && self.envs[i].machine.attempts > 1;
+        let end = episode_end(&self.world.states, i, rules, t)
+            .or_else(|| drill_over.then_some(End::Failure));
         let after = self.distances(i, &input);
         let s = &self.world.states;
         let v = s.ball_vel[i];
@@ -737,8 +779,8 @@ impl VecEnv {
     /// Starts environment `i`'s next episode with a ball drawn from `rngs[i % rngs.len()]`.
     fn restart<R: Rng>(&mut self, i: usize, rngs: &mut [R]) -> Result<(), SampleError> {
         let k = i % rngs.len();
-        let ball = self.draw(&mut rngs[k])?;
-        self.place(i, ball, RobotOffset::ZERO);
+        let (ball, robot) = self.drawn_start(&mut rngs[k])?;
+        self.place(i, ball, robot);
         Ok(())
     }
 

@@ -145,17 +145,43 @@ pub struct PolicyLayout {
 
 impl PolicyLayout {
     /// Whether a policy of `self` may start a run of `other` (`init_from`): the same layout, up
-    /// to whether the walking prior clamps its command to the skill's trained ranges (the same
-    /// networks on the same inputs; a resume asks for the very same layout).
+    /// to whether the walking prior clamps its command to the skill's trained ranges and which
+    /// kick policy plays the kick (the same networks on the same inputs; a resume asks for the
+    /// very same layout).
     pub fn starts(&self, other: &PolicyLayout) -> bool {
-        let unclamped = |l: &PolicyLayout| {
-            let mut l = l.clone();
+        let free = |l: &PolicyLayout| {
+            let mut l = l.without_kick();
             if let crate::control::Prior::Walk(w) = &mut l.actions.prior {
                 w.clamp_command = false;
             }
             l
         };
-        unclamped(self) == unclamped(other)
+        free(self) == free(other)
+    }
+
+    /// This layout without a kick policy (a walking prior's `kick`).
+    pub fn without_kick(&self) -> PolicyLayout {
+        let mut l = self.clone();
+        if let crate::control::Prior::Walk(w) = &mut l.actions.prior {
+            w.kick = None;
+            w.kick_sha256 = None;
+        }
+        l
+    }
+
+    /// Whether a kick policy of layout `kick` may play the kick of `self`: the same layout
+    /// without the kick, up to how the files are named (paths are as read from one working
+    /// directory; the skill is compared by its SHA-256).
+    pub fn kicks_for(&self, kick: &PolicyLayout) -> bool {
+        let unnamed = |l: &PolicyLayout| {
+            let mut l = l.without_kick();
+            if let crate::control::Prior::Walk(w) = &mut l.actions.prior {
+                w.skill = None;
+                w.rules = None;
+            }
+            l
+        };
+        unnamed(self) == unnamed(kick)
     }
 
     /// Action values per decision.

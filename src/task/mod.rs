@@ -5,6 +5,7 @@
 pub mod action;
 pub mod env;
 pub mod episode;
+pub mod kick;
 pub mod layout;
 pub mod observe;
 pub mod phases;
@@ -26,6 +27,72 @@ pub fn behind_ball_target(ball: Point, goal: Point, d: f64, fallback: Point) -> 
         (fallback.x, fallback.y)
     };
     Point::new(ball.x - d * ux, ball.y - d * uy)
+}
+
+/// How far a kick's start may lie from the behind-ball point p_k (`engine bench kick`, and a
+/// scenario's `kick_drill`).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KickStartSpread {
+    /// How far behind p_k, on the line from the goal through the ball, the robot starts, metres
+    /// (0: on p_k; further back it walks up to p_k first, as in an episode).
+    pub back_m: f64,
+    /// Largest sideways error from p_k, metres (uniform in ±).
+    pub lateral_m: f64,
+    /// Largest error along the line through the ball, metres (uniform in ±).
+    pub along_m: f64,
+    /// Largest heading error from the shot direction, degrees (uniform in ±).
+    pub heading_deg: f64,
+}
+
+impl KickStartSpread {
+    /// Refuses a negative or non-finite value, naming it.
+    pub fn check(&self) -> Result<(), String> {
+        let named = [
+            ("back_m", self.back_m),
+            ("lateral_m", self.lateral_m),
+            ("along_m", self.along_m),
+            ("heading_deg", self.heading_deg),
+        ];
+        match named.iter().find(|(_, v)| !(v.is_finite() && *v >= 0.0)) {
+            Some((name, v)) => Err(format!("{name} must be a finite value >= 0, found {v}")),
+            None => Ok(()),
+        }
+    }
+}
+
+/// A kick's start for the ball at `ball`: where the robot stands and its heading (radians),
+/// near the behind-ball point of Eq. (3) facing the ball along the line from it to the goal,
+/// with the errors of `spread` drawn from `rng` (sideways, along, heading, in that order).
+pub fn kick_start<R: rand::Rng + ?Sized>(
+    ball: Point,
+    aim: &phases::Aim,
+    spread: &KickStartSpread,
+    rng: &mut R,
+) -> (Point, f64) {
+    let p_k = behind_ball_target(ball, aim.goal, aim.behind_ball_m, aim.into_goal);
+    let shot = (ball.y - p_k.y).atan2(ball.x - p_k.x);
+    let (side, along) = (
+        symmetric(rng, spread.lateral_m),
+        symmetric(rng, spread.along_m),
+    );
+    let turn = symmetric(rng, spread.heading_deg).to_radians();
+    let (c, s) = (shot.cos(), shot.sin());
+    let along = along - spread.back_m;
+    (
+        Point::new(p_k.x + along * c - side * s, p_k.y + along * s + side * c),
+        crate::geometry::wrap_angle(shot + turn),
+    )
+}
+
+/// Uniform in [-max, max]; 0 (and no draw) for max 0.
+fn symmetric<R: rand::Rng + ?Sized>(rng: &mut R, max: f64) -> f64 {
+    use rand::RngExt;
+    if max > 0.0 {
+        rng.random_range(-max..=max)
+    } else {
+        0.0
+    }
 }
 
 #[cfg(test)]

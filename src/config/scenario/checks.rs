@@ -41,6 +41,9 @@ impl Scenario {
         protocol(&spec, o)?;
         let mut spec = spec;
         let walk_prior = walk_prior(&mut spec.task.actions.prior, o.at(o.task))?;
+        if let Some(kick) = walk_prior.as_ref().and_then(|f| f.kick.as_ref()) {
+            kick_layout(&spec.task, kick, o.at(o.task))?;
+        }
         Ok(Scenario {
             spec,
             partitions,
@@ -175,6 +178,13 @@ fn limits(spec: &ScenarioSpec, o: &Origins<'_>) -> Result<(), ConfigError> {
         .or_near("episode_s")
         .locate(o.at(o.limits)));
     }
+    if let Some(drill) = &spec.task.kick_drill {
+        drill.check().map_err(|why| {
+            Problem::new(ErrorKind::Invalid(format!("task: kick_drill: {why}")))
+                .or_near("kick_drill")
+                .locate(o.at(o.task))
+        })?;
+    }
     Ok(())
 }
 
@@ -218,63 +228,113 @@ fn walk_prior(
         .or_near("clamp_command")
         .locate(source));
     }
-    if w.skill.is_none() && w.rules.is_none() {
+    if w.skill.is_none() && w.rules.is_none() && w.kick.is_none() {
         return Ok(None);
     }
     let mut files = super::WalkPriorFiles {
         skill: None,
         rules: None,
         rules_path: None,
-    };
-    let not_a_file = |written: &str, what: &str, path: &std::path::Path| {
-        Problem::at(
-            written,
-            ErrorKind::Invalid(format!(
-                "the walk prior's {what} `{}` are not a file",
-                path.display()
-            )),
-        )
-        .locate(source)
+        kick: None,
     };
     if let Some(rules) = &w.rules {
         let path = crate::config::relative_to(&source.path, rules);
         if !path.is_file() {
-            return Err(not_a_file(rules, "rules", &path));
+            return Err(Problem::at(
+                rules,
+                ErrorKind::Invalid(format!(
+                    "the walk prior's rules `{}` are not a file",
+                    path.display()
+                )),
+            )
+            .locate(source));
         }
         let read = crate::config::rules::Rules::load(&path)
             .map_err(|e| e.reached_from("the walk prior's rules in", &source.path))?;
         files.rules = Some(read);
         files.rules_path = Some(path);
     }
-    if let Some(skill) = &w.skill {
-        let path = crate::config::relative_to(&source.path, skill);
-        let invalid = |why: String| {
-            Problem::at(
-                skill,
-                ErrorKind::Invalid(format!("the walk prior's skill: {why}")),
-            )
-            .locate(source)
-        };
-        crate::run_folder::checkpoint_file::check_locomotion(&path).map_err(invalid)?;
-        let bytes = std::fs::read(&path).map_err(|e| invalid(e.to_string()))?;
-        let sha = crate::config::sha256_bytes_hex(&bytes);
-        match &w.skill_sha256 {
-            Some(written) if *written != sha => {
-                return Err(Problem::at(
-                    written,
-                    ErrorKind::Invalid(format!(
-                        "the walk prior's skill `{}` has SHA-256 {sha}, not the {written} \
-                         written here: the file changed since",
-                        path.display()
-                    )),
-                )
-                .locate(source));
-            }
-            _ => w.skill_sha256 = Some(sha),
-        }
-        files.skill = Some(path);
+    if let Some(skill) = w.skill.clone() {
+        let check = crate::run_folder::checkpoint_file::check_locomotion;
+        files.skill = Some(pinned(
+            &skill,
+            &mut w.skill_sha256,
+            ("skill", check),
+            source,
+        )?);
+    }
+    if let Some(kick) = w.kick.clone() {
+        let check = crate::run_folder::checkpoint_file::check;
+        files.kick = Some(pinned(
+            &kick,
+            &mut w.kick_sha256,
+            ("kick policy", check),
+            source,
+        )?);
     }
     Ok(Some(Arc::new(files)))
+}
+
+/// The kick policy a walk prior names (`kick`, read as `path`): a shooting policy trained on
+/// the layout of `task`, up to the kick and the files' paths.
+fn kick_layout(
+    task: &crate::config::scenario::TaskSpec,
+    path: &std::path::Path,
+    source: &Source,
+) -> Result<(), ConfigError> {
+    let crate::control::Prior::Walk(w) = &task.actions.prior else {
+        return Ok(());
+    };
+    let written = w.kick.as_deref().unwrap_or("kick");
+    let stored = crate::rl::checkpoint::read(path);
+    stored
+        .and_then(|s| {
+            crate::task::kick::check_layout(path, s.header.layout.as_ref(), &task.policy_layout())
+        })
+        .map_err(|why| {
+            Problem::at(
+                written,
+                ErrorKind::Invalid(format!("the walk prior's kick policy: {why}")),
+            )
+            .locate(source)
+        })
+}
+
+/// A policy file the walk prior names (`written`, relative to the scenario file), checked by
+/// `check` and pinned by its SHA-256: a value already in `sha` must match the file, else it is
+/// filled in. `what` names it in errors.
+fn pinned(
+    written: &str,
+    sha: &mut Option<String>,
+    (what, check): (&str, fn(&std::path::Path) -> Result<(), String>),
+    source: &Source,
+) -> Result<std::path::PathBuf, ConfigError> {
+    let path = crate::config::relative_to(&source.path, written);
+    let invalid = |why: String| {
+        Problem::at(
+            written,
+            ErrorKind::Invalid(format!("the walk prior's {what}: {why}")),
+        )
+        .locate(source)
+    };
+    check(&path).map_err(invalid)?;
+    let bytes = std::fs::read(&path).map_err(|e| invalid(e.to_string()))?;
+    let found = crate::config::sha256_bytes_hex(&bytes);
+    match sha {
+        Some(w) if *w != found => Err(Problem::at(
+            w,
+            ErrorKind::Invalid(format!(
+                "the walk prior's {what} `{}` has SHA-256 {found}, not the {w} written here: \
+                 the file changed since",
+                path.display()
+            )),
+        )
+        .locate(source)),
+        _ => {
+            *sha = Some(found);
+            Ok(path)
+        }
+    }
 }
 
 /// The walking prior of `prior` read from the working directory (a policy's layout, whose paths

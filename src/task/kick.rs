@@ -1,0 +1,99 @@
+//! A kick of its own (beyond the paper): a shooting policy trained on kicks (a scenario's
+//! `task.kick_drill`) plays the KickTrain and PostKick phases of another policy's episodes (a
+//! walk prior's `kick`). [`KickPlayer`] reads it, checks that it was trained on the same layout,
+//! and gives its actions for the environments in those phases; the environment puts them in
+//! place of the actions it was given, before the smoothing of Eq. 1.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use super::layout::PolicyLayout;
+use super::phases::Phase;
+use crate::rl::policy::Policy;
+
+/// Whether the kick policy plays in `phase`: from the line-up's end (KickTrain) until the next
+/// attempt begins (PostKick's end).
+pub fn kick_phase(phase: Phase) -> bool {
+    matches!(phase, Phase::KickTrain | Phase::PostKick)
+}
+
+/// Refuses a kick policy (read from `path`, trained on `trained`) for environments of `layout`:
+/// one that is no shooting policy, or one of another layout up to the kick itself and the
+/// files' paths ([`PolicyLayout::kicks_for`]).
+pub fn check_layout(
+    path: &Path,
+    trained: Option<&PolicyLayout>,
+    layout: &PolicyLayout,
+) -> Result<(), String> {
+    let Some(trained) = trained else {
+        return Err(format!(
+            "{}: not a shooting policy (its checkpoint has no shooting layout)",
+            path.display()
+        ));
+    };
+    if layout.kicks_for(trained) {
+        return Ok(());
+    }
+    Err(format!(
+        "{}: trained on another layout ({}) than this scenario's ({}); a kick policy is trained \
+         on the very action path and observation it plays",
+        path.display(),
+        crate::rl::checkpoint::describe(trained),
+        crate::rl::checkpoint::describe(layout)
+    ))
+}
+
+/// A kick policy read from its file.
+#[derive(Clone, Debug)]
+pub struct KickPlayer {
+    policy: Arc<Policy>,
+}
+
+impl KickPlayer {
+    /// Reads the kick policy of `path` for environments of `layout`, refusing a file that holds
+    /// no shooting policy or one of another layout (up to the kick itself and the files'
+    /// paths, [`PolicyLayout::kicks_for`]).
+    pub fn load(path: &Path, layout: &PolicyLayout) -> Result<KickPlayer, String> {
+        let stored = crate::rl::checkpoint::read(path)?;
+        check_layout(path, stored.header.layout.as_ref(), layout)?;
+        let policy = stored.policy(&burn::tensor::Device::flex())?;
+        Ok(KickPlayer {
+            policy: Arc::new(policy),
+        })
+    }
+
+    /// The kick policy's actions (its mean, in the action box) for the environments whose
+    /// phase is a kick phase, read from their observation rows; `None` for the others.
+    pub fn actions(&self, phases: &[Phase], obs: &[Vec<f32>]) -> Vec<Option<Vec<f32>>> {
+        let kicking: Vec<usize> = (0..phases.len())
+            .filter(|&i| kick_phase(phases[i]))
+            .collect();
+        let mut out = vec![None; phases.len()];
+        if kicking.is_empty() {
+            return out;
+        }
+        let rows: Vec<f32> = kicking
+            .iter()
+            .flat_map(|&i| obs[i].iter().copied())
+            .collect();
+        let acts = self.policy.act(&rows, kicking.len());
+        let per = acts.len() / kicking.len();
+        for (k, &i) in kicking.iter().enumerate() {
+            out[i] = Some(acts[k * per..(k + 1) * per].to_vec());
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_kick_plays_from_kick_train_to_the_next_attempt() {
+        assert!(!kick_phase(Phase::MoveToKickPoint));
+        assert!(!kick_phase(Phase::FaceGoal));
+        assert!(kick_phase(Phase::KickTrain));
+        assert!(kick_phase(Phase::PostKick));
+    }
+}
