@@ -213,3 +213,39 @@ fn a_kick_policy_plays_the_kick_phases_in_place_of_the_actions_given() {
     }
     assert!(kicked > 50, "{kicked} decisions in a kick phase");
 }
+
+#[test]
+fn eval_kick_plays_a_kick_policy_and_refuses_one_of_another_layout() {
+    let policy = "policies/candidates/skill_kick_control_seed1.bin";
+    let eval = |extra: &[&str]| {
+        let mut args = vec![
+            "eval",
+            "scenarios/fixed_positions.ron",
+            "--policy",
+            policy,
+            "--time-limit",
+            "8",
+        ];
+        args.extend_from_slice(extra);
+        engine(&args)
+    };
+    let alone = eval(&[]);
+    assert!(alone.status.success(), "{}", stderr(&alone));
+    // The policy kicking for itself plays its own mean actions: the very same trials.
+    let itself = eval(&["--kick", policy]);
+    assert!(itself.status.success(), "{}", stderr(&itself));
+    assert_eq!(stdout(&alone), stdout(&itself));
+    assert!(
+        stdout(&alone).lines().skip(1).any(|r| r.ends_with(",1")),
+        "some trials reach a kick: {}",
+        stdout(&alone)
+    );
+    // A shooting policy of another layout cannot kick for it.
+    let other = eval(&["--kick", "policies/walk_prior.bin"]);
+    assert_eq!(other.status.code(), Some(2), "{}", stderr(&other));
+    assert!(
+        stderr(&other).contains("trained on another layout"),
+        "{}",
+        stderr(&other)
+    );
+}

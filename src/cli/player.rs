@@ -28,6 +28,11 @@ pub struct Player {
     /// place of the hand-written walker.
     #[arg(long, requires = "baseline")]
     walk_skill: Option<PathBuf>,
+    /// A kick policy (a shooting policy of --policy's layout, trained on a kick drill) that
+    /// plays the KickTrain and PostKick phases in place of --policy: the walk prior's `kick`,
+    /// set (or replaced) in the layout --policy is played with.
+    #[arg(long, requires = "policy")]
+    kick: Option<PathBuf>,
 }
 
 /// What `engine eval` and `engine replay` play: the evaluation scenario, the robot, the
@@ -48,7 +53,10 @@ impl Player {
     /// Who plays, in words: the policy file, the gait prior, or the baseline's rules and walker.
     pub fn describe(&self) -> String {
         match &self.policy {
-            Some(p) => format!("the policy {}", p.display()),
+            Some(p) => match &self.kick {
+                Some(k) => format!("the policy {} with the kick {}", p.display(), k.display()),
+                None => format!("the policy {}", p.display()),
+            },
             None if self.gait_only => "the gait prior alone".to_owned(),
             None => format!(
                 "the rules {} on {}",
@@ -61,14 +69,17 @@ impl Player {
         }
     }
 
-    /// Who plays, as an evaluation shard records it (no spaces): `policy:<sha256 of the file>`,
-    /// `gait-only`, or `baseline:gains=<sha256>,rules=<sha256>,skill=<sha256 or none>`, the
+    /// Who plays, as an evaluation shard records it (no spaces): `policy:<sha256 of the file>`
+    /// (with `,kick=<sha256>` when a kick policy plays the kick), `gait-only`, or `baseline:gains=<sha256>,rules=<sha256>,skill=<sha256 or none>`, the
     /// digests of the files' bytes.
     pub fn identity(&self) -> Result<String, Failure> {
         let digest =
             |p: &std::path::Path| crate::config::sha256_file_hex(p).map_err(Failure::Usage);
         Ok(match &self.policy {
-            Some(p) => format!("policy:{}", digest(p)?),
+            Some(p) => match &self.kick {
+                Some(k) => format!("policy:{},kick={}", digest(p)?, digest(k)?),
+                None => format!("policy:{}", digest(p)?),
+            },
             None if self.gait_only => "gait-only".to_owned(),
             None => format!(
                 "baseline:gains={},rules={},skill={}",
@@ -131,7 +142,13 @@ impl Player {
     fn load(&self) -> Result<crate::eval::Controller, Failure> {
         use crate::eval::Controller;
         Ok(match &self.policy {
-            Some(path) => Controller::from_checkpoint(path).map_err(Failure::Usage)?,
+            Some(path) => {
+                let played = Controller::from_checkpoint(path).map_err(Failure::Usage)?;
+                match &self.kick {
+                    Some(kick) => with_kick(played, path, kick)?,
+                    None => played,
+                }
+            }
             None if self.gait_only => Controller::GaitOnly,
             None if self.baseline => Controller::Baseline(Box::new(crate::baseline::Baseline {
                 walk: crate::walk::WalkGains::load(&self.walk_gains)?,
@@ -146,4 +163,31 @@ impl Player {
             None => unreachable!("clap requires a controller"),
         })
     }
+}
+
+/// `played` (a policy read from `path`) with `kick` playing its kick: the walk prior's `kick` of
+/// its layout set to the file (its SHA-256 pinned afresh when the layout is read).
+fn with_kick(
+    played: crate::eval::Controller,
+    path: &std::path::Path,
+    kick: &std::path::Path,
+) -> Result<crate::eval::Controller, Failure> {
+    let crate::eval::Controller::Policy(policy, Some(mut layout)) = played else {
+        return Err(Failure::Usage(format!(
+            "--kick: {} has no shooting layout to play a kick in",
+            path.display()
+        )));
+    };
+    let crate::control::Prior::Walk(w) = &mut layout.actions.prior else {
+        return Err(Failure::Usage(format!(
+            "--kick: {} plays the gait prior; a kick policy plays through a walk prior",
+            path.display()
+        )));
+    };
+    w.kick = Some(kick.display().to_string());
+    w.kick_sha256 = None;
+    let stored = crate::rl::checkpoint::read(kick).map_err(Failure::Usage)?;
+    crate::task::kick::check_layout(kick, stored.header.layout.as_ref(), &layout)
+        .map_err(|why| Failure::Usage(format!("--kick: {why}")))?;
+    Ok(crate::eval::Controller::Policy(policy, Some(layout)))
 }
