@@ -249,3 +249,34 @@ fn eval_kick_plays_a_kick_policy_and_refuses_one_of_another_layout() {
         stderr(&other)
     );
 }
+
+#[test]
+fn a_curriculum_stage_kicks_with_an_earlier_stage_and_resumes_to_the_same_run() {
+    let dir = std::env::temp_dir().join(format!("soccer_tiny_kick_{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let out_dir = dir.to_string_lossy().into_owned();
+    let curriculum = "tests/fixtures/curricula/tiny_kick.ron";
+    let out = engine(&["run", curriculum, "--out", &out_dir]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let drill = dir.join("drill/checkpoint.bin");
+    let stored = soccer_engine::rl::checkpoint::read(&dir.join("shooter/checkpoint.bin"))
+        .expect("the shooter's checkpoint");
+    let layout = stored.header.layout.expect("a shooting layout");
+    let soccer_engine::control::Prior::Walk(w) = &layout.actions.prior else {
+        panic!("a walk prior: {layout:?}");
+    };
+    assert_eq!(w.kick.as_deref(), Some(drill.to_string_lossy().as_ref()));
+    assert_eq!(
+        w.kick_sha256,
+        Some(soccer_engine::config::sha256_file_hex(&drill).expect("reads"))
+    );
+    assert!(
+        dir.join("eval/rows.csv").is_file(),
+        "the kicking shooter was evaluated"
+    );
+    // The stage's settings name the drill's checkpoint by its digest: a resume finds them the same.
+    let again = engine(&["run", curriculum, "--resume", &out_dir]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert!(!stderr(&again).contains("update 1/"), "{}", stderr(&again));
+    std::fs::remove_dir_all(&dir).ok();
+}

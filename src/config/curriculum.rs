@@ -60,6 +60,11 @@ pub enum Stage {
         /// the cell a `Diagnose` stage chose; the scenario's own when omitted.
         #[serde(default)]
         ball: Option<Distribution>,
+        /// An earlier `Train` stage (on a kick drill, usually) whose final policy plays the kick
+        /// of this one: the walk prior's `kick` of the scenario, set to that stage's checkpoint
+        /// (beyond the paper). The scenario's own kick, if any, when omitted.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        kick: Option<String>,
     },
     /// Evaluate a controller on an evaluation scenario's positions.
     Evaluate {
@@ -337,15 +342,32 @@ impl Checker<'_> {
                 init_from,
                 init_checkpoint,
                 ball,
+                kick,
                 ..
             } => {
                 if self.is_locomotion(&owner, scenario)? {
+                    if let Some(k) = kick {
+                        return Err(Problem::in_owner(
+                            &owner,
+                            k,
+                            ErrorKind::Invalid(
+                                "a Train stage on a locomotion task has no kick: leave out `kick`"
+                                    .into(),
+                            ),
+                        )
+                        .locate(src));
+                    }
                     return self.check_locomotion_train(earlier, &owner, scenario, init_from, ball);
                 }
                 let s = self.scenario(&owner, scenario, false)?;
                 if let Some(from) = init_from {
                     refer(from, "Train")?;
                     self.same_task(earlier, &owner, from, false)?;
+                }
+                if let Some(k) = kick {
+                    refer(k, "Train")?;
+                    self.same_task(earlier, &owner, k, false)?;
+                    self.kick_fits(earlier, &owner, &s, k)?;
                 }
                 if let Some(file) = init_checkpoint {
                     let invalid = |why: String| {
@@ -600,6 +622,45 @@ impl Checker<'_> {
 
     /// Refuses a reference from stage `owner` to the `Train` stage `from` when one trains the
     /// locomotion task and the other wants the shooting one (`locomotion` is what `owner` needs).
+    /// Refuses a `kick` stage (`from`) whose scenario's layout is not that of `owner`'s scenario
+    /// (`scenario`, loaded) without the kick, or an `owner` whose scenario has no walk prior to
+    /// play a kick through.
+    fn kick_fits(
+        &self,
+        earlier: &[Stage],
+        owner: &str,
+        scenario: &str,
+        from: &str,
+    ) -> Result<(), ConfigError> {
+        let kicking = earlier.iter().find_map(|s| match s {
+            Stage::Train { name, scenario, .. } if name == from => {
+                self.scenarios.get(scenario.as_str())
+            }
+            _ => None,
+        });
+        let layout = self.scenarios[scenario].policy_layout();
+        let why = if !matches!(layout.actions.prior, crate::control::Prior::Walk(_)) {
+            Some(format!(
+                "`{owner}`'s scenario plays the gait prior; a kick plays through a walk prior"
+            ))
+        } else {
+            kicking
+                .filter(|k| !layout.kicks_for(&k.policy_layout()))
+                .map(|_| {
+                    format!(
+                        "stage `{from}` trains on another layout than `{owner}`'s scenario; a \
+                         kick policy is trained on the very action path and observation it plays"
+                    )
+                })
+        };
+        match why {
+            Some(why) => {
+                Err(Problem::in_owner(owner, from, ErrorKind::Invalid(why)).locate(self.source))
+            }
+            None => Ok(()),
+        }
+    }
+
     fn same_task(
         &self,
         earlier: &[Stage],

@@ -690,6 +690,36 @@ impl Scenario {
         Ok(s)
     }
 
+    /// The same scenario with the policy of `kick` (a checkpoint or policy file, as read from
+    /// the working directory) playing its kick: the walk prior's `kick`, pinned by the file's
+    /// SHA-256. `Err` for a scenario without a walk prior, an unreadable file, or a policy of
+    /// another layout.
+    pub fn with_kick(&self, kick: &std::path::Path) -> Result<Scenario, String> {
+        let mut s = self.clone();
+        let crate::control::Prior::Walk(w) = &mut s.spec.task.actions.prior else {
+            return Err(format!(
+                "{}: the scenario plays the gait prior; a kick plays through a walk prior",
+                self.spec.name
+            ));
+        };
+        w.kick = Some(kick.display().to_string());
+        w.kick_sha256 = Some(crate::config::sha256_file_hex(kick)?);
+        let mut files = match &self.walk_prior {
+            Some(f) => (**f).clone(),
+            None => WalkPriorFiles {
+                skill: None,
+                rules: None,
+                rules_path: None,
+                kick: None,
+            },
+        };
+        files.kick = Some(kick.to_owned());
+        s.walk_prior = Some(Arc::new(files));
+        let stored = crate::rl::checkpoint::read(kick)?;
+        crate::task::kick::check_layout(kick, stored.header.layout.as_ref(), &s.policy_layout())?;
+        Ok(s)
+    }
+
     /// The files the task section's `prior: Walk(..)` names (none for the shipped baseline).
     pub fn walk_prior_files(&self) -> Option<&WalkPriorFiles> {
         self.walk_prior.as_deref()

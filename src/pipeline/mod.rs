@@ -292,6 +292,7 @@ fn with_target<R>(
         scenario,
         env_steps,
         ball,
+        kick,
         ..
     } = &curriculum.stages()[index]
     else {
@@ -308,11 +309,17 @@ fn with_target<R>(
             let loaded = curriculum
                 .scenario(scenario)
                 .expect("the checker loaded every scenario");
-            shooting = match ball {
+            let balled = match ball {
                 Some(d) => loaded
                     .with_ball(with_chosen(d, dir).map_err(failed)?)
                     .map_err(|e| failed(format!("its ball distribution: {e}")))?,
                 None => loaded.clone(),
+            };
+            shooting = match kick {
+                Some(k) => balled
+                    .with_kick(&stage_folder(dir, k).join(CHECKPOINT))
+                    .map_err(|e| failed(format!("its kick (stage `{k}`): {e}")))?,
+                None => balled,
             };
             train::Target::Shooting(&shooting)
         }
