@@ -346,18 +346,8 @@ impl Checker<'_> {
                 ..
             } => {
                 if self.is_locomotion(&owner, scenario)? {
-                    if let Some(k) = kick {
-                        return Err(Problem::in_owner(
-                            &owner,
-                            k,
-                            ErrorKind::Invalid(
-                                "a Train stage on a locomotion task has no kick: leave out `kick`"
-                                    .into(),
-                            ),
-                        )
-                        .locate(src));
-                    }
-                    return self.check_locomotion_train(earlier, &owner, scenario, init_from, ball);
+                    let rest = (&*init_from, &*ball, &*kick);
+                    return self.check_locomotion_train(earlier, &owner, scenario, rest);
                 }
                 let s = self.scenario(&owner, scenario, false)?;
                 if let Some(from) = init_from {
@@ -365,8 +355,6 @@ impl Checker<'_> {
                     self.same_task(earlier, &owner, from, false)?;
                 }
                 if let Some(k) = kick {
-                    refer(k, "Train")?;
-                    self.same_task(earlier, &owner, k, false)?;
                     self.kick_fits(earlier, &owner, &s, k)?;
                 }
                 if let Some(file) = init_checkpoint {
@@ -600,16 +588,16 @@ impl Checker<'_> {
         earlier: &[Stage],
         owner: &str,
         written: &str,
-        init_from: &Option<String>,
-        ball: &Option<Distribution>,
+        (init_from, ball, kick): (&Option<String>, &Option<Distribution>, &Option<String>),
     ) -> Result<(), ConfigError> {
-        if ball.is_some() {
+        let absent = [("ball", ball.is_some()), ("kick", kick.is_some())];
+        if let Some((what, _)) = absent.iter().find(|(_, given)| *given) {
             return Err(Problem::in_owner(
                 owner,
                 written,
-                ErrorKind::Invalid(
-                    "a Train stage on a locomotion task has no ball: leave out `ball`".into(),
-                ),
+                ErrorKind::Invalid(format!(
+                    "a Train stage on a locomotion task has no {what}: leave out `{what}`"
+                )),
             )
             .locate(self.source));
         }
@@ -632,6 +620,8 @@ impl Checker<'_> {
         scenario: &str,
         from: &str,
     ) -> Result<(), ConfigError> {
+        find_stage(earlier, owner, from, "Train").map_err(|p| p.locate(self.source))?;
+        self.same_task(earlier, owner, from, false)?;
         let kicking = earlier.iter().find_map(|s| match s {
             Stage::Train { name, scenario, .. } if name == from => {
                 self.scenarios.get(scenario.as_str())
