@@ -133,6 +133,15 @@ pub struct WalkPrior {
     /// SHA-256 of the kick policy's file, filled in when the scenario is read, as `skill_sha256`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kick_sha256: Option<String>,
+    /// The other way round, for a kick drill: a shooting policy file (relative as `skill`) of
+    /// this very layout that plays every phase but KickTrain and PostKick (the approach and the
+    /// line-up) in place of the policy trained here, so that a kick is trained from where that
+    /// shooter brings the robot. None by default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub approach: Option<String>,
+    /// SHA-256 of the approach policy's file, filled in when the scenario is read.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub approach_sha256: Option<String>,
 }
 
 /// A value appended after the paper's 59 observation values (a scenario's

@@ -182,36 +182,42 @@ fn a_kick_drill_starts_near_the_behind_ball_point_and_ends_with_the_first_attemp
 }
 
 #[test]
-fn a_kick_policy_plays_the_kick_phases_in_place_of_the_actions_given() {
+fn kick_and_approach_policies_play_their_phases_in_place_of_the_actions_given() {
     use soccer_engine::task::kick::kick_phase;
-    let (mut with_kick, mut ra) = drill_env("tests/fixtures/kick_policy_drill.ron", 2);
+    let (mut played, mut ra) = drill_env("tests/fixtures/kick_policy_drill.ron", 2);
     let (mut plain, mut rb) = drill_env("scenarios/skill_prior/kick_drill.ron", 2);
-    let kick = soccer_engine::rl::checkpoint::read(
-        "policies/candidates/skill_kick_control_seed1.bin".as_ref(),
-    )
-    .expect("reads")
-    .policy(&burn::tensor::Device::flex())
-    .expect("a policy");
-    let given = vec![vec![0.3; with_kick.act_len()]; 2];
-    let mut kicked = 0;
+    let read = |path: &str| {
+        soccer_engine::rl::checkpoint::read(path.as_ref())
+            .expect("reads")
+            .policy(&burn::tensor::Device::flex())
+            .expect("a policy")
+    };
+    let kick = read("policies/candidates/kick_drill_seed1.bin");
+    let approach = read("policies/candidates/skill_kick_control_seed1.bin");
+    let given = vec![vec![0.3; played.act_len()]; 2];
+    let (mut kicked, mut approached) = (0, 0);
     for _ in 0..600 {
-        // What the kick policy does, done by hand.
+        // What the two policies do, done by hand: the actions given are never played.
         let by_hand: Vec<Vec<f32>> = (0..2)
             .map(|i| {
                 if kick_phase(plain.phase(i)) {
                     kicked += 1;
                     kick.act(&plain.obs[i], 1)
                 } else {
-                    given[i].clone()
+                    approached += 1;
+                    approach.act(&plain.obs[i], 1)
                 }
             })
             .collect();
-        with_kick.step(&given, &mut ra).expect("steps");
+        played.step(&given, &mut ra).expect("steps");
         plain.step(&by_hand, &mut rb).expect("steps");
-        assert_eq!(with_kick.obs, plain.obs);
-        assert_eq!(with_kick.rewards, plain.rewards);
+        assert_eq!(played.obs, plain.obs);
+        assert_eq!(played.rewards, plain.rewards);
     }
-    assert!(kicked > 50, "{kicked} decisions in a kick phase");
+    assert!(
+        kicked > 50 && approached > 50,
+        "{kicked} kick and {approached} other decisions"
+    );
 }
 
 #[test]

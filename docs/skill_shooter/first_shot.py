@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
 """Where a shooter's time and first shots go, read from `engine replay --format json` files.
 
-    python3 docs/skill_shooter/first_shot.py POLICY ROWS [FOLDER]
+    python3 docs/skill_shooter/first_shot.py POLICY ROWS [FOLDER] [-- ENGINE ARGS]
 
 POLICY is a checkpoint or policy file, ROWS the `engine eval scenarios/eval_200.ron --policy
 POLICY --time-limit 30 --out ROWS` file of it; each trial is replayed into FOLDER (default
 /tmp/first_shot; about 3 MB per trial, 200 replays take 3-4 minutes on 2 cores) unless its JSON
-is there already. Prints:
+is there already; ENGINE ARGS go to each `engine replay` (e.g. `--kick FILE`). Prints:
   - the timeouts by where the ball lies at the end and the time they spend in each phase;
   - the first shot's result by the ball's distance to the goal centre when it was struck;
   - the direction the first shot leaves in against the ball's sideways offset from the striking
@@ -30,12 +30,12 @@ def wrap(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def replay(policy, index, folder):
+def replay(policy, index, folder, extra):
     path = os.path.join(folder, f"trial_{index}.json")
     if not os.path.exists(path):
         subprocess.run(
             ["target/release/engine", "replay", "scenarios/eval_200.ron", "--policy", policy,
-             "--time-limit", "30", "--trial", str(index), "--out", path],
+             "--time-limit", "30", "--trial", str(index), "--out", path] + extra,
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
     with open(path) as f:
         return json.load(f)["steps"]
@@ -53,14 +53,17 @@ def where(ball):
 
 
 def main():
-    policy, rows = sys.argv[1], sys.argv[2]
-    folder = sys.argv[3] if len(sys.argv) > 3 else "/tmp/first_shot"
+    args, extra = sys.argv[1:], []
+    if "--" in args:
+        args, extra = args[:args.index("--")], args[args.index("--") + 1:]
+    policy, rows = args[0], args[1]
+    folder = args[2] if len(args) > 2 else "/tmp/first_shot"
     os.makedirs(folder, exist_ok=True)
     ends, phase_s = collections.Counter(), collections.Counter()
     shots = collections.defaultdict(collections.Counter)
     contacts = []
     for row in csv.DictReader(open(rows)):
-        steps = replay(policy, int(row["index"]), folder)
+        steps = replay(policy, int(row["index"]), folder, extra)
         first_shot_goal = row["outcome"] == "goal" and row["touches"] == "1"
         if row["outcome"] == "timeout":
             ends[where(steps[-1]["ball"])] += 1

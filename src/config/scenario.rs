@@ -465,6 +465,8 @@ pub struct WalkPriorFiles {
     /// The kick policy's file (checked to be a checkpoint or policy file; its layout is checked
     /// against the scenario's where the environments are built).
     pub kick: Option<PathBuf>,
+    /// The approach policy's file (checked as `kick`).
+    pub approach: Option<PathBuf>,
 }
 
 /// Which file of the `base` chain each section came from.
@@ -711,6 +713,7 @@ impl Scenario {
                 rules: None,
                 rules_path: None,
                 kick: None,
+                approach: None,
             },
         };
         files.kick = Some(kick.to_owned());
@@ -737,6 +740,7 @@ impl Scenario {
             w.skill = shown(&f.skill).or(w.skill.take());
             w.rules = shown(&f.rules_path).or(w.rules.take());
             w.kick = shown(&f.kick).or(w.kick.take());
+            w.approach = shown(&f.approach).or(w.approach.take());
         }
         layout
     }
@@ -857,6 +861,9 @@ impl Scenario {
             }
             if f.kick.is_some() {
                 w.kick = absolute(&f.kick);
+            }
+            if f.approach.is_some() {
+                w.approach = absolute(&f.approach);
             }
         }
         super::to_ron("Scenario", &spec)

@@ -492,6 +492,8 @@ mod tests {
                 clamp_command: false,
                 kick: None,
                 kick_sha256: None,
+                approach: None,
+                approach_sha256: None,
             })
         };
         let (a, b) = (layout(walk(0.2)), layout(walk(0.3)));
@@ -521,6 +523,8 @@ mod tests {
             clamp_command: false,
             kick: None,
             kick_sha256: None,
+            approach: None,
+            approach_sha256: None,
         }));
         let mut clamped = a.clone();
         if let Prior::Walk(w) = &mut clamped.actions.prior {

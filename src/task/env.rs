@@ -162,8 +162,9 @@ pub struct VecEnv {
     end_snapshots: Option<Vec<Option<Snapshot>>>,
     /// Episodes cut by a physics blow-up so far.
     physics_resets: u64,
-    /// The kick policy playing the kick phases, when the walk prior names one.
-    kick: Option<super::kick::KickPlayer>,
+    /// The policies playing some phases in place of the actions given: the walk prior's kick
+    /// (the kick phases) and approach (the others), where it names them.
+    players: Vec<super::kick::KickPlayer>,
 }
 
 /// The planar position of environment `i`'s foot nearer to `ball` (the left one on a tie).
@@ -196,10 +197,15 @@ impl VecEnv {
         };
         let nominal: [f32; LEG_JOINTS] = std::array::from_fn(|k| robot.nominal[k] as f32);
         let layout = scenario.policy_layout();
-        let kick = match scenario.walk_prior_files().and_then(|f| f.kick.as_ref()) {
-            Some(path) => Some(super::kick::KickPlayer::load(path, &layout).map_err(SampleError)?),
-            None => None,
-        };
+        let files = scenario.walk_prior_files();
+        let players = [
+            (files.and_then(|f| f.kick.as_ref()), true),
+            (files.and_then(|f| f.approach.as_ref()), false),
+        ]
+        .into_iter()
+        .filter_map(|(path, kicks)| path.map(|p| (p, kicks)))
+        .map(|(p, kicks)| super::kick::KickPlayer::load(p, &layout, kicks).map_err(SampleError))
+        .collect::<Result<Vec<_>, _>>()?;
         let mut env = VecEnv {
             world: SimWorld::new(robot, goal, params, n),
             scenario: std::sync::Arc::new(scenario.clone()),
@@ -228,7 +234,7 @@ impl VecEnv {
             end_snapshots: None,
             physics_resets: 0,
             layout,
-            kick,
+            players,
         };
         for i in 0..n {
             let (ball, robot) = env.drawn_start(rng)?;
@@ -594,20 +600,24 @@ impl VecEnv {
         Ok(())
     }
 
-    /// Eq. 1 for every environment, once per decision; an environment in a kick phase takes
-    /// the kick policy's action in place of the one given, where there is a kick policy.
+    /// Eq. 1 for every environment, once per decision; an environment in a phase that a kick
+    /// or approach policy plays takes that policy's action in place of the one given.
     fn smooth<A: AsRef<[f32]>>(&mut self, actions: &[A]) {
         let alpha = self.scenario.spec().task.actions.smoothing_alpha.get() as f32;
-        let kicks = match &self.kick {
-            Some(k) => {
-                let phases: Vec<Phase> = self.envs.iter().map(|e| e.machine.phase).collect();
-                k.actions(&phases, &self.obs)
+        // Nothing is allocated here without players (the step allocates nothing).
+        let mut played: Vec<Option<Vec<f32>>> = Vec::new();
+        if !self.players.is_empty() {
+            played = vec![None; self.envs.len()];
+            let phases: Vec<Phase> = self.envs.iter().map(|e| e.machine.phase).collect();
+            for p in &self.players {
+                for (slot, a) in played.iter_mut().zip(p.actions(&phases, &self.obs)) {
+                    *slot = slot.take().or(a);
+                }
             }
-            None => Vec::new(),
-        };
+        }
         for (i, (env, action)) in self.envs.iter_mut().zip(actions).enumerate() {
-            let action = match kicks.get(i) {
-                Some(Some(kick)) => kick.as_slice(),
+            let action = match played.get(i) {
+                Some(Some(a)) => a.as_slice(),
                 _ => action.as_ref(),
             };
             assert_eq!(action.len(), env.u.len(), "one value per action");

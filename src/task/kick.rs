@@ -1,8 +1,9 @@
 //! A kick of its own (beyond the paper): a shooting policy trained on kicks (a scenario's
 //! `task.kick_drill`) plays the KickTrain and PostKick phases of another policy's episodes (a
-//! walk prior's `kick`). [`KickPlayer`] reads it, checks that it was trained on the same layout,
-//! and gives its actions for the environments in those phases; the environment puts them in
-//! place of the actions it was given, before the smoothing of Eq. 1.
+//! walk prior's `kick`); for a kick drill, the other way round, a shooter's policy plays the
+//! phases before them (`approach`). [`KickPlayer`] reads such a policy, checks that it was
+//! trained on the same layout, and gives its actions for the environments in its phases; the
+//! environment puts them in place of the actions it was given, before the smoothing of Eq. 1.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -43,30 +44,34 @@ pub fn check_layout(
     ))
 }
 
-/// A kick policy read from its file.
+/// A policy that plays the kick phases, or the others, read from its file.
 #[derive(Clone, Debug)]
 pub struct KickPlayer {
     policy: Arc<Policy>,
+    /// Whether it plays the kick phases ([`kick_phase`]) or all the others.
+    kicks: bool,
 }
 
 impl KickPlayer {
     /// Reads the kick policy of `path` for environments of `layout`, refusing a file that holds
     /// no shooting policy or one of another layout (up to the kick itself and the files'
     /// paths, [`PolicyLayout::kicks_for`]).
-    pub fn load(path: &Path, layout: &PolicyLayout) -> Result<KickPlayer, String> {
+    /// `kicks`: whether it plays the kick phases or all the others.
+    pub fn load(path: &Path, layout: &PolicyLayout, kicks: bool) -> Result<KickPlayer, String> {
         let stored = crate::rl::checkpoint::read(path)?;
         check_layout(path, stored.header.layout.as_ref(), layout)?;
         let policy = stored.policy(&burn::tensor::Device::flex())?;
         Ok(KickPlayer {
             policy: Arc::new(policy),
+            kicks,
         })
     }
 
-    /// The kick policy's actions (its mean, in the action box) for the environments whose
-    /// phase is a kick phase, read from their observation rows; `None` for the others.
+    /// The policy's actions (its mean, in the action box) for the environments whose phase is
+    /// one it plays, read from their observation rows; `None` for the others.
     pub fn actions(&self, phases: &[Phase], obs: &[Vec<f32>]) -> Vec<Option<Vec<f32>>> {
         let kicking: Vec<usize> = (0..phases.len())
-            .filter(|&i| kick_phase(phases[i]))
+            .filter(|&i| kick_phase(phases[i]) == self.kicks)
             .collect();
         let mut out = vec![None; phases.len()];
         if kicking.is_empty() {

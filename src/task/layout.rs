@@ -159,12 +159,15 @@ impl PolicyLayout {
         free(self) == free(other)
     }
 
-    /// This layout without a kick policy (a walking prior's `kick`).
+    /// This layout without the policies that play some phases for it (a walking prior's `kick`
+    /// and `approach`).
     pub fn without_kick(&self) -> PolicyLayout {
         let mut l = self.clone();
         if let crate::control::Prior::Walk(w) = &mut l.actions.prior {
             w.kick = None;
             w.kick_sha256 = None;
+            w.approach = None;
+            w.approach_sha256 = None;
         }
         l
     }

@@ -41,8 +41,16 @@ impl Scenario {
         protocol(&spec, o)?;
         let mut spec = spec;
         let walk_prior = walk_prior(&mut spec.task.actions.prior, o.at(o.task))?;
-        if let Some(kick) = walk_prior.as_ref().and_then(|f| f.kick.as_ref()) {
-            kick_layout(&spec.task, kick, o.at(o.task))?;
+        if let (Some(f), crate::control::Prior::Walk(w)) = (&walk_prior, &spec.task.actions.prior) {
+            let players = [
+                ("kick policy", &w.kick, &f.kick),
+                ("approach policy", &w.approach, &f.approach),
+            ];
+            for (what, written, path) in players {
+                if let (Some(written), Some(path)) = (written, path) {
+                    kick_layout(&spec.task, (what, written, path), o.at(o.task))?;
+                }
+            }
         }
         Ok(Scenario {
             spec,
@@ -228,7 +236,7 @@ fn walk_prior(
         .or_near("clamp_command")
         .locate(source));
     }
-    if w.skill.is_none() && w.rules.is_none() && w.kick.is_none() {
+    if w.skill.is_none() && w.rules.is_none() && w.kick.is_none() && w.approach.is_none() {
         return Ok(None);
     }
     let mut files = super::WalkPriorFiles {
@@ -236,6 +244,7 @@ fn walk_prior(
         rules: None,
         rules_path: None,
         kick: None,
+        approach: None,
     };
     if let Some(rules) = &w.rules {
         let path = crate::config::relative_to(&source.path, rules);
@@ -263,6 +272,11 @@ fn walk_prior(
             source,
         )?);
     }
+    if let Some(approach) = w.approach.clone() {
+        let check = crate::run_folder::checkpoint_file::check;
+        let what: (&str, fn(&std::path::Path) -> Result<(), String>) = ("approach policy", check);
+        files.approach = Some(pinned(&approach, &mut w.approach_sha256, what, source)?);
+    }
     if let Some(kick) = w.kick.clone() {
         let check = crate::run_folder::checkpoint_file::check;
         files.kick = Some(pinned(
@@ -275,17 +289,14 @@ fn walk_prior(
     Ok(Some(Arc::new(files)))
 }
 
-/// The kick policy a walk prior names (`kick`, read as `path`): a shooting policy trained on
-/// the layout of `task`, up to the kick and the files' paths.
+/// A policy a walk prior names to play some phases (its `kick` or `approach`, `written`, read
+/// as `path`; `what` names it): a shooting policy trained on the layout of `task`, up to those
+/// players and the files' paths.
 fn kick_layout(
     task: &crate::config::scenario::TaskSpec,
-    path: &std::path::Path,
+    (what, written, path): (&str, &str, &std::path::Path),
     source: &Source,
 ) -> Result<(), ConfigError> {
-    let crate::control::Prior::Walk(w) = &task.actions.prior else {
-        return Ok(());
-    };
-    let written = w.kick.as_deref().unwrap_or("kick");
     let stored = crate::rl::checkpoint::read(path);
     stored
         .and_then(|s| {
@@ -294,7 +305,7 @@ fn kick_layout(
         .map_err(|why| {
             Problem::at(
                 written,
-                ErrorKind::Invalid(format!("the walk prior's kick policy: {why}")),
+                ErrorKind::Invalid(format!("the walk prior's {what}: {why}")),
             )
             .locate(source)
         })
