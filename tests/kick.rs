@@ -286,3 +286,37 @@ fn a_curriculum_stage_kicks_with_an_earlier_stage_and_resumes_to_the_same_run() 
     assert!(!stderr(&again).contains("update 1/"), "{}", stderr(&again));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_kick_drill_with_a_hold_runs_that_long_into_the_second_attempt() {
+    use soccer_engine::task::phases::Phase;
+    use soccer_engine::task::rewards::End;
+    let (mut env, mut r) = drill_env("scenarios/skill_prior/kick_drill_hold.ron", 4);
+    let actions = vec![vec![0.0; env.act_len()]; env.len()];
+    let mut held = 0;
+    for _ in 0..4000 {
+        env.step(&actions, &mut r).expect("steps");
+        for i in 0..env.len() {
+            let Some(info) = env.infos[i].take() else {
+                continue;
+            };
+            if info.outcome != End::Failure {
+                continue;
+            }
+            // It ended 3 s (kick_drill_hold.ron) into its second attempt, not as it began.
+            let second = info
+                .phases
+                .iter()
+                .find(|c| c.to == Phase::MoveToKickPoint)
+                .expect("a second attempt");
+            assert_eq!(info.attempts, 2, "{info:?}");
+            let into = info.time_s - second.t;
+            assert!((3.0..3.0 + 0.021).contains(&into), "{into} s into it");
+            held += 1;
+        }
+        if held >= 2 {
+            break;
+        }
+    }
+    assert!(held >= 2, "{held} drills ended after their hold");
+}

@@ -178,6 +178,11 @@ pub struct TaskSpec {
     /// all of it is one kick and what follows it. None by default.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kick_drill: Option<crate::task::KickStartSpread>,
+    /// A kick drill's episode runs on this long into its second attempt before it ends, seconds
+    /// (with an `approach` policy playing it, a fall it causes is then the kick's); it ends as
+    /// the second attempt begins by default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kick_drill_hold_s: Option<Positive>,
     /// Values appended after the paper's 59 observation values, in order (default none: the
     /// paper's observation).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]

@@ -675,8 +675,14 @@ impl VecEnv {
             self.envs[i].phases.push(change);
         }
         let first_touch = self.envs[i].machine.touches > touched_before;
-        // A kick drill's episode is its first attempt.
-        let drill_over = spec.task.kick_drill.is_some() && self.envs[i].machine.attempts > 1;
+        // A kick drill's episode is its first attempt, and the hold into the next one.
+        let drill_over = spec.task.kick_drill.is_some()
+            && self.envs[i].machine.attempts > 1
+            && spec.task.kick_drill_hold_s.is_none_or(|hold| {
+                let mut changes = self.envs[i].phases.iter().rev();
+                let second = changes.find(|c| c.to == Phase::MoveToKickPoint);
+                t - second.map_or(t, |c| c.t) >= hold.get()
+            });
         let end = episode_end(&self.world.states, i, rules, t)
             .or_else(|| drill_over.then_some(End::Failure));
         let after = self.distances(i, &input);
