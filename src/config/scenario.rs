@@ -459,7 +459,7 @@ pub struct Scenario {
 
 /// What a task section's `prior: Walk(..)` names, read: the skill's file and the rules, the
 /// paths as read from the working directory.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct WalkPriorFiles {
     /// The learned skill's file (checked to be a locomotion policy).
     pub skill: Option<PathBuf>,
@@ -711,16 +711,7 @@ impl Scenario {
         };
         w.kick = Some(kick.display().to_string());
         w.kick_sha256 = Some(crate::config::sha256_file_hex(kick)?);
-        let mut files = match &self.walk_prior {
-            Some(f) => (**f).clone(),
-            None => WalkPriorFiles {
-                skill: None,
-                rules: None,
-                rules_path: None,
-                kick: None,
-                approach: None,
-            },
-        };
+        let mut files = self.walk_prior.as_deref().cloned().unwrap_or_default();
         files.kick = Some(kick.to_owned());
         s.walk_prior = Some(Arc::new(files));
         let stored = crate::rl::checkpoint::read(kick)?;

@@ -239,13 +239,7 @@ fn walk_prior(
     if w.skill.is_none() && w.rules.is_none() && w.kick.is_none() && w.approach.is_none() {
         return Ok(None);
     }
-    let mut files = super::WalkPriorFiles {
-        skill: None,
-        rules: None,
-        rules_path: None,
-        kick: None,
-        approach: None,
-    };
+    let mut files = super::WalkPriorFiles::default();
     if let Some(rules) = &w.rules {
         let path = crate::config::relative_to(&source.path, rules);
         if !path.is_file() {
@@ -272,19 +266,20 @@ fn walk_prior(
             source,
         )?);
     }
-    if let Some(approach) = w.approach.clone() {
-        let check = crate::run_folder::checkpoint_file::check;
-        let what: (&str, fn(&std::path::Path) -> Result<(), String>) = ("approach policy", check);
-        files.approach = Some(pinned(&approach, &mut w.approach_sha256, what, source)?);
-    }
-    if let Some(kick) = w.kick.clone() {
-        let check = crate::run_folder::checkpoint_file::check;
-        files.kick = Some(pinned(
-            &kick,
-            &mut w.kick_sha256,
-            ("kick policy", check),
-            source,
-        )?);
+    let players = [
+        (
+            "approach policy",
+            &w.approach,
+            &mut w.approach_sha256,
+            &mut files.approach,
+        ),
+        ("kick policy", &w.kick, &mut w.kick_sha256, &mut files.kick),
+    ];
+    for (what, written, sha, file) in players {
+        if let Some(written) = written {
+            let check = crate::run_folder::checkpoint_file::check;
+            *file = Some(pinned(written, sha, (what, check), source)?);
+        }
     }
     Ok(Some(Arc::new(files)))
 }
