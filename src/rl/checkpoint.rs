@@ -512,7 +512,8 @@ mod tests {
     }
 
     #[test]
-    fn a_policy_starts_a_run_that_clamps_its_command_but_does_not_resume_one() {
+    fn a_policy_starts_a_run_that_clamps_its_command_or_rescales_its_residuals_but_does_not_resume_one()
+     {
         let a = layout(Prior::Walk(WalkPrior {
             vx_gain: NonNegative::new(0.5).expect("non-negative"),
             vy_gain: NonNegative::new(0.5).expect("non-negative"),
@@ -537,5 +538,12 @@ mod tests {
             w.vx_gain = NonNegative::new(0.6).expect("non-negative");
         }
         assert!(check_layout_by(Some(&a), Some(&faster), PolicyLayout::starts).is_err());
+        // The residuals' phase scales c_t weigh the same outputs: a policy starts a run with
+        // its walking residuals off, but does not resume one.
+        let mut kick_only = a.clone();
+        kick_only.actions.approach_scale = NonNegative::new(0.0).expect("non-negative");
+        kick_only.actions.kick_scale = NonNegative::new(1.5).expect("non-negative");
+        assert!(check_layout_by(Some(&a), Some(&kick_only), PolicyLayout::starts).is_ok());
+        assert!(check_layout(Some(&a), Some(&kick_only)).is_err());
     }
 }

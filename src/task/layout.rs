@@ -145,9 +145,9 @@ pub struct PolicyLayout {
 
 impl PolicyLayout {
     /// Whether a policy of `self` may start a run of `other` (`init_from`): the same layout, up
-    /// to whether the walking prior clamps its command to the skill's trained ranges and which
-    /// kick policy plays the kick (the same networks on the same inputs; a resume asks for the
-    /// very same layout).
+    /// to whether the walking prior clamps its command to the skill's trained ranges, which
+    /// kick policy plays the kick and the phase scales c_t of the residuals (the same networks
+    /// on the same inputs; a resume asks for the very same layout).
     pub fn starts(&self, other: &PolicyLayout) -> bool {
         let free = |l: &PolicyLayout| {
             let mut l = l.without_kick();
@@ -156,7 +156,10 @@ impl PolicyLayout {
             }
             l
         };
-        free(self) == free(other)
+        let mut other = other.clone();
+        other.actions.approach_scale = self.actions.approach_scale;
+        other.actions.kick_scale = self.actions.kick_scale;
+        free(self) == free(&other)
     }
 
     /// This layout without the policies that play some phases for it (a walking prior's `kick`
