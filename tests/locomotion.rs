@@ -1,4 +1,4 @@
-use soccer_engine::bench::walk::{Family, Summary, WalkSetup, walk};
+use soccer_engine::bench::walk::{Family, Summary, WalkSetup, draw_commands, draw_lead_ins, walk};
 use soccer_engine::config::locomotion::Locomotion;
 use soccer_engine::config::num::Bounds;
 use soccer_engine::config::source::Source;
@@ -377,9 +377,10 @@ fn a_scripted_command_sequence_is_tracked_within_its_figures() {
         ranges: [b(-0.3, 0.5), b(-0.3, 0.3), b(-1.0, 1.0)],
         stand_share: 0.0,
         pushes: None,
+        lead_in: None,
     };
     let commands = [[0.3, 0.0, 0.0], [0.0, 0.2, 0.0], [0.0, 0.0, 0.5], [0.0; 3]];
-    let trials = walk(&Skill::Walker(gains), &r1(), &setup, &commands, 2);
+    let trials = walk(&Skill::Walker(gains), &r1(), &setup, &commands, &[], 2);
     let families: Vec<Family> = trials.iter().map(|t| t.family).collect();
     assert_eq!(
         families,
@@ -406,9 +407,60 @@ fn a_scripted_command_sequence_is_tracked_within_its_figures() {
     // The same commands on one thread give the same figures.
     let gains = WalkGains::load("assets/walking/r1_walk.ron".as_ref()).expect("gains");
     assert_eq!(
-        walk(&Skill::Walker(gains), &r1(), &setup, &commands, 1),
+        walk(&Skill::Walker(gains), &r1(), &setup, &commands, &[], 1),
         trials
     );
+}
+
+#[test]
+fn a_lead_in_starts_each_command_from_walking() {
+    // The hand-written walker asked for 0.3 m/s forward for 0.6 s: from standing it first
+    // shifts its weight and ramps up (1 m/s²), after 4 s of walking that same command it walks
+    // on at once.
+    let gains = || WalkGains::load("assets/walking/r1_walk.ron".as_ref()).expect("gains");
+    let b = |lo, hi| Bounds::new(lo, hi).expect("range");
+    let ranges = [b(-0.3, 0.5), b(-0.3, 0.3), b(-1.0, 1.0)];
+    let mut setup = WalkSetup {
+        commands: 3,
+        seconds: 0.6,
+        settle: 0.0,
+        seed: 3,
+        ranges,
+        stand_share: 0.5,
+        pushes: None,
+        lead_in: None,
+    };
+    assert!(draw_lead_ins(&setup).is_empty());
+    let forward = [[0.3, 0.0, 0.0]];
+    let still = walk(&Skill::Walker(gains()), &r1(), &setup, &forward, &[], 1)[0];
+    setup.lead_in = Some((4.0, ranges));
+    let moving = walk(
+        &Skill::Walker(gains()),
+        &r1(),
+        &setup,
+        &forward,
+        &forward,
+        1,
+    )[0];
+    assert!(still.fell_at.is_none() && moving.fell_at.is_none());
+    assert!(
+        moving.ahead > 2.0 * still.ahead.max(0.0) && moving.ahead > 0.1,
+        "from walking {:.3} m ahead, from standing {:.3} m",
+        moving.ahead,
+        still.ahead
+    );
+    // The lead-ins are drawn from their own stream: one per command, never a stand, within the
+    // ranges, the same for the same seed.
+    let lead = draw_lead_ins(&setup);
+    assert_eq!(lead.len(), 3);
+    for c in &lead {
+        assert!(c.iter().any(|&v| v != 0.0), "{c:?}");
+        for (v, r) in c.iter().zip(&ranges) {
+            assert!((r.lo()..=r.hi()).contains(&f64::from(*v)), "{c:?}");
+        }
+    }
+    assert_eq!(lead, draw_lead_ins(&setup));
+    assert_eq!(draw_commands(&setup).len(), 3);
 }
 
 #[test]

@@ -1,8 +1,9 @@
 //! `engine bench walk`: a walking skill (the hand-written walker, or a learned locomotion policy)
-//! on random commands, each held from standing for some seconds, 64 at a time: per command the
-//! speed and yaw rate reached after the first seconds, the distance covered and whether it fell;
-//! per command family the mean errors and the falls. Pushes, when asked for, kick the base's
-//! horizontal velocity at fixed intervals in seeded random directions.
+//! on random commands, each held from standing (or, with a lead-in, from walking another random
+//! command) for some seconds, 64 at a time: per command the speed and yaw rate reached after the
+//! first seconds, the distance covered and whether it fell; per command family the mean errors
+//! and the falls. Pushes, when asked for, kick the base's horizontal velocity at fixed intervals
+//! in seeded random directions.
 
 use rand::RngExt;
 
@@ -29,6 +30,10 @@ pub struct WalkSetup {
     pub stand_share: f64,
     /// Pushes: speed (m/s) and period (s).
     pub pushes: Option<(f64, f64)>,
+    /// A lead-in before each command: seconds of another random command (no stands), drawn
+    /// uniformly from these ranges, so that the command starts from walking, as a shooter's
+    /// commands do.
+    pub lead_in: Option<(f64, [Bounds; 3])>,
 }
 
 /// A command's kind, by its largest component relative to a walking skill's usual reach
@@ -88,7 +93,8 @@ pub struct Trial {
     pub command: [f32; 3],
     /// Its family.
     pub family: Family,
-    /// When it fell, seconds; `None` if it stayed up.
+    /// When it fell, seconds after the command began (negative: during the lead-in); `None` if
+    /// it stayed up.
     pub fell_at: Option<f64>,
     /// Mean forward and leftward speed after the settling time (heading frame), m/s.
     pub speed: (f64, f64),
@@ -128,31 +134,48 @@ pub fn draw_commands(setup: &WalkSetup) -> Vec<[f32; 3]> {
         .collect()
 }
 
-/// Walks `commands` with `skill`, each from standing for `setup.seconds`, in waves of 64 on
+/// The lead-in commands of `setup` (none without a lead-in), one per command, drawn from the
+/// seed's `walk_lead_in` stream.
+pub fn draw_lead_ins(setup: &WalkSetup) -> Vec<[f32; 3]> {
+    let Some((_, ranges)) = setup.lead_in else {
+        return Vec::new();
+    };
+    let mut rng = rng::stream(setup.seed, "walk_lead_in");
+    (0..setup.commands)
+        .map(|_| ranges.map(|b| rng.random_range(b.lo()..=b.hi()) as f32))
+        .collect()
+}
+
+/// Walks `commands` with `skill`, each from standing for `setup.seconds` (after its lead-in,
+/// `lead_ins[k]` held for the lead-in's seconds, where there is one), in waves of 64 on
 /// `threads` threads; the trials come back in command order whatever the threads.
 pub fn walk(
     skill: &Skill,
     robot: &Robot,
     setup: &WalkSetup,
     commands: &[[f32; 3]],
+    lead_ins: &[[f32; 3]],
     threads: usize,
 ) -> Vec<Trial> {
     const WAVE: usize = 64;
-    let waves: Vec<(usize, &[[f32; 3]])> = commands
+    let waves: Vec<(usize, &[[f32; 3]], &[[f32; 3]])> = commands
         .chunks(WAVE)
         .enumerate()
-        .map(|(w, c)| (w * WAVE, c))
+        .map(|(w, c)| {
+            let lead = lead_ins.get(w * WAVE..(w * WAVE + c.len())).unwrap_or(&[]);
+            (w * WAVE, c, lead)
+        })
         .collect();
     let threads = threads.clamp(1, waves.len().max(1));
     let mut out: Vec<Option<Trial>> = vec![None; commands.len()];
     std::thread::scope(|scope| {
         let handles: Vec<_> = (0..threads)
             .map(|t| {
-                let mine: Vec<(usize, &[[f32; 3]])> =
+                let mine: Vec<(usize, &[[f32; 3]], &[[f32; 3]])> =
                     waves.iter().copied().skip(t).step_by(threads).collect();
                 scope.spawn(move || {
                     mine.into_iter()
-                        .map(|(first, c)| (first, wave(skill, robot, setup, first, c)))
+                        .map(|(first, c, lead)| (first, wave(skill, robot, setup, first, c, lead)))
                         .collect::<Vec<_>>()
                 })
             })
@@ -170,16 +193,19 @@ pub fn walk(
         .collect()
 }
 
-/// One wave: `commands` side by side, trial `first + k` pushed from its own stream.
+/// One wave: `commands` side by side (each after its lead-in, if any), trial `first + k` pushed
+/// from its own stream.
 fn wave(
     skill: &Skill,
     robot: &Robot,
     setup: &WalkSetup,
     first: usize,
     commands: &[[f32; 3]],
+    lead_ins: &[[f32; 3]],
 ) -> Vec<Trial> {
     let n = commands.len();
     let layout = skill.layout();
+    let lead_s = setup.lead_in.map_or(0.0, |l| l.0);
     let settings = crate::locomotion::skill::settings(
         CommandSpec {
             vx_m_s: setup.ranges[0],
@@ -195,7 +221,7 @@ fn wave(
                 hi: speed,
             },
         }),
-        setup.seconds + 1.0,
+        lead_s + setup.seconds + 1.0,
         setup.seed,
     );
     let task = crate::config::locomotion::Locomotion::from_layout("bench_walk", &layout, settings);
@@ -205,20 +231,28 @@ fn wave(
         .map(|k| rng::env_stream(setup.seed, "walk_pushes", first + k))
         .collect();
     env.reset_all(&mut rngs);
-    for (i, c) in commands.iter().enumerate() {
-        env.set_command(i, *c);
-    }
     let decision_s = task.spec().physics.dt_s.get() * layout.decision_period.get() as f64;
+    let lead = if lead_ins.is_empty() {
+        0
+    } else {
+        (lead_s / decision_s).round() as usize
+    };
     let decisions = (setup.seconds / decision_s).round() as usize;
     let settle = (setup.settle / decision_s).round() as usize;
     let mut paths = vec![Vec::with_capacity(decisions + 1); n];
     let mut fell_at: Vec<Option<f64>> = vec![None; n];
-    for (i, p) in paths.iter_mut().enumerate() {
-        p.push(pose(&env, i, 0.0));
-    }
     let obs_len = layout.observation_len();
     let mut obs = vec![0.0f32; n * obs_len];
-    for _ in 0..decisions {
+    for d in 0..lead + decisions {
+        if d == lead {
+            for (i, p) in paths.iter_mut().enumerate() {
+                p.push(pose(&env, i, 0.0));
+            }
+        }
+        let held = |i: usize| if d < lead { lead_ins[i] } else { commands[i] };
+        for i in 0..n {
+            env.set_command(i, held(i));
+        }
         for i in 0..n {
             obs[i * obs_len..(i + 1) * obs_len].copy_from_slice(env.observation(i));
         }
@@ -229,14 +263,13 @@ fn wave(
             if let Some(e) = env.take_episode(i)
                 && fell_at[i].is_none()
             {
-                fell_at[i] = Some(e.time_s);
+                fell_at[i] = Some(e.time_s - lead as f64 * decision_s);
             }
-            if fell_at[i].is_none() {
+            // After a fall the environment restarted: its commands go on, unused.
+            if d >= lead && fell_at[i].is_none() {
                 let prev = paths[i].last().map_or(0.0, |p: &[f64; 3]| p[2]);
                 paths[i].push(pose(&env, i, prev));
             }
-            // After a fall the environment restarted: its command holds on, unused.
-            env.set_command(i, commands[i]);
         }
     }
     (0..n)

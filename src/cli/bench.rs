@@ -118,6 +118,12 @@ pub struct WalkArgs {
     /// direction every `every` seconds.
     #[arg(long, value_parser = num::push)]
     pushes: Option<(f64, f64)>,
+    /// Before each command, walk another random command (no stands) for this many seconds,
+    /// drawn from the skill's trained ranges (or the walker's, or --vx/--vy/--yaw where it has
+    /// none): the command then starts from walking, as a shooter's commands do. A fall in the
+    /// lead-in counts as the command's.
+    #[arg(long, value_parser = num::positive)]
+    lead_in: Option<f64>,
     /// Seed of the command draws and the push directions.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -377,16 +383,20 @@ fn walk(a: WalkArgs) -> Result<ExitCode, Failure> {
         ranges,
         stand_share: a.stand_share,
         pushes: a.pushes,
+        lead_in: a
+            .lead_in
+            .map(|s| (s, known.as_ref().map_or(ranges, |k| k.0))),
     };
     let commands = crate::bench::walk::draw_commands(&setup);
+    let lead_ins = crate::bench::walk::draw_lead_ins(&setup);
     let start = std::time::Instant::now();
-    let trials = crate::bench::walk::walk(&skill, &robot, &setup, &commands, a.threads);
+    let trials = crate::bench::walk::walk(&skill, &robot, &setup, &commands, &lead_ins, a.threads);
     let wall = start.elapsed().as_secs_f64();
     let mut out = io::stdout().lock();
     if a.each {
         print_walk_trials(&mut out, &trials)?;
     }
-    print_walk_families(&mut out, &a, &ranges, &trials, wall)?;
+    print_walk_families(&mut out, &a, &setup, &trials, wall)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -472,12 +482,13 @@ fn print_walk_trials(
 fn print_walk_families(
     out: &mut io::StdoutLock<'_>,
     a: &WalkArgs,
-    ranges: &[crate::config::num::Bounds; 3],
+    setup: &crate::bench::walk::WalkSetup,
     trials: &[crate::bench::walk::Trial],
     wall: f64,
 ) -> Result<(), Failure> {
     use crate::bench::walk::{Family, Summary};
     let r = |b: crate::config::num::Bounds| format!("[{}, {}]", b.lo(), b.hi());
+    let ranges = &setup.ranges;
     writeln!(
         out,
         "{} commands of {} s (seed {}): vx {} m/s, vy {} m/s, yaw rate {} rad/s, {:.0} % stands; \
@@ -493,6 +504,20 @@ fn print_walk_families(
             .map_or("none".to_owned(), |(s, e)| format!("{s} m/s every {e} s")),
         a.settle
     )?;
+    if let Some((s, lead)) = setup.lead_in {
+        let fell = trials
+            .iter()
+            .filter(|t| t.fell_at.is_some_and(|f| f < 0.0))
+            .count();
+        writeln!(
+            out,
+            "each after a lead-in of {s} s from walking a random command (vx {} m/s, vy {} m/s, \
+             yaw rate {} rad/s); falls in the lead-in {fell} (counted below)",
+            r(lead[0]),
+            r(lead[1]),
+            r(lead[2])
+        )?;
+    }
     writeln!(
         out,
         "{:<9} {:>8} {:>7} {:>14} {:>16} {:>12}",
