@@ -545,5 +545,8 @@ mod tests {
         kick_only.actions.kick_scale = NonNegative::new(1.5).expect("non-negative");
         assert!(check_layout_by(Some(&a), Some(&kick_only), PolicyLayout::starts).is_ok());
         assert!(check_layout(Some(&a), Some(&kick_only)).is_err());
+        // ... and a kick policy plays through the scales of the layout it kicks for.
+        assert!(kick_only.kicks_for(&a) && a.kicks_for(&kick_only));
+        assert!(!faster.kicks_for(&a));
     }
 }

@@ -177,10 +177,13 @@ impl PolicyLayout {
 
     /// Whether a kick policy of layout `kick` may play the kick of `self`: the same layout
     /// without the kick, up to how the files are named (paths are as read from one working
-    /// directory; the skill is compared by its SHA-256).
+    /// directory; the skill is compared by its SHA-256) and the residuals' phase scales c_t
+    /// (the kick plays through `self`'s).
     pub fn kicks_for(&self, kick: &PolicyLayout) -> bool {
         let unnamed = |l: &PolicyLayout| {
             let mut l = l.without_kick();
+            l.actions.approach_scale = self.actions.approach_scale;
+            l.actions.kick_scale = self.actions.kick_scale;
             if let crate::control::Prior::Walk(w) = &mut l.actions.prior {
                 w.skill = None;
                 w.rules = None;
