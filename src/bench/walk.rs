@@ -126,9 +126,7 @@ pub fn draw_commands(setup: &WalkSetup) -> Vec<[f32; 3]> {
     (0..setup.commands)
         .map(|_| {
             let stand = rng.random::<f64>() < setup.stand_share;
-            let c = setup
-                .ranges
-                .map(|b| rng.random_range(b.lo()..=b.hi()) as f32);
+            let c = draw_in(&mut rng, &setup.ranges);
             if stand { [0.0; 3] } else { c }
         })
         .collect()
@@ -142,8 +140,13 @@ pub fn draw_lead_ins(setup: &WalkSetup) -> Vec<[f32; 3]> {
     };
     let mut rng = rng::stream(setup.seed, "walk_lead_in");
     (0..setup.commands)
-        .map(|_| ranges.map(|b| rng.random_range(b.lo()..=b.hi()) as f32))
+        .map(|_| draw_in(&mut rng, &ranges))
         .collect()
+}
+
+/// A command (vx, vy, yaw rate) uniform in `ranges`.
+fn draw_in(rng: &mut impl rand::Rng, ranges: &[Bounds; 3]) -> [f32; 3] {
+    ranges.map(|b| rng.random_range(b.lo()..=b.hi()) as f32)
 }
 
 /// Walks `commands` with `skill`, each from standing for `setup.seconds` (after its lead-in,

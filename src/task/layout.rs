@@ -150,16 +150,21 @@ impl PolicyLayout {
     /// on the same inputs; a resume asks for the very same layout).
     pub fn starts(&self, other: &PolicyLayout) -> bool {
         let free = |l: &PolicyLayout| {
-            let mut l = l.without_kick();
+            let mut l = self.with_own_scales(l.without_kick());
             if let crate::control::Prior::Walk(w) = &mut l.actions.prior {
                 w.clamp_command = false;
             }
             l
         };
-        let mut other = other.clone();
-        other.actions.approach_scale = self.actions.approach_scale;
-        other.actions.kick_scale = self.actions.kick_scale;
-        free(self) == free(&other)
+        free(self) == free(other)
+    }
+
+    /// `l` with the residuals' phase scales c_t of `self`: what [`PolicyLayout::starts`] and
+    /// [`PolicyLayout::kicks_for`] leave out of the comparison.
+    fn with_own_scales(&self, mut l: PolicyLayout) -> PolicyLayout {
+        l.actions.approach_scale = self.actions.approach_scale;
+        l.actions.kick_scale = self.actions.kick_scale;
+        l
     }
 
     /// This layout without the policies that play some phases for it (a walking prior's `kick`
@@ -181,9 +186,7 @@ impl PolicyLayout {
     /// (the kick plays through `self`'s).
     pub fn kicks_for(&self, kick: &PolicyLayout) -> bool {
         let unnamed = |l: &PolicyLayout| {
-            let mut l = l.without_kick();
-            l.actions.approach_scale = self.actions.approach_scale;
-            l.actions.kick_scale = self.actions.kick_scale;
+            let mut l = self.with_own_scales(l.without_kick());
             if let crate::control::Prior::Walk(w) = &mut l.actions.prior {
                 w.skill = None;
                 w.rules = None;
