@@ -257,6 +257,53 @@ fn eval_kick_plays_a_kick_policy_and_refuses_one_of_another_layout() {
 }
 
 #[test]
+fn strip_kick_writes_a_policy_that_plays_as_eval_kick_does_and_refuses_another_layout() {
+    let dir = std::env::temp_dir().join(format!("soccer_strip_kick_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("scratch");
+    let control = "policies/candidates/skill_kick_control_seed1.bin";
+    let kick = "policies/skill_kick.bin";
+    let bundled = dir.join("bundled.bin");
+    let bundled_s = bundled.to_string_lossy().into_owned();
+    let o = engine(&["strip", control, "--kick", kick, "--out", &bundled_s]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let eval = |extra: &[&str]| {
+        let mut args = vec!["eval", "scenarios/fixed_positions.ron", "--time-limit", "8"];
+        args.extend_from_slice(extra);
+        engine(&args)
+    };
+    let alone = eval(&["--policy", &bundled_s]);
+    let by_flag = eval(&["--policy", control, "--kick", kick]);
+    assert!(alone.status.success(), "{}", stderr(&alone));
+    assert!(by_flag.status.success(), "{}", stderr(&by_flag));
+    assert_eq!(stdout(&alone), stdout(&by_flag));
+    let stored = soccer_engine::rl::checkpoint::read(&bundled).expect("reads");
+    let layout = stored.header.layout.expect("a shooting layout");
+    let soccer_engine::control::Prior::Walk(w) = &layout.actions.prior else {
+        panic!("a walk prior: {layout:?}");
+    };
+    assert_eq!(w.kick.as_deref(), Some(kick));
+    // A kick of another layout is refused, and nothing is written.
+    let refused = dir.join("refused.bin");
+    let refused_s = refused.to_string_lossy().into_owned();
+    let o = engine(&[
+        "strip",
+        control,
+        "--kick",
+        "policies/walk_prior.bin",
+        "--out",
+        &refused_s,
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("trained on another layout"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!refused.exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn a_curriculum_stage_kicks_with_an_earlier_stage_and_resumes_to_the_same_run() {
     let dir = std::env::temp_dir().join(format!("soccer_tiny_kick_{}", std::process::id()));
     std::fs::remove_dir_all(&dir).ok();

@@ -115,6 +115,10 @@ fn a_published_run_folder_leaves_the_checkpoints_behind_and_rebuilds_the_same_re
     std::fs::write(dir.join(".lock"), b"").expect("lock");
     std::fs::create_dir_all(dir.join("superseded/full_region")).expect("superseded");
     std::fs::write(dir.join("superseded/full_region/log.csv"), b"old").expect("old log");
+    // Stored replays (none here: an empty list) and a GIF folder, which --no-replays leaves.
+    std::fs::write(dir.join("eval_full/replays.json"), b"[]").expect("replays");
+    std::fs::create_dir_all(dir.join("replays")).expect("gif folder");
+    std::fs::write(dir.join("replays/eval_full_trial_0.gif"), b"GIF89a").expect("gif");
     let original = report::write(&dir).unwrap_or_else(|e| panic!("{e}"));
     let out = scratch("publish_to").join("published");
     let shown = |p: &Path| p.display().to_string();
@@ -159,6 +163,31 @@ fn a_published_run_folder_leaves_the_checkpoints_behind_and_rebuilds_the_same_re
     let again = crate::util::engine(&["report", &shown(&dir), "--publish", &shown(&out)]);
     assert!(!again.status.success());
     assert!(String::from_utf8_lossy(&again.stderr).contains("not empty"));
+    assert!(out.join("eval_full/replays.json").is_file());
+    // Without the replays: the rest is there, and the report rebuilds there as it was written.
+    let bare = out.parent().expect("scratch").join("bare");
+    let done = crate::util::engine(&[
+        "report",
+        &shown(&dir),
+        "--publish",
+        &shown(&bare),
+        "--no-replays",
+    ]);
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    assert!(bare.join("eval_full/rows.json").is_file());
+    assert!(!bare.join("eval_full/replays.json").exists());
+    assert!(!bare.join("replays").exists());
+    let first = report::write(&bare).unwrap_or_else(|e| panic!("{e}"));
+    let before = written(&bare, &first.files);
+    let rebuilt = report::write(&bare).unwrap_or_else(|e| panic!("{e}"));
+    assert!(
+        before == written(&bare, &rebuilt.files),
+        "byte-identical rebuild"
+    );
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_dir_all(out.parent().expect("scratch")).ok();
 }

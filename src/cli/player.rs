@@ -165,29 +165,23 @@ impl Player {
     }
 }
 
-/// `played` (a policy read from `path`) with `kick` playing its kick: the walk prior's `kick` of
-/// its layout set to the file (its SHA-256 pinned afresh when the layout is read).
+/// `played` (a policy read from `path`) with `kick` playing its kick
+/// ([`crate::task::kick::bundle`]).
 fn with_kick(
     played: crate::eval::Controller,
     path: &std::path::Path,
     kick: &std::path::Path,
 ) -> Result<crate::eval::Controller, Failure> {
-    let crate::eval::Controller::Policy(policy, Some(mut layout)) = played else {
+    let crate::eval::Controller::Policy(policy, Some(layout)) = played else {
         return Err(Failure::Usage(format!(
             "--kick: {} has no shooting layout to play a kick in",
             path.display()
         )));
     };
-    let crate::control::Prior::Walk(w) = &mut layout.actions.prior else {
-        return Err(Failure::Usage(format!(
-            "--kick: {} plays the gait prior; a kick policy plays through a walk prior",
-            path.display()
-        )));
-    };
-    w.kick = Some(kick.display().to_string());
-    w.kick_sha256 = None;
-    let stored = crate::rl::checkpoint::read(kick).map_err(Failure::Usage)?;
-    crate::task::kick::check_layout(kick, stored.header.layout.as_ref(), &layout)
-        .map_err(|why| Failure::Usage(format!("--kick: {why}")))?;
-    Ok(crate::eval::Controller::Policy(policy, Some(layout)))
+    let layout = crate::task::kick::bundle(&layout, kick)
+        .map_err(|why| Failure::Usage(format!("--kick: {}: {why}", path.display())))?;
+    Ok(crate::eval::Controller::Policy(
+        policy,
+        Some(Box::new(layout)),
+    ))
 }

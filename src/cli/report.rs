@@ -17,17 +17,22 @@ interval, and each comparison's probability of improvement beside the per-seed M
 
 With --publish OUT it first copies the run folder into OUT without its checkpoints (`*.bin`),
 lock and superseded stages, then writes the report there: a folder to commit under docs/ that
-`engine report OUT` rebuilds byte for byte.
+`engine report OUT` rebuilds byte for byte. With --no-replays the stored replays stay behind too
+(each stage's replays.json and the GIFs: tens of MB for a long curriculum), and the published
+report has none.
 
 Examples:
   engine report runs/quickstart
-  engine report runs/skill_shooter --publish docs/skill_shooter_run")]
+  engine report runs/skill_shooter --publish docs/skill_shooter_run --no-replays")]
 pub struct Args {
     /// The run folder, or the parent of a run for several seeds.
     dir: PathBuf,
     /// Copy what the report reads into this new (or empty) folder and write the report there.
     #[arg(long)]
     publish: Option<PathBuf>,
+    /// With --publish: leave the stored replays behind (the published report has none).
+    #[arg(long, requires = "publish")]
+    no_replays: bool,
 }
 
 /// Writes the report of the run folder of `args` (or the pooled report of a parent of seeds'
@@ -44,7 +49,8 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
                     crate::run_folder::CURRICULUM
                 )));
             }
-            crate::run_folder::publish(&args.dir, out).map_err(Failure::Failed)?;
+            crate::run_folder::publish(&args.dir, out, !args.no_replays)
+                .map_err(Failure::Failed)?;
             out.clone()
         }
         None => args.dir,

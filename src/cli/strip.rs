@@ -11,23 +11,49 @@ use super::failure::Failure;
 The file plays with `engine eval --policy` and starts runs with `engine train --init-from` or a
 curriculum's `init_checkpoint`, exactly as the checkpoint would; it cannot be resumed.
 
+With --kick the policy file plays with that kick policy (as `engine eval --policy CHECKPOINT
+--kick KICK` would): its layout's walk prior names the kick file as given (as read from the
+working directory, so give it as the file will be found from there) and pins its SHA-256. A kick
+policy of another layout is refused.
+
 Examples:
-  engine strip runs/walk_prior/weak_region/checkpoint.bin --out policies/walk_prior.bin")]
+  engine strip runs/walk_prior/weak_region/checkpoint.bin --out policies/walk_prior.bin
+  engine strip runs/control/checkpoint.bin --kick policies/skill_kick.bin --out policies/skill_shooter.bin")]
 pub struct Args {
     /// The checkpoint.
     checkpoint: PathBuf,
     /// Where to write the policy.
     #[arg(long)]
     out: PathBuf,
+    /// A kick policy (a shooting policy of the checkpoint's layout, trained on a kick drill) to
+    /// play the KickTrain and PostKick phases: the walk prior's `kick` of the written layout.
+    #[arg(long)]
+    kick: Option<PathBuf>,
 }
 
 /// Reads the checkpoint of `args` and writes its policy to `--out`.
 pub fn exec(args: Args) -> Result<ExitCode, Failure> {
-    let Args { checkpoint, out } = args;
-    let stored = crate::rl::checkpoint::read(&checkpoint).map_err(Failure::Usage)?;
+    let Args {
+        checkpoint,
+        out,
+        kick,
+    } = args;
+    let mut stored = crate::rl::checkpoint::read(&checkpoint).map_err(Failure::Usage)?;
+    if let Some(kick) = &kick {
+        let Some(layout) = &stored.header.layout else {
+            return Err(Failure::Usage(format!(
+                "--kick: {} has no shooting layout to play a kick in",
+                checkpoint.display()
+            )));
+        };
+        let bundled = crate::task::kick::bundle(layout, kick)
+            .map_err(|why| Failure::Usage(format!("--kick: {}: {why}", checkpoint.display())))?;
+        stored.header.layout = Some(bundled);
+    }
     stored.write_policy(&out).map_err(Failure::Failed)?;
+    let with = kick.map_or_else(String::new, |k| format!(" with the kick {}", k.display()));
     eprintln!(
-        "wrote the policy of {} ({} updates) to {}",
+        "wrote the policy of {} ({} updates){with} to {}",
         checkpoint.display(),
         stored.header.counters.updates,
         out.display()

@@ -135,9 +135,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
 /// Copies what `engine report` reads from the run folder `run` (or the parent of a run for
 /// several seeds) into `out`, a folder that does not exist yet or is empty: every file but the
 /// checkpoints (`*.bin`), the lock and other names starting with `.`, and the [`SUPERSEDED`]
-/// stage folders. The copy is small enough to commit and rebuilds the same report. Returns the
-/// files copied, relative to `out`, in a stable order.
-pub fn publish(run: &Path, out: &Path) -> Result<Vec<PathBuf>, String> {
+/// stage folders; with `replays` false also the stored replays ([`REPLAYS`] and the
+/// [`REPLAY_GIFS`] folder: tens of MB for a long curriculum), so that the report rebuilt there has
+/// none. The copy is small enough to commit and rebuilds the same report. Returns the files
+/// copied, relative to `out`, in a stable order.
+pub fn publish(run: &Path, out: &Path, replays: bool) -> Result<Vec<PathBuf>, String> {
     if !run.is_dir() {
         return Err(format!("{}: not a folder", run.display()));
     }
@@ -165,7 +167,7 @@ pub fn publish(run: &Path, out: &Path) -> Result<Vec<PathBuf>, String> {
         ));
     }
     let mut copied = Vec::new();
-    copy_published(run, out, Path::new(""), &mut copied)?;
+    copy_published(run, out, Path::new(""), replays, &mut copied)?;
     Ok(copied)
 }
 
@@ -174,6 +176,7 @@ fn copy_published(
     from: &Path,
     to: &Path,
     rel: &Path,
+    replays: bool,
     copied: &mut Vec<PathBuf>,
 ) -> Result<(), String> {
     let dir = from.join(rel);
@@ -188,12 +191,13 @@ fn copy_published(
     for path in entries {
         let name = path.file_name().expect("a folder entry has a name");
         let text = name.to_string_lossy();
-        if text.starts_with('.') || text == SUPERSEDED {
+        let replay = text == REPLAYS || (text == REPLAY_GIFS && path.is_dir());
+        if text.starts_with('.') || text == SUPERSEDED || (replay && !replays) {
             continue;
         }
         let rel = rel.join(name);
         if path.is_dir() {
-            copy_published(from, to, &rel, copied)?;
+            copy_published(from, to, &rel, replays, copied)?;
         } else if path.extension().is_none_or(|e| e != "bin") {
             let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
             write_atomic(&to.join(&rel), &bytes)?;

@@ -44,6 +44,24 @@ pub fn check_layout(
     ))
 }
 
+/// `layout` with the policy of `kick` (a file as read from the working directory) playing its
+/// kick: the walk prior's `kick`, pinned by the file's SHA-256 (`engine eval --kick`, `engine
+/// strip --kick`). Refused for a layout without a walk prior, an unreadable file, or a kick
+/// policy of another layout ([`check_layout`]).
+pub fn bundle(layout: &PolicyLayout, kick: &Path) -> Result<PolicyLayout, String> {
+    let mut bundled = layout.clone();
+    let crate::control::Prior::Walk(w) = &mut bundled.actions.prior else {
+        return Err(
+            "the policy plays the gait prior; a kick policy plays through a walk prior".into(),
+        );
+    };
+    w.kick = Some(kick.display().to_string());
+    w.kick_sha256 = Some(crate::config::sha256_file_hex(kick)?);
+    let stored = crate::rl::checkpoint::read(kick)?;
+    check_layout(kick, stored.header.layout.as_ref(), &bundled)?;
+    Ok(bundled)
+}
+
 /// A policy that plays the kick phases, or the others, read from its file.
 #[derive(Clone, Debug)]
 pub struct KickPlayer {
