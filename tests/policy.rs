@@ -4,35 +4,68 @@ use soccer_engine::interrupt::Stop;
 use soccer_engine::report::text::rows_csv;
 use soccer_engine::robot::Robot;
 
-/// The shipped policy (README, "The learned shooter").
-const SHIPPED: &str = "policies/walk_prior.bin";
+/// The shipped shooter (README, "The learned shooter"): the policy on the learned walking skill,
+/// its kick played by the kick drill's policy.
+const SHIPPED: &str = "policies/skill_shooter.bin";
+/// The shooter on the hand-written walker, shipped beside it.
+const ON_THE_WALKER: &str = "policies/walk_prior.bin";
 
-#[test]
-fn the_shipped_policy_plays_the_first_positions_of_the_200_set_as_the_readme_says() {
-    let scenario = crate::util::first_of_eval_200(4);
+/// The rows `policy` plays on the first `n` positions of the 200 set at 30 s, checked to be those
+/// positions, with its layout.
+fn first_rows(policy: &str, n: usize) -> (String, soccer_engine::task::layout::PolicyLayout) {
+    let scenario = crate::util::first_of_eval_200(n);
     let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
-    let policy = Controller::from_checkpoint(SHIPPED.as_ref()).expect("the shipped policy reads");
-    let Controller::Policy(_, Some(layout)) = &policy else {
-        panic!("the shipped policy records its layout")
+    let controller = Controller::from_checkpoint(policy.as_ref()).expect("the policy reads");
+    let Controller::Policy(_, Some(layout)) = &controller else {
+        panic!("{policy} records its layout")
     };
-    assert!(
-        !layout.actions.prior.is_gait(),
-        "it plays on the walking prior"
-    );
-    let rows =
-        evaluate(&scenario, &robot, &policy, Some(30.0), (4, 2), &Stop::new()).expect("evaluates");
-    // The same positions as eval_200.ron's first four, so the README's rows start with these.
+    let layout = (**layout).clone();
+    let rows = evaluate(
+        &scenario,
+        &robot,
+        &controller,
+        Some(30.0),
+        (n, 2),
+        &Stop::new(),
+    )
+    .expect("evaluates");
+    // The same positions as eval_200.ron's first ones, so the README's rows start with these.
     let full = Scenario::load("scenarios/eval_200.ron".as_ref()).expect("loads");
     let first = full.evaluation_positions().unwrap().unwrap();
     for (row, p) in rows.iter().zip(&first) {
         assert_eq!((row.x, row.y), (p.x, p.y));
     }
-    insta::assert_snapshot!("shipped_policy_first_rows", rows_csv(&scenario, &rows));
+    (rows_csv(&scenario, &rows), layout)
+}
+
+#[test]
+fn the_shipped_policy_plays_the_first_positions_of_the_200_set_as_the_readme_says() {
+    let (rows, layout) = first_rows(SHIPPED, 6);
+    let soccer_engine::control::Prior::Walk(w) = &layout.actions.prior else {
+        panic!("the shipped policy plays on a walk prior: {layout:?}")
+    };
+    assert_eq!(w.skill.as_deref(), Some("policies/walk_skill.bin"));
+    assert_eq!(w.kick.as_deref(), Some("policies/skill_kick.bin"));
+    assert_eq!(
+        w.kick_sha256,
+        Some(soccer_engine::config::sha256_file_hex("policies/skill_kick.bin".as_ref()).unwrap())
+    );
+    insta::assert_snapshot!("skill_shooter_first_rows", rows);
+}
+
+#[test]
+fn the_shooter_on_the_hand_written_walker_plays_its_pinned_rows() {
+    let (rows, layout) = first_rows(ON_THE_WALKER, 4);
+    assert!(
+        !layout.actions.prior.is_gait(),
+        "it plays on the walking prior"
+    );
+    insta::assert_snapshot!("shipped_policy_first_rows", rows);
 }
 
 #[test]
 fn a_shipped_policy_with_one_flipped_bit_is_refused_naming_its_block() {
-    let mut bytes = std::fs::read(SHIPPED).expect("the shipped policy");
+    let mut bytes = std::fs::read(ON_THE_WALKER).expect("the shipped policy");
     bytes[200_003] ^= 0x40; // a bit of the networks
     let dir = std::env::temp_dir().join(format!("soccer_flipped_{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("scratch");
@@ -52,7 +85,9 @@ fn a_shipped_policy_with_one_flipped_bit_is_refused_naming_its_block() {
     );
     // Every shipped policy carries its digests, so none loads with the v1 note.
     for p in [
-        "policies/walk_prior.bin",
+        SHIPPED,
+        "policies/skill_kick.bin",
+        ON_THE_WALKER,
         "policies/cosine_prior.bin",
         "policies/walk_skill.bin",
     ] {
