@@ -142,6 +142,14 @@ pub struct WalkPrior {
     /// SHA-256 of the approach policy's file, filled in when the scenario is read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub approach_sha256: Option<String>,
+    /// Play the episodes whose ball starts left of the goal's axis (y above the goal centre's)
+    /// in the mirror image (beyond the paper; `src/task/mirror.rs`): every controller of this
+    /// prior (the policy, its kick and approach players, the chase rules, the walking skill)
+    /// reads the world reflected in the vertical plane through the goal's axis, and its joint
+    /// targets are reflected back, so a shooter that plays one side of the goal better plays
+    /// both as that one. The goal must face along the field's x axis. False by default.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub mirror_left: bool,
 }
 
 /// A value appended after the paper's 59 observation values (a scenario's

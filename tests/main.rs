@@ -86,3 +86,6 @@ mod adaptive;
 
 /// One writer per run folder: a second writer exits 2, a killed run's lock blocks nothing.
 mod writers;
+
+/// Episodes played in the mirror image (a walk prior's `mirror_left`).
+mod mirror;

@@ -5,7 +5,8 @@ use soccer_engine::report::text::rows_csv;
 use soccer_engine::robot::Robot;
 
 /// The shipped shooter (README, "The learned shooter"): the policy on the learned walking skill,
-/// its kick played by the kick drill's policy.
+/// its kick played by the kick drill's policy, the balls left of the goal's axis played in the
+/// mirror image.
 const SHIPPED: &str = "policies/skill_shooter.bin";
 /// The shooter on the hand-written walker, shipped beside it.
 const ON_THE_WALKER: &str = "policies/walk_prior.bin";
@@ -46,6 +47,10 @@ fn the_shipped_policy_plays_the_first_positions_of_the_200_set_as_the_readme_say
     };
     assert_eq!(w.skill.as_deref(), Some("policies/walk_skill.bin"));
     assert_eq!(w.kick.as_deref(), Some("policies/skill_kick.bin"));
+    assert!(
+        w.mirror_left,
+        "it plays the balls left of the goal's axis mirrored"
+    );
     assert_eq!(
         w.kick_sha256,
         Some(soccer_engine::config::sha256_file_hex("policies/skill_kick.bin".as_ref()).unwrap())

@@ -33,6 +33,12 @@ pub struct Player {
     /// set (or replaced) in the layout --policy is played with.
     #[arg(long, requires = "policy")]
     kick: Option<PathBuf>,
+    /// Play the trials whose ball starts left of the goal's axis in the mirror image: every
+    /// controller of --policy reads the world reflected in the goal's axis and its joint targets
+    /// are reflected back (the walk prior's `mirror_left`, set in the layout --policy is played
+    /// with).
+    #[arg(long, requires = "policy")]
+    mirror_left: bool,
 }
 
 /// What `engine eval` and `engine replay` play: the evaluation scenario, the robot, the
@@ -53,10 +59,16 @@ impl Player {
     /// Who plays, in words: the policy file, the gait prior, or the baseline's rules and walker.
     pub fn describe(&self) -> String {
         match &self.policy {
-            Some(p) => match &self.kick {
-                Some(k) => format!("the policy {} with the kick {}", p.display(), k.display()),
-                None => format!("the policy {}", p.display()),
-            },
+            Some(p) => {
+                let mut text = format!("the policy {}", p.display());
+                if let Some(k) = &self.kick {
+                    text += &format!(" with the kick {}", k.display());
+                }
+                if self.mirror_left {
+                    text += ", mirrored left of the goal's axis";
+                }
+                text
+            }
             None if self.gait_only => "the gait prior alone".to_owned(),
             None => format!(
                 "the rules {} on {}",
@@ -70,16 +82,23 @@ impl Player {
     }
 
     /// Who plays, as an evaluation shard records it (no spaces): `policy:<sha256 of the file>`
-    /// (with `,kick=<sha256>` when a kick policy plays the kick), `gait-only`, or `baseline:gains=<sha256>,rules=<sha256>,skill=<sha256 or none>`, the
+    /// (with `,kick=<sha256>` when a kick policy plays the kick, `,mirror_left` when it plays
+    /// mirrored), `gait-only`, or `baseline:gains=<sha256>,rules=<sha256>,skill=<sha256 or none>`, the
     /// digests of the files' bytes.
     pub fn identity(&self) -> Result<String, Failure> {
         let digest =
             |p: &std::path::Path| crate::config::sha256_file_hex(p).map_err(Failure::Usage);
         Ok(match &self.policy {
-            Some(p) => match &self.kick {
-                Some(k) => format!("policy:{},kick={}", digest(p)?, digest(k)?),
-                None => format!("policy:{}", digest(p)?),
-            },
+            Some(p) => {
+                let mut id = format!("policy:{}", digest(p)?);
+                if let Some(k) = &self.kick {
+                    id += &format!(",kick={}", digest(k)?);
+                }
+                if self.mirror_left {
+                    id += ",mirror_left";
+                }
+                id
+            }
             None if self.gait_only => "gait-only".to_owned(),
             None => format!(
                 "baseline:gains={},rules={},skill={}",
@@ -144,9 +163,13 @@ impl Player {
         Ok(match &self.policy {
             Some(path) => {
                 let played = Controller::from_checkpoint(path).map_err(Failure::Usage)?;
-                match &self.kick {
+                let played = match &self.kick {
                     Some(kick) => with_kick(played, path, kick)?,
                     None => played,
+                };
+                match self.mirror_left {
+                    true => mirrored(played, path)?,
+                    false => played,
                 }
             }
             None if self.gait_only => Controller::GaitOnly,
@@ -184,4 +207,18 @@ fn with_kick(
         policy,
         Some(Box::new(layout)),
     ))
+}
+
+/// `played` (a policy read from `path`) playing the trials left of the goal's axis mirrored
+/// ([`crate::task::mirror::mirror_left`]).
+fn mirrored(
+    played: crate::eval::Controller,
+    path: &std::path::Path,
+) -> Result<crate::eval::Controller, Failure> {
+    let refused = |why: &str| Failure::Usage(format!("--mirror-left: {}: {why}", path.display()));
+    let crate::eval::Controller::Policy(policy, Some(mut layout)) = played else {
+        return Err(refused("no shooting layout to mirror"));
+    };
+    crate::task::mirror::mirror_left(&mut layout).map_err(|why| refused(&why))?;
+    Ok(crate::eval::Controller::Policy(policy, Some(layout)))
 }

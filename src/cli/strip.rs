@@ -14,11 +14,13 @@ curriculum's `init_checkpoint`, exactly as the checkpoint would; it cannot be re
 With --kick the policy file plays with that kick policy (as `engine eval --policy CHECKPOINT
 --kick KICK` would): its layout's walk prior names the kick file as given (as read from the
 working directory, so give it as the file will be found from there) and pins its SHA-256. A kick
-policy of another layout is refused.
+policy of another layout is refused. With --mirror-left it plays the trials whose ball starts
+left of the goal's axis in the mirror image (as `engine eval --mirror-left` would: the walk
+prior's `mirror_left`).
 
 Examples:
   engine strip runs/walk_prior/weak_region/checkpoint.bin --out policies/walk_prior.bin
-  engine strip runs/control/checkpoint.bin --kick policies/skill_kick.bin --out policies/skill_shooter.bin")]
+  engine strip runs/control/checkpoint.bin --kick policies/skill_kick.bin --mirror-left --out policies/skill_shooter.bin")]
 pub struct Args {
     /// The checkpoint.
     checkpoint: PathBuf,
@@ -29,6 +31,10 @@ pub struct Args {
     /// play the KickTrain and PostKick phases: the walk prior's `kick` of the written layout.
     #[arg(long)]
     kick: Option<PathBuf>,
+    /// Play the trials whose ball starts left of the goal's axis in the mirror image: the walk
+    /// prior's `mirror_left` of the written layout.
+    #[arg(long)]
+    mirror_left: bool,
 }
 
 /// Reads the checkpoint of `args` and writes its policy to `--out`.
@@ -37,6 +43,7 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         checkpoint,
         out,
         kick,
+        mirror_left,
     } = args;
     let mut stored = crate::rl::checkpoint::read(&checkpoint).map_err(Failure::Usage)?;
     if let Some(kick) = &kick {
@@ -50,8 +57,21 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
             .map_err(|why| Failure::Usage(format!("--kick: {}: {why}", checkpoint.display())))?;
         stored.header.layout = Some(bundled);
     }
+    if mirror_left {
+        let refused =
+            |why: &str| Failure::Usage(format!("--mirror-left: {}: {why}", checkpoint.display()));
+        let layout = stored
+            .header
+            .layout
+            .as_mut()
+            .ok_or_else(|| refused("no shooting layout to mirror"))?;
+        crate::task::mirror::mirror_left(layout).map_err(|why| refused(&why))?;
+    }
     stored.write_policy(&out).map_err(Failure::Failed)?;
-    let with = kick.map_or_else(String::new, |k| format!(" with the kick {}", k.display()));
+    let mut with = kick.map_or_else(String::new, |k| format!(" with the kick {}", k.display()));
+    if mirror_left {
+        with += ", mirrored left of the goal's axis";
+    }
     eprintln!(
         "wrote the policy of {} ({} updates){with} to {}",
         checkpoint.display(),

@@ -494,6 +494,7 @@ mod tests {
                 kick_sha256: None,
                 approach: None,
                 approach_sha256: None,
+                mirror_left: false,
             })
         };
         let (a, b) = (layout(walk(0.2)), layout(walk(0.3)));
@@ -526,6 +527,7 @@ mod tests {
             kick_sha256: None,
             approach: None,
             approach_sha256: None,
+            mirror_left: false,
         }));
         let mut clamped = a.clone();
         if let Prior::Walk(w) = &mut clamped.actions.prior {

@@ -136,7 +136,7 @@ pub const MAX_SANE_SPEED: f32 = 200.0;
 
 impl States {
     /// Zeroed buffers for `n` environments of `joints` actuated joints each.
-    fn zeroed(n: usize, joints: usize) -> States {
+    pub(crate) fn zeroed(n: usize, joints: usize) -> States {
         States {
             base_pos: vec![[0.0; 3]; n],
             base_quat: vec![[0.0; 4]; n],

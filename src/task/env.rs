@@ -109,6 +109,9 @@ struct EnvState {
     machine: PhaseMachine,
     /// The ball's start.
     ball_start: Point,
+    /// Whether the controllers play this episode in the mirror image (a walk prior's
+    /// `mirror_left` and a ball that starts left of the goal's axis; [`super::mirror`]).
+    mirrored: bool,
     /// The smoothed action u of Eq. 1 (the 12 residuals, then the prior's command outputs).
     u: Vec<f32>,
     gait_t: u64,
@@ -165,6 +168,9 @@ pub struct VecEnv {
     /// The policies playing some phases in place of the actions given: the walk prior's kick
     /// (the kick phases) and approach (the others), where it names them.
     players: Vec<super::kick::KickPlayer>,
+    /// Whether episodes whose ball starts left of the goal's axis are played in the mirror image
+    /// (the walk prior's `mirror_left`).
+    mirror_left: bool,
 }
 
 /// The planar position of environment `i`'s foot nearer to `ball` (the left one on a tie).
@@ -197,6 +203,14 @@ impl VecEnv {
         };
         let nominal: [f32; LEG_JOINTS] = std::array::from_fn(|k| robot.nominal[k] as f32);
         let layout = scenario.policy_layout();
+        let mirror_left = matches!(&layout.actions.prior, control::Prior::Walk(w) if w.mirror_left);
+        if mirror_left && aim.into_goal.y.abs() > 1e-9 {
+            return Err(SampleError(format!(
+                "{}: the walk prior's mirror_left reflects the world in the goal's axis, which                  must lie along the field's x axis (goal facing_deg 0 or 180, found {})",
+                spec.name,
+                spec.field.goal.facing_deg.get()
+            )));
+        }
         let files = scenario.walk_prior_files();
         let players = [
             (files.and_then(|f| f.kick.as_ref()), true),
@@ -235,6 +249,7 @@ impl VecEnv {
             physics_resets: 0,
             layout,
             players,
+            mirror_left,
         };
         for i in 0..n {
             let (ball, robot) = env.drawn_start(rng)?;
@@ -292,6 +307,7 @@ impl VecEnv {
         EnvState {
             machine: PhaseMachine::new(ball, &self.aim),
             ball_start: ball,
+            mirrored: self.mirror_left && ball.y > self.aim.goal.y,
             u: vec![0.0; self.layout.action_len()],
             gait_t: 0,
             c_g: phase_scales(&self.scenario.spec().task.actions, Phase::MoveToKickPoint).1 as f32,
@@ -342,12 +358,24 @@ impl VecEnv {
                 }
             }
             Drive::Walking { agents, policy } => {
+                let plane = self.aim.goal.y;
                 for (i, (env, agent)) in self.envs.iter().zip(agents.iter_mut()).enumerate() {
-                    let input = phase_input(&self.world.states, i);
+                    // A mirrored episode's controllers read the reflected world.
+                    let reflected = env
+                        .mirrored
+                        .then(|| super::mirror::states(&self.world.states, i, plane as f32));
+                    let at = match &reflected {
+                        Some(r) => (r, 0),
+                        None => (&self.world.states, i),
+                    };
+                    let input = phase_input(at.0, at.1);
                     let machine = &env.machine;
                     let view = crate::baseline::View {
                         phase: machine.phase,
-                        kick_point: machine.kick_point,
+                        kick_point: match env.mirrored {
+                            true => super::mirror::point(machine.kick_point, plane),
+                            false => machine.kick_point,
+                        },
                         base: input.base,
                         yaw: input.yaw,
                         ball: input.ball,
@@ -356,8 +384,11 @@ impl VecEnv {
                         Some(p) => p.inputs(&env.u, machine.phase),
                         None => ([1.0; 3], [0.0; LEG_JOINTS]),
                     };
-                    let at = (&self.world.states, i);
-                    self.targets[i] = agent.targets_with(at, &view, &self.aim, scale, &residual);
+                    let t = agent.targets_with(at, &view, &self.aim, scale, &residual);
+                    self.targets[i] = match env.mirrored {
+                        true => super::mirror::legs(&t),
+                        false => t,
+                    };
                 }
             }
         }
@@ -422,6 +453,18 @@ impl VecEnv {
         self.envs[i].machine.phase
     }
 
+    /// The joint targets environment `i`'s prior gave for the last physics step (the legs, in
+    /// the engine's joint order).
+    pub fn joint_targets(&self, i: usize) -> [f32; LEG_JOINTS] {
+        self.targets[i]
+    }
+
+    /// Whether environment `i`'s episode is played in the mirror image (a walk prior's
+    /// `mirror_left`, and its ball started left of the goal's axis).
+    pub fn mirrored(&self, i: usize) -> bool {
+        self.envs[i].mirrored
+    }
+
     /// The behind-ball point environment `i` is walking to.
     pub fn kick_point(&self, i: usize) -> Point {
         self.envs[i].machine.kick_point
@@ -476,11 +519,24 @@ impl VecEnv {
     }
 
     fn observation(&self, i: usize, input: &PhaseInput, out: &mut [f32]) {
-        let s = &self.world.states;
-        let n = LEG_JOINTS;
-        let q = s.base_quat[i];
         let machine = &self.envs[i].machine;
         let spec = &self.scenario.spec().task.phases;
+        let mut yaw_rate_command = machine.steering(input, &self.aim, spec) as f32;
+        let mut kick_point = machine.kick_point;
+        // A mirrored episode's policies read the reflected world (the task is symmetric about
+        // the goal's axis: the steering command reflects to its negative).
+        let reflected = self.envs[i].mirrored.then(|| {
+            let plane = self.aim.goal.y;
+            yaw_rate_command = -yaw_rate_command;
+            kick_point = super::mirror::point(kick_point, plane);
+            super::mirror::states(&self.world.states, i, plane as f32)
+        });
+        let (s, i_env, i) = match &reflected {
+            Some(r) => (r, i, 0),
+            None => (&self.world.states, i, i),
+        };
+        let n = LEG_JOINTS;
+        let q = s.base_quat[i];
         let obs_in = ObsInput {
             base_pos: Vec3::from_array(s.base_pos[i]),
             base_rot: Quat::from_xyzw(q[0], q[1], q[2], q[3]),
@@ -489,11 +545,11 @@ impl VecEnv {
             q: &s.q[i * n..(i + 1) * n],
             nominal: &self.nominal,
             qd: &s.qd[i * n..(i + 1) * n],
-            yaw_rate_command: machine.steering(input, &self.aim, spec) as f32,
+            yaw_rate_command,
             ball: Vec3::from_array(s.ball_pos[i]),
             ball_vel: Vec3::from_array(s.ball_vel[i]),
             goal: self.aim.goal,
-            kick_point: machine.kick_point,
+            kick_point,
             phase: machine.phase,
             feet: [
                 Vec3::from_array(s.feet_pos[i][0]),
@@ -502,6 +558,9 @@ impl VecEnv {
         };
         let (paper, mut extras) = out.split_at_mut(OBSERVATION_LEN);
         observe(&obs_in, paper.try_into().expect("59 values"));
+        // The extras are the controllers' own (the clock, the smoothed action, the command),
+        // already in the frame they play in.
+        let i = i_env;
         let env = &self.envs[i];
         let agent = self.baseline_agent(i);
         for extra in &self.layout.observation_extras {

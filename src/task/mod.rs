@@ -7,6 +7,7 @@ pub mod env;
 pub mod episode;
 pub mod kick;
 pub mod layout;
+pub mod mirror;
 pub mod observe;
 pub mod phases;
 pub mod rewards;

@@ -1,0 +1,84 @@
+use soccer_engine::config::Scenario;
+use soccer_engine::geometry::Point;
+use soccer_engine::task::env::VecEnv;
+use soccer_engine::task::mirror;
+
+fn env(scenario: &str) -> (VecEnv, soccer_engine::rng::ChaCha8Rng) {
+    let scenario = Scenario::load(std::path::Path::new(scenario)).expect("loads");
+    let robot = soccer_engine::robot::Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("r1");
+    let mut r = soccer_engine::rng::stream(5, soccer_engine::rng::BALL_STREAM);
+    let env = VecEnv::new(&scenario, &robot, 2, &mut r).expect("env");
+    (env, r)
+}
+
+#[test]
+fn a_mirrored_episode_reads_and_drives_the_reflection_of_its_mirror_image() {
+    let (mut env, r) = env("tests/fixtures/train/mirror_first_step.ron");
+    // Environment 0's ball left of the goal's axis (mirrored), environment 1's its image.
+    env.reset_with(0, Point::new(1.8, 1.2));
+    env.reset_with(1, Point::new(1.8, -1.2));
+    assert!(env.mirrored(0) && !env.mirrored(1));
+    // The policy of environment 0 reads what that of environment 1 reads, value for value.
+    assert_eq!(env.obs[0], env.obs[1]);
+    let actions = vec![vec![0.0; env.act_len()]; 2];
+    let mut rs = vec![r.clone(), r.clone()];
+    env.step_each(&actions, &mut rs).expect("steps");
+    // From the same (reflected) start, the rules and the walking skill give environment 0 the
+    // reflection of environment 1's joint targets: the legs swapped, roll and yaw negated.
+    let (left, right) = (env.joint_targets(0), env.joint_targets(1));
+    assert_eq!(left, mirror::legs(&right));
+    assert!(
+        left.iter().zip(&right).any(|(a, b)| (a - b).abs() > 1e-3),
+        "the targets differ between the sides: {left:?} {right:?}"
+    );
+}
+
+#[test]
+fn mirror_left_plays_the_trials_right_of_the_axis_as_before_and_strips_into_the_shipped_file() {
+    let eval = |policy: &str, extra: &[&str]| {
+        let mut args = vec![
+            "eval",
+            "tests/fixtures/eval/mirror_pair.ron",
+            "--policy",
+            policy,
+            "--time-limit",
+            "4",
+        ];
+        args.extend_from_slice(extra);
+        let o = crate::util::engine(&args);
+        assert!(o.status.success(), "{}", crate::util::stderr(&o));
+        crate::util::stdout(&o)
+            .lines()
+            .map(str::to_owned)
+            .collect::<Vec<_>>()
+    };
+    let control = "policies/candidates/skill_kick_control_seed1.bin";
+    let kick = ["--kick", "policies/skill_kick.bin"];
+    let plain = eval(control, &kick);
+    let mirrored = eval(control, &[&kick[..], &["--mirror-left"]].concat());
+    assert_eq!(plain.len(), 3, "a header and two trials: {plain:?}");
+    // The trial right of the axis (y < 0) is untouched.
+    assert_eq!(plain[2], mirrored[2]);
+    // The shipped file is that policy with that kick, mirrored (`engine strip --kick
+    // --mirror-left`), and plays as the flags do.
+    assert_eq!(eval("policies/skill_shooter.bin", &[]), mirrored);
+    // A policy on the gait prior has no walk prior to mirror.
+    let gait = crate::util::engine(&[
+        "eval",
+        "tests/fixtures/eval/mirror_pair.ron",
+        "--policy",
+        "policies/cosine_prior.bin",
+        "--mirror-left",
+    ]);
+    assert_eq!(
+        gait.status.code(),
+        Some(2),
+        "{}",
+        crate::util::stderr(&gait)
+    );
+    assert!(
+        crate::util::stderr(&gait).contains("--mirror-left"),
+        "{}",
+        crate::util::stderr(&gait)
+    );
+}
