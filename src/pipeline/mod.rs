@@ -642,12 +642,12 @@ fn run_compare(a: &str, b: &str, dir: &Path, stage_dir: &Path) -> Result<(), Str
     .ok_or_else(|| format!("`{a}` and `{b}` have different numbers of trials"))?;
     let text = format!(
         "{a} vs {b}: both scored {}, only {a} {}, only {b} {}, neither {}; \
-         two-sided exact McNemar p = {:.4}\n",
+         two-sided exact McNemar p = {}\n",
         pairs.both,
         pairs.only_a,
         pairs.only_b,
         pairs.neither,
-        crate::stats::mcnemar_exact(pairs.only_a, pairs.only_b)
+        crate::report::tables::p_text(crate::stats::mcnemar_exact(pairs.only_a, pairs.only_b))
     );
     eprint!("{text}");
     write_atomic(&stage_dir.join(SUMMARY), text.as_bytes())?;
