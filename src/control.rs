@@ -150,6 +150,10 @@ pub struct WalkPrior {
     /// both as that one. The goal must face along the field's x axis. False by default.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub mirror_left: bool,
+    /// The same for the episodes whose ball starts right of the goal's axis (y below the goal
+    /// centre's), for a shooter that plays the left side better; not with `mirror_left`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub mirror_right: bool,
 }
 
 /// A value appended after the paper's 59 observation values (a scenario's

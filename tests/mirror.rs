@@ -13,28 +13,38 @@ fn env(scenario: &str) -> (VecEnv, soccer_engine::rng::ChaCha8Rng) {
 
 #[test]
 fn a_mirrored_episode_reads_and_drives_the_reflection_of_its_mirror_image() {
-    let (mut env, r) = env("tests/fixtures/train/mirror_first_step.ron");
-    // Environment 0's ball left of the goal's axis (mirrored), environment 1's its image.
-    env.reset_with(0, Point::new(1.8, 1.2));
-    env.reset_with(1, Point::new(1.8, -1.2));
-    assert!(env.mirrored(0) && !env.mirrored(1));
-    // The policy of environment 0 reads what that of environment 1 reads, value for value.
-    assert_eq!(env.obs[0], env.obs[1]);
-    let actions = vec![vec![0.0; env.act_len()]; 2];
-    let mut rs = vec![r.clone(), r.clone()];
-    env.step_each(&actions, &mut rs).expect("steps");
-    // From the same (reflected) start, the rules and the walking skill give environment 0 the
-    // reflection of environment 1's joint targets: the legs swapped, roll and yaw negated.
-    let (left, right) = (env.joint_targets(0), env.joint_targets(1));
-    assert_eq!(left, mirror::legs(&right));
-    assert!(
-        left.iter().zip(&right).any(|(a, b)| (a - b).abs() > 1e-3),
-        "the targets differ between the sides: {left:?} {right:?}"
-    );
+    // With mirror_left the ball left of the axis is mirrored, with mirror_right the right one.
+    for (fixture, mirrored_y) in [
+        ("tests/fixtures/train/mirror_first_step.ron", 1.2),
+        ("tests/fixtures/train/mirror_first_step_right.ron", -1.2),
+    ] {
+        let (mut env, r) = env(fixture);
+        // Environment 0's ball on the mirrored side, environment 1's its image.
+        env.reset_with(0, Point::new(1.8, mirrored_y));
+        env.reset_with(1, Point::new(1.8, -mirrored_y));
+        assert!(env.mirrored(0) && !env.mirrored(1), "{fixture}");
+        // The policy of environment 0 reads what that of environment 1 reads, value for value.
+        assert_eq!(env.obs[0], env.obs[1], "{fixture}");
+        let actions = vec![vec![0.0; env.act_len()]; 2];
+        let mut rs = vec![r.clone(), r.clone()];
+        env.step_each(&actions, &mut rs).expect("steps");
+        // From the same (reflected) start, the rules and the walking skill give environment 0
+        // the reflection of environment 1's joint targets: the legs swapped, roll and yaw
+        // negated.
+        let (mirrored, plain) = (env.joint_targets(0), env.joint_targets(1));
+        assert_eq!(mirrored, mirror::legs(&plain), "{fixture}");
+        assert!(
+            mirrored
+                .iter()
+                .zip(&plain)
+                .any(|(a, b)| (a - b).abs() > 1e-3),
+            "the targets differ between the sides: {mirrored:?} {plain:?}"
+        );
+    }
 }
 
 #[test]
-fn mirror_left_plays_the_trials_right_of_the_axis_as_before_and_strips_into_the_shipped_file() {
+fn mirroring_one_side_plays_the_other_as_before_and_strips_into_the_shipped_file() {
     let eval = |policy: &str, extra: &[&str]| {
         let mut args = vec![
             "eval",
@@ -57,8 +67,24 @@ fn mirror_left_plays_the_trials_right_of_the_axis_as_before_and_strips_into_the_
     let plain = eval(control, &kick);
     let mirrored = eval(control, &[&kick[..], &["--mirror-left"]].concat());
     assert_eq!(plain.len(), 3, "a header and two trials: {plain:?}");
-    // The trial right of the axis (y < 0) is untouched.
+    // The trial right of the axis (y < 0) is untouched, and the left one with --mirror-right.
     assert_eq!(plain[2], mirrored[2]);
+    let right = eval(control, &[&kick[..], &["--mirror-right"]].concat());
+    assert_eq!(plain[1], right[1]);
+    let both = crate::util::engine(&[
+        "eval",
+        "tests/fixtures/eval/mirror_pair.ron",
+        "--policy",
+        control,
+        "--mirror-left",
+        "--mirror-right",
+    ]);
+    assert_eq!(
+        both.status.code(),
+        Some(2),
+        "{}",
+        crate::util::stderr(&both)
+    );
     // The shipped file is that policy with that kick, mirrored (`engine strip --kick
     // --mirror-left`), and plays as the flags do.
     assert_eq!(eval("policies/skill_shooter.bin", &[]), mirrored);

@@ -37,8 +37,19 @@ pub struct Player {
     /// controller of --policy reads the world reflected in the goal's axis and its joint targets
     /// are reflected back (the walk prior's `mirror_left`, set in the layout --policy is played
     /// with).
-    #[arg(long, requires = "policy")]
+    #[arg(long, requires = "policy", conflicts_with = "mirror_right")]
     mirror_left: bool,
+    /// The same for the trials whose ball starts right of the goal's axis (the walk prior's
+    /// `mirror_right`).
+    #[arg(long, requires = "policy")]
+    mirror_right: bool,
+}
+
+impl Player {
+    /// The side a flag asks to mirror, if any.
+    fn mirror(&self) -> Option<crate::task::mirror::Side> {
+        crate::task::mirror::Side::of_flags(self.mirror_left, self.mirror_right)
+    }
 }
 
 /// What `engine eval` and `engine replay` play: the evaluation scenario, the robot, the
@@ -64,8 +75,8 @@ impl Player {
                 if let Some(k) = &self.kick {
                     text += &format!(" with the kick {}", k.display());
                 }
-                if self.mirror_left {
-                    text += ", mirrored left of the goal's axis";
+                if let Some(side) = self.mirror() {
+                    text += &format!(", mirrored {} of the goal's axis", side.word());
                 }
                 text
             }
@@ -82,8 +93,8 @@ impl Player {
     }
 
     /// Who plays, as an evaluation shard records it (no spaces): `policy:<sha256 of the file>`
-    /// (with `,kick=<sha256>` when a kick policy plays the kick, `,mirror_left` when it plays
-    /// mirrored), `gait-only`, or `baseline:gains=<sha256>,rules=<sha256>,skill=<sha256 or none>`, the
+    /// (with `,kick=<sha256>` when a kick policy plays the kick, `,mirror_left` or
+    /// `,mirror_right` when it plays one side mirrored), `gait-only`, or `baseline:gains=<sha256>,rules=<sha256>,skill=<sha256 or none>`, the
     /// digests of the files' bytes.
     pub fn identity(&self) -> Result<String, Failure> {
         let digest =
@@ -94,8 +105,8 @@ impl Player {
                 if let Some(k) = &self.kick {
                     id += &format!(",kick={}", digest(k)?);
                 }
-                if self.mirror_left {
-                    id += ",mirror_left";
+                if let Some(side) = self.mirror() {
+                    id += &format!(",mirror_{}", side.word());
                 }
                 id
             }
@@ -167,9 +178,9 @@ impl Player {
                     Some(kick) => with_kick(played, path, kick)?,
                     None => played,
                 };
-                match self.mirror_left {
-                    true => mirrored(played, path)?,
-                    false => played,
+                match self.mirror() {
+                    Some(side) => mirrored(played, path, side)?,
+                    None => played,
                 }
             }
             None if self.gait_only => Controller::GaitOnly,
@@ -209,16 +220,23 @@ fn with_kick(
     ))
 }
 
-/// `played` (a policy read from `path`) playing the trials left of the goal's axis mirrored
-/// ([`crate::task::mirror::mirror_left`]).
+/// `played` (a policy read from `path`) playing the trials on `side` of the goal's axis mirrored
+/// ([`crate::task::mirror::mirror_side`]).
 fn mirrored(
     played: crate::eval::Controller,
     path: &std::path::Path,
+    side: crate::task::mirror::Side,
 ) -> Result<crate::eval::Controller, Failure> {
-    let refused = |why: &str| Failure::Usage(format!("--mirror-left: {}: {why}", path.display()));
+    let refused = |why: &str| {
+        Failure::Usage(format!(
+            "--mirror-{}: {}: {why}",
+            side.word(),
+            path.display()
+        ))
+    };
     let crate::eval::Controller::Policy(policy, Some(mut layout)) = played else {
         return Err(refused("no shooting layout to mirror"));
     };
-    crate::task::mirror::mirror_left(&mut layout).map_err(|why| refused(&why))?;
+    crate::task::mirror::mirror_side(&mut layout, side).map_err(|why| refused(&why))?;
     Ok(crate::eval::Controller::Policy(policy, Some(layout)))
 }

@@ -16,7 +16,7 @@ With --kick the policy file plays with that kick policy (as `engine eval --polic
 working directory, so give it as the file will be found from there) and pins its SHA-256. A kick
 policy of another layout is refused. With --mirror-left it plays the trials whose ball starts
 left of the goal's axis in the mirror image (as `engine eval --mirror-left` would: the walk
-prior's `mirror_left`).
+prior's `mirror_left`); --mirror-right those right of it.
 
 Examples:
   engine strip runs/walk_prior/weak_region/checkpoint.bin --out policies/walk_prior.bin
@@ -33,8 +33,11 @@ pub struct Args {
     kick: Option<PathBuf>,
     /// Play the trials whose ball starts left of the goal's axis in the mirror image: the walk
     /// prior's `mirror_left` of the written layout.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "mirror_right")]
     mirror_left: bool,
+    /// The same for the trials whose ball starts right of the goal's axis (`mirror_right`).
+    #[arg(long)]
+    mirror_right: bool,
 }
 
 /// Reads the checkpoint of `args` and writes its policy to `--out`.
@@ -44,7 +47,9 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         out,
         kick,
         mirror_left,
+        mirror_right,
     } = args;
+    let mirror = crate::task::mirror::Side::of_flags(mirror_left, mirror_right);
     let mut stored = crate::rl::checkpoint::read(&checkpoint).map_err(Failure::Usage)?;
     if let Some(kick) = &kick {
         let Some(layout) = &stored.header.layout else {
@@ -57,20 +62,25 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
             .map_err(|why| Failure::Usage(format!("--kick: {}: {why}", checkpoint.display())))?;
         stored.header.layout = Some(bundled);
     }
-    if mirror_left {
-        let refused =
-            |why: &str| Failure::Usage(format!("--mirror-left: {}: {why}", checkpoint.display()));
+    if let Some(side) = mirror {
+        let refused = |why: &str| {
+            Failure::Usage(format!(
+                "--mirror-{}: {}: {why}",
+                side.word(),
+                checkpoint.display()
+            ))
+        };
         let layout = stored
             .header
             .layout
             .as_mut()
             .ok_or_else(|| refused("no shooting layout to mirror"))?;
-        crate::task::mirror::mirror_left(layout).map_err(|why| refused(&why))?;
+        crate::task::mirror::mirror_side(layout, side).map_err(|why| refused(&why))?;
     }
     stored.write_policy(&out).map_err(Failure::Failed)?;
     let mut with = kick.map_or_else(String::new, |k| format!(" with the kick {}", k.display()));
-    if mirror_left {
-        with += ", mirrored left of the goal's axis";
+    if let Some(side) = mirror {
+        with += &format!(", mirrored {} of the goal's axis", side.word());
     }
     eprintln!(
         "wrote the policy of {} ({} updates){with} to {}",

@@ -495,6 +495,7 @@ mod tests {
                 approach: None,
                 approach_sha256: None,
                 mirror_left: false,
+                mirror_right: false,
             })
         };
         let (a, b) = (layout(walk(0.2)), layout(walk(0.3)));
@@ -528,6 +529,7 @@ mod tests {
             approach: None,
             approach_sha256: None,
             mirror_left: false,
+            mirror_right: false,
         }));
         let mut clamped = a.clone();
         if let Prior::Walk(w) = &mut clamped.actions.prior {

@@ -110,7 +110,8 @@ struct EnvState {
     /// The ball's start.
     ball_start: Point,
     /// Whether the controllers play this episode in the mirror image (a walk prior's
-    /// `mirror_left` and a ball that starts left of the goal's axis; [`super::mirror`]).
+    /// `mirror_left` and a ball that starts left of the goal's axis, or `mirror_right` and one
+    /// right of it; [`super::mirror`]).
     mirrored: bool,
     /// The smoothed action u of Eq. 1 (the 12 residuals, then the prior's command outputs).
     u: Vec<f32>,
@@ -168,9 +169,9 @@ pub struct VecEnv {
     /// The policies playing some phases in place of the actions given: the walk prior's kick
     /// (the kick phases) and approach (the others), where it names them.
     players: Vec<super::kick::KickPlayer>,
-    /// Whether episodes whose ball starts left of the goal's axis are played in the mirror image
-    /// (the walk prior's `mirror_left`).
-    mirror_left: bool,
+    /// The side of the goal's axis whose episodes are played in the mirror image (the walk
+    /// prior's `mirror_left` or `mirror_right`).
+    mirror: Option<super::mirror::Side>,
 }
 
 /// The planar position of environment `i`'s foot nearer to `ball` (the left one on a tie).
@@ -203,10 +204,15 @@ impl VecEnv {
         };
         let nominal: [f32; LEG_JOINTS] = std::array::from_fn(|k| robot.nominal[k] as f32);
         let layout = scenario.policy_layout();
-        let mirror_left = matches!(&layout.actions.prior, control::Prior::Walk(w) if w.mirror_left);
-        if mirror_left && aim.into_goal.y.abs() > 1e-9 {
+        let mirror = match &layout.actions.prior {
+            control::Prior::Walk(w) => super::mirror::Side::of(w)
+                .map_err(|why| SampleError(format!("{}: {why}", spec.name)))?,
+            _ => None,
+        };
+        if mirror.is_some() && aim.into_goal.y.abs() > 1e-9 {
             return Err(SampleError(format!(
-                "{}: the walk prior's mirror_left reflects the world in the goal's axis, which                  must lie along the field's x axis (goal facing_deg 0 or 180, found {})",
+                "{}: the walk prior's mirror image reflects the world in the goal's axis, which \
+                 must lie along the field's x axis (goal facing_deg 0 or 180, found {})",
                 spec.name,
                 spec.field.goal.facing_deg.get()
             )));
@@ -249,7 +255,7 @@ impl VecEnv {
             physics_resets: 0,
             layout,
             players,
-            mirror_left,
+            mirror,
         };
         for i in 0..n {
             let (ball, robot) = env.drawn_start(rng)?;
@@ -307,7 +313,9 @@ impl VecEnv {
         EnvState {
             machine: PhaseMachine::new(ball, &self.aim),
             ball_start: ball,
-            mirrored: self.mirror_left && ball.y > self.aim.goal.y,
+            mirrored: self
+                .mirror
+                .is_some_and(|side| side.holds(ball.y, self.aim.goal.y)),
             u: vec![0.0; self.layout.action_len()],
             gait_t: 0,
             c_g: phase_scales(&self.scenario.spec().task.actions, Phase::MoveToKickPoint).1 as f32,
@@ -460,7 +468,7 @@ impl VecEnv {
     }
 
     /// Whether environment `i`'s episode is played in the mirror image (a walk prior's
-    /// `mirror_left`, and its ball started left of the goal's axis).
+    /// `mirror_left` or `mirror_right`, and its ball started on that side of the goal's axis).
     pub fn mirrored(&self, i: usize) -> bool {
         self.envs[i].mirrored
     }

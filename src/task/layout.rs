@@ -169,7 +169,8 @@ impl PolicyLayout {
 
     /// This layout without the policies that play some phases for it (a walking prior's `kick`
     /// and `approach`) and without the mirror image it may play some episodes in
-    /// (`mirror_left`): how the same networks are played, not what they read and do.
+    /// (`mirror_left`, `mirror_right`): how the same networks are played, not what they read and
+    /// do.
     pub fn without_kick(&self) -> PolicyLayout {
         let mut l = self.clone();
         if let crate::control::Prior::Walk(w) = &mut l.actions.prior {
@@ -178,6 +179,7 @@ impl PolicyLayout {
             w.approach = None;
             w.approach_sha256 = None;
             w.mirror_left = false;
+            w.mirror_right = false;
         }
         l
     }

@@ -1,4 +1,5 @@
-//! Playing an episode in the mirror image (beyond the paper; a walk prior's `mirror_left`): the
+//! Playing an episode in the mirror image (beyond the paper; a walk prior's `mirror_left` or
+//! `mirror_right`): the
 //! world as the controllers read it, reflected in the vertical plane through the goal's axis
 //! (y = the goal centre's y, the field's x axis), and their joint targets reflected back. The
 //! field, the goal and the robot are left-right symmetric, so a controller that shoots better
@@ -16,12 +17,63 @@ use crate::geometry::Point;
 use crate::sim::States;
 use crate::task::layout::PolicyLayout;
 
-/// `layout` played with its walk prior's `mirror_left` set (`engine eval --mirror-left`, `engine
-/// strip --mirror-left`); refused for a layout without a walk prior.
-pub fn mirror_left(layout: &mut PolicyLayout) -> Result<(), String> {
+/// The side of the goal's axis whose episodes are played in the mirror image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// Balls that start left of the axis (y above the goal centre's): `mirror_left`.
+    Left,
+    /// Balls that start right of it: `mirror_right`.
+    Right,
+}
+
+impl Side {
+    /// The side a walk prior mirrors, if any (`Err` when it asks for both).
+    pub fn of(w: &crate::control::WalkPrior) -> Result<Option<Side>, String> {
+        match (w.mirror_left, w.mirror_right) {
+            (false, false) => Ok(None),
+            (true, false) => Ok(Some(Side::Left)),
+            (false, true) => Ok(Some(Side::Right)),
+            (true, true) => {
+                Err("a walk prior mirrors one side: mirror_left or mirror_right, not both".into())
+            }
+        }
+    }
+
+    /// The side two flags ask for (`--mirror-left`, `--mirror-right`; the command line lets only
+    /// one be given).
+    pub fn of_flags(left: bool, right: bool) -> Option<Side> {
+        match (left, right) {
+            (true, _) => Some(Side::Left),
+            (_, true) => Some(Side::Right),
+            _ => None,
+        }
+    }
+
+    /// `left` or `right`, as the settings and flags name it.
+    pub fn word(self) -> &'static str {
+        match self {
+            Side::Left => "left",
+            Side::Right => "right",
+        }
+    }
+
+    /// Whether a ball starting at `y` is on this side of the axis at `axis_y`.
+    pub fn holds(self, y: f64, axis_y: f64) -> bool {
+        match self {
+            Side::Left => y > axis_y,
+            Side::Right => y < axis_y,
+        }
+    }
+}
+
+/// `layout` played with its walk prior mirroring `side` (`mirror_left` or `mirror_right` set, the
+/// other cleared: `engine eval --mirror-left`, `engine strip --mirror-right`); refused for a
+/// layout without a walk prior.
+pub fn mirror_side(layout: &mut PolicyLayout, side: Side) -> Result<(), String> {
     match &mut layout.actions.prior {
         crate::control::Prior::Walk(w) => {
-            w.mirror_left = true;
+            w.mirror_left = side == Side::Left;
+            w.mirror_right = side == Side::Right;
             Ok(())
         }
         _ => Err("the policy plays the gait prior; the mirror image is a walk prior's".into()),

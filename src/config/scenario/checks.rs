@@ -236,6 +236,11 @@ fn walk_prior(
         .or_near("clamp_command")
         .locate(source));
     }
+    if let Err(why) = crate::task::mirror::Side::of(w) {
+        return Err(Problem::new(ErrorKind::Invalid(why))
+            .or_near("mirror_right")
+            .locate(source));
+    }
     if w.skill.is_none() && w.rules.is_none() && w.kick.is_none() && w.approach.is_none() {
         return Ok(None);
     }
