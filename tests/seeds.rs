@@ -42,6 +42,29 @@ fn three_seed_runs_pool_into_a_report_rebuilt_byte_for_byte() {
     for (f, bytes) in files.iter().zip(&first) {
         assert_eq!(&std::fs::read(parent.join(f)).expect(f), bytes, "{f}");
     }
+    // Published without the replays, every seed's report is rebuilt from what was published and
+    // names no replay; the pooled report is the run's.
+    let bare = parent.with_file_name(format!("soccer_seeds_bare_{}", std::process::id()));
+    std::fs::remove_dir_all(&bare).ok();
+    let done = engine(&["report", &p, "--publish", &display(&bare), "--no-replays"]);
+    assert!(done.status.success(), "{}", stderr(&done));
+    for seed in [1, 2, 3] {
+        let had = std::fs::read_to_string(parent.join(format!("seed_{seed}/report.md")))
+            .expect("the run's seed report");
+        let md = std::fs::read_to_string(bare.join(format!("seed_{seed}/report.md")))
+            .expect("the published seed report");
+        assert!(
+            had.contains("replays/"),
+            "the run's report shows replays: {had}"
+        );
+        assert!(!md.contains("replays/"), "{md}");
+        assert!(!bare.join(format!("seed_{seed}/replays")).exists());
+    }
+    assert_eq!(
+        std::fs::read(bare.join("report.md")).expect("pooled"),
+        first[0]
+    );
+    std::fs::remove_dir_all(&bare).ok();
 
     // A fourth seed run alone into the same parent joins the pool.
     let out = engine(&["run", CURRICULUM, "--out", &p, "--seed", "4"]);

@@ -51,6 +51,11 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
             }
             crate::run_folder::publish(&args.dir, out, !args.no_replays)
                 .map_err(Failure::Failed)?;
+            // Each seed's own report, rebuilt from what was published (without the replays,
+            // its copy from the run would name files left behind).
+            for (_, seed) in crate::report::seeds::seed_dirs(out) {
+                crate::report::write(&seed).map_err(Failure::Failed)?;
+            }
             out.clone()
         }
         None => args.dir,

@@ -79,7 +79,7 @@ pub fn is_parent(dir: &Path) -> bool {
 }
 
 /// The seeds' run folders under `parent`, by seed.
-fn seed_dirs(parent: &Path) -> Vec<(u64, PathBuf)> {
+pub(crate) fn seed_dirs(parent: &Path) -> Vec<(u64, PathBuf)> {
     let Ok(entries) = std::fs::read_dir(parent) else {
         return Vec::new();
     };
