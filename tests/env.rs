@@ -409,20 +409,28 @@ fn a_physics_blow_up_resets_its_environment_is_counted_and_hands_on_no_bad_numbe
 
 #[test]
 fn the_walking_prior_allocates_nothing_outside_the_physics_world_between_episode_ends() {
-    let scenario = Scenario::load("scenarios/walk_prior/full_region.ron".as_ref()).expect("loads");
-    let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
-    let mut r = rng::stream(7, rng::BALL_STREAM);
-    let mut env = VecEnv::new(&scenario, &robot, 4, &mut r).expect("env");
-    for (i, x) in [2.2, 3.0, 4.0, 5.0].into_iter().enumerate() {
-        env.reset_with(i, Point::new(x, 1.0));
+    // The second plays its episodes left of the goal's axis (all four here) mirrored.
+    for file in [
+        "scenarios/walk_prior/full_region.ron",
+        "tests/fixtures/train/mirror_walker.ron",
+    ] {
+        let scenario = Scenario::load(file.as_ref()).expect("loads");
+        let robot = Robot::load("assets/robots/r1/r1.ron".as_ref()).expect("loads");
+        let mut r = rng::stream(7, rng::BALL_STREAM);
+        let mut env = VecEnv::new(&scenario, &robot, 4, &mut r).expect("env");
+        for (i, x) in [2.2, 3.0, 4.0, 5.0].into_iter().enumerate() {
+            env.reset_with(i, Point::new(x, 1.0));
+        }
+        let mirrored = file.contains("mirror");
+        assert!((0..4).all(|i| env.mirrored(i) == mirrored), "{file}");
+        let actions = vec![vec![0.0f32; env.act_len()]; 4];
+        let (all, physics) = allocations_in_window(&mut env, |env| {
+            env.step(&actions, &mut r).expect("steps");
+        });
+        assert_eq!(
+            all - physics,
+            0,
+            "walking-skill and task-code allocations in 20 decisions of 4 environments ({file})"
+        );
     }
-    let actions = vec![vec![0.0f32; env.act_len()]; 4];
-    let (all, physics) = allocations_in_window(&mut env, |env| {
-        env.step(&actions, &mut r).expect("steps");
-    });
-    assert_eq!(
-        all - physics,
-        0,
-        "walking-skill and task-code allocations in 20 decisions of 4 environments"
-    );
 }

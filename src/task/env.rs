@@ -172,6 +172,9 @@ pub struct VecEnv {
     /// The side of the goal's axis whose episodes are played in the mirror image (the walk
     /// prior's `mirror_left` or `mirror_right`).
     mirror: Option<super::mirror::Side>,
+    /// The reflected world of the mirrored environment being read, one environment's buffers
+    /// allocated once ([`super::mirror::states_into`]).
+    reflected: States,
 }
 
 /// The planar position of environment `i`'s foot nearer to `ball` (the left one on a tie).
@@ -256,6 +259,7 @@ impl VecEnv {
             layout,
             players,
             mirror,
+            reflected: States::zeroed(1, LEG_JOINTS),
         };
         for i in 0..n {
             let (ball, robot) = env.drawn_start(rng)?;
@@ -369,12 +373,12 @@ impl VecEnv {
                 let plane = self.aim.goal.y;
                 for (i, (env, agent)) in self.envs.iter().zip(agents.iter_mut()).enumerate() {
                     // A mirrored episode's controllers read the reflected world.
-                    let reflected = env
-                        .mirrored
-                        .then(|| super::mirror::states(&self.world.states, i, plane as f32));
-                    let at = match &reflected {
-                        Some(r) => (r, 0),
-                        None => (&self.world.states, i),
+                    let at = if env.mirrored {
+                        let r = &mut self.reflected;
+                        super::mirror::states_into(&self.world.states, i, plane as f32, r);
+                        (&*r, 0)
+                    } else {
+                        (&self.world.states, i)
                     };
                     let input = phase_input(at.0, at.1);
                     let machine = &env.machine;
@@ -422,7 +426,9 @@ impl VecEnv {
             &mut self.obs
         };
         let mut row = std::mem::take(&mut rows[i]);
-        self.observation(i, input, &mut row);
+        let mut reflected = std::mem::take(&mut self.reflected);
+        self.observation(i, input, &mut row, &mut reflected);
+        self.reflected = reflected;
         let rows = if fin {
             &mut self.final_obs
         } else {
@@ -526,22 +532,23 @@ impl VecEnv {
         &self.world
     }
 
-    fn observation(&self, i: usize, input: &PhaseInput, out: &mut [f32]) {
+    /// Writes environment `i`'s observation into `out`; a mirrored environment's reflected
+    /// world goes through `reflected` (one environment's buffers).
+    fn observation(&self, i: usize, input: &PhaseInput, out: &mut [f32], reflected: &mut States) {
         let machine = &self.envs[i].machine;
         let spec = &self.scenario.spec().task.phases;
         let mut yaw_rate_command = machine.steering(input, &self.aim, spec) as f32;
         let mut kick_point = machine.kick_point;
         // A mirrored episode's policies read the reflected world (the task is symmetric about
         // the goal's axis: the steering command reflects to its negative).
-        let reflected = self.envs[i].mirrored.then(|| {
+        let (s, i_env, i) = if self.envs[i].mirrored {
             let plane = self.aim.goal.y;
             yaw_rate_command = -yaw_rate_command;
             kick_point = super::mirror::point(kick_point, plane);
-            super::mirror::states(&self.world.states, i, plane as f32)
-        });
-        let (s, i_env, i) = match &reflected {
-            Some(r) => (r, i, 0),
-            None => (&self.world.states, i, i),
+            super::mirror::states_into(&self.world.states, i, plane as f32, reflected);
+            (&*reflected, i, 0)
+        } else {
+            (&self.world.states, i, i)
         };
         let n = LEG_JOINTS;
         let q = s.base_quat[i];

@@ -126,24 +126,30 @@ fn quaternion(q: [f32; 4]) -> [f32; 4] {
 /// Environment `i` of `s`, reflected in the plane y = `y_m`, as the only environment of a new
 /// [`States`] (index 0): what the controllers of a mirrored episode read.
 pub fn states(s: &States, i: usize, y_m: f32) -> States {
+    let mut out = States::zeroed(1, LEG_JOINTS);
+    states_into(s, i, y_m, &mut out);
+    out
+}
+
+/// [`states`] written into `out`, a [`States`] of one environment (`States::zeroed(1, ..)`), in
+/// place: a step of a mirrored episode allocates nothing.
+pub fn states_into(s: &States, i: usize, y_m: f32, out: &mut States) {
     let n = LEG_JOINTS;
     let [left, right] = s.feet_pos[i];
     let [left_touch, right_touch] = s.foot_contact[i];
-    States {
-        base_pos: vec![position(s.base_pos[i], y_m)],
-        base_quat: vec![quaternion(s.base_quat[i])],
-        base_linvel: vec![vector(s.base_linvel[i])],
-        base_angvel: vec![pseudovector(s.base_angvel[i])],
-        q: legs(&s.q[i * n..(i + 1) * n]).to_vec(),
-        qd: legs(&s.qd[i * n..(i + 1) * n]).to_vec(),
-        feet_pos: vec![[position(right, y_m), position(left, y_m)]],
-        ball_pos: vec![position(s.ball_pos[i], y_m)],
-        ball_vel: vec![vector(s.ball_vel[i])],
-        foot_contact: vec![[right_touch, left_touch]],
-        goal: vec![s.goal[i]],
-        base_height: vec![s.base_height[i]],
-        tilt: vec![s.tilt[i]],
-    }
+    out.base_pos[0] = position(s.base_pos[i], y_m);
+    out.base_quat[0] = quaternion(s.base_quat[i]);
+    out.base_linvel[0] = vector(s.base_linvel[i]);
+    out.base_angvel[0] = pseudovector(s.base_angvel[i]);
+    out.q.copy_from_slice(&legs(&s.q[i * n..(i + 1) * n]));
+    out.qd.copy_from_slice(&legs(&s.qd[i * n..(i + 1) * n]));
+    out.feet_pos[0] = [position(right, y_m), position(left, y_m)];
+    out.ball_pos[0] = position(s.ball_pos[i], y_m);
+    out.ball_vel[0] = vector(s.ball_vel[i]);
+    out.foot_contact[0] = [right_touch, left_touch];
+    out.goal[0] = s.goal[i];
+    out.base_height[0] = s.base_height[i];
+    out.tilt[0] = s.tilt[i];
 }
 
 #[cfg(test)]
