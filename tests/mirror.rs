@@ -45,17 +45,20 @@ fn a_mirrored_episode_reads_and_drives_the_reflection_of_its_mirror_image() {
 
 #[test]
 fn mirroring_one_side_plays_the_other_as_before_and_strips_into_the_shipped_file() {
-    let eval = |policy: &str, extra: &[&str]| {
+    // `engine eval` of the pair at 4 s.
+    let run = |policy: &str, extra: &[&str]| {
         let mut args = vec![
             "eval",
             "tests/fixtures/eval/mirror_pair.ron",
             "--policy",
             policy,
-            "--time-limit",
-            "4",
         ];
+        args.extend_from_slice(&["--time-limit", "4"]);
         args.extend_from_slice(extra);
-        let o = crate::util::engine(&args);
+        crate::util::engine(&args)
+    };
+    let eval = |policy: &str, extra: &[&str]| {
+        let o = run(policy, extra);
         assert!(o.status.success(), "{}", crate::util::stderr(&o));
         crate::util::stdout(&o)
             .lines()
@@ -71,40 +74,17 @@ fn mirroring_one_side_plays_the_other_as_before_and_strips_into_the_shipped_file
     assert_eq!(plain[2], mirrored[2]);
     let right = eval(control, &[&kick[..], &["--mirror-right"]].concat());
     assert_eq!(plain[1], right[1]);
-    let both = crate::util::engine(&[
-        "eval",
-        "tests/fixtures/eval/mirror_pair.ron",
-        "--policy",
-        control,
-        "--mirror-left",
-        "--mirror-right",
-    ]);
-    assert_eq!(
-        both.status.code(),
-        Some(2),
-        "{}",
-        crate::util::stderr(&both)
-    );
+    // Refused with exit status 2: the stderr.
+    let refused = |policy: &str, flags: &[&str]| {
+        let o = run(policy, flags);
+        assert_eq!(o.status.code(), Some(2), "{}", crate::util::stderr(&o));
+        crate::util::stderr(&o)
+    };
+    refused(control, &["--mirror-left", "--mirror-right"]);
     // The shipped file is that policy with that kick, mirrored (`engine strip --kick
     // --mirror-left`), and plays as the flags do.
     assert_eq!(eval("policies/skill_shooter.bin", &[]), mirrored);
     // A policy on the gait prior has no walk prior to mirror.
-    let gait = crate::util::engine(&[
-        "eval",
-        "tests/fixtures/eval/mirror_pair.ron",
-        "--policy",
-        "policies/cosine_prior.bin",
-        "--mirror-left",
-    ]);
-    assert_eq!(
-        gait.status.code(),
-        Some(2),
-        "{}",
-        crate::util::stderr(&gait)
-    );
-    assert!(
-        crate::util::stderr(&gait).contains("--mirror-left"),
-        "{}",
-        crate::util::stderr(&gait)
-    );
+    let gait = refused("policies/cosine_prior.bin", &["--mirror-left"]);
+    assert!(gait.contains("--mirror-left"), "{gait}");
 }

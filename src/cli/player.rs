@@ -70,16 +70,11 @@ impl Player {
     /// Who plays, in words: the policy file, the gait prior, or the baseline's rules and walker.
     pub fn describe(&self) -> String {
         match &self.policy {
-            Some(p) => {
-                let mut text = format!("the policy {}", p.display());
-                if let Some(k) = &self.kick {
-                    text += &format!(" with the kick {}", k.display());
-                }
-                if let Some(side) = self.mirror() {
-                    text += &format!(", mirrored {} of the goal's axis", side.word());
-                }
-                text
-            }
+            Some(p) => format!(
+                "the policy {}{}",
+                p.display(),
+                how_played(self.kick.as_deref(), self.mirror())
+            ),
             None if self.gait_only => "the gait prior alone".to_owned(),
             None => format!(
                 "the rules {} on {}",
@@ -173,15 +168,13 @@ impl Player {
         use crate::eval::Controller;
         Ok(match &self.policy {
             Some(path) => {
-                let played = Controller::from_checkpoint(path).map_err(Failure::Usage)?;
-                let played = match &self.kick {
-                    Some(kick) => with_kick(played, path, kick)?,
-                    None => played,
+                let mut played = Controller::from_checkpoint(path).map_err(Failure::Usage)?;
+                let layout = match &mut played {
+                    Controller::Policy(_, layout) => layout.as_deref_mut(),
+                    _ => None,
                 };
-                match self.mirror() {
-                    Some(side) => mirrored(played, path, side)?,
-                    None => played,
-                }
+                played_as(layout, path, self.kick.as_deref(), self.mirror())?;
+                played
             }
             None if self.gait_only => Controller::GaitOnly,
             None if self.baseline => Controller::Baseline(Box::new(crate::baseline::Baseline {
@@ -199,44 +192,55 @@ impl Player {
     }
 }
 
-/// `played` (a policy read from `path`) with `kick` playing its kick
-/// ([`crate::task::kick::bundle`]).
-fn with_kick(
-    played: crate::eval::Controller,
+/// `layout` (the shooting layout of the policy read from `path`, if it has one) played with
+/// `kick` playing its kick ([`crate::task::kick::bundle`]) and the episodes on `mirror`'s side of
+/// the goal's axis mirrored ([`crate::task::mirror::mirror_side`]): what `engine eval --kick
+/// --mirror-left` plays and `engine strip` writes.
+pub(super) fn played_as(
+    layout: Option<&mut crate::task::layout::PolicyLayout>,
     path: &std::path::Path,
-    kick: &std::path::Path,
-) -> Result<crate::eval::Controller, Failure> {
-    let crate::eval::Controller::Policy(policy, Some(layout)) = played else {
-        return Err(Failure::Usage(format!(
-            "--kick: {} has no shooting layout to play a kick in",
-            path.display()
-        )));
+    kick: Option<&std::path::Path>,
+    mirror: Option<crate::task::mirror::Side>,
+) -> Result<(), Failure> {
+    let Some(layout) = layout else {
+        return match (kick, mirror) {
+            (Some(_), _) => Err(Failure::Usage(format!(
+                "--kick: {} has no shooting layout to play a kick in",
+                path.display()
+            ))),
+            (None, Some(side)) => Err(Failure::Usage(format!(
+                "--mirror-{}: {}: no shooting layout to mirror",
+                side.word(),
+                path.display()
+            ))),
+            (None, None) => Ok(()),
+        };
     };
-    let layout = crate::task::kick::bundle(&layout, kick)
-        .map_err(|why| Failure::Usage(format!("--kick: {}: {why}", path.display())))?;
-    Ok(crate::eval::Controller::Policy(
-        policy,
-        Some(Box::new(layout)),
-    ))
+    if let Some(kick) = kick {
+        *layout = crate::task::kick::bundle(layout, kick)
+            .map_err(|why| Failure::Usage(format!("--kick: {}: {why}", path.display())))?;
+    }
+    if let Some(side) = mirror {
+        crate::task::mirror::mirror_side(layout, side).map_err(|why| {
+            Failure::Usage(format!(
+                "--mirror-{}: {}: {why}",
+                side.word(),
+                path.display()
+            ))
+        })?;
+    }
+    Ok(())
 }
 
-/// `played` (a policy read from `path`) playing the trials on `side` of the goal's axis mirrored
-/// ([`crate::task::mirror::mirror_side`]).
-fn mirrored(
-    played: crate::eval::Controller,
-    path: &std::path::Path,
-    side: crate::task::mirror::Side,
-) -> Result<crate::eval::Controller, Failure> {
-    let refused = |why: &str| {
-        Failure::Usage(format!(
-            "--mirror-{}: {}: {why}",
-            side.word(),
-            path.display()
-        ))
-    };
-    let crate::eval::Controller::Policy(policy, Some(mut layout)) = played else {
-        return Err(refused("no shooting layout to mirror"));
-    };
-    crate::task::mirror::mirror_side(&mut layout, side).map_err(|why| refused(&why))?;
-    Ok(crate::eval::Controller::Policy(policy, Some(layout)))
+/// How a policy is played beyond itself, in words (`" with the kick K, mirrored left of the
+/// goal's axis"`; empty when it plays alone).
+pub(super) fn how_played(
+    kick: Option<&std::path::Path>,
+    mirror: Option<crate::task::mirror::Side>,
+) -> String {
+    let mut text = kick.map_or_else(String::new, |k| format!(" with the kick {}", k.display()));
+    if let Some(side) = mirror {
+        text += &format!(", mirrored {} of the goal's axis", side.word());
+    }
+    text
 }

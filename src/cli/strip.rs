@@ -51,37 +51,10 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
     } = args;
     let mirror = crate::task::mirror::Side::of_flags(mirror_left, mirror_right);
     let mut stored = crate::rl::checkpoint::read(&checkpoint).map_err(Failure::Usage)?;
-    if let Some(kick) = &kick {
-        let Some(layout) = &stored.header.layout else {
-            return Err(Failure::Usage(format!(
-                "--kick: {} has no shooting layout to play a kick in",
-                checkpoint.display()
-            )));
-        };
-        let bundled = crate::task::kick::bundle(layout, kick)
-            .map_err(|why| Failure::Usage(format!("--kick: {}: {why}", checkpoint.display())))?;
-        stored.header.layout = Some(bundled);
-    }
-    if let Some(side) = mirror {
-        let refused = |why: &str| {
-            Failure::Usage(format!(
-                "--mirror-{}: {}: {why}",
-                side.word(),
-                checkpoint.display()
-            ))
-        };
-        let layout = stored
-            .header
-            .layout
-            .as_mut()
-            .ok_or_else(|| refused("no shooting layout to mirror"))?;
-        crate::task::mirror::mirror_side(layout, side).map_err(|why| refused(&why))?;
-    }
+    let layout = stored.header.layout.as_mut();
+    super::player::played_as(layout, &checkpoint, kick.as_deref(), mirror)?;
     stored.write_policy(&out).map_err(Failure::Failed)?;
-    let mut with = kick.map_or_else(String::new, |k| format!(" with the kick {}", k.display()));
-    if let Some(side) = mirror {
-        with += &format!(", mirrored {} of the goal's axis", side.word());
-    }
+    let with = super::player::how_played(kick.as_deref(), mirror);
     eprintln!(
         "wrote the policy of {} ({} updates){with} to {}",
         checkpoint.display(),
