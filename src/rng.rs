@@ -27,11 +27,19 @@ pub fn stream(seed: u64, name: &str) -> ChaCha8Rng {
 pub const POLICY_STREAM: &str = "policy";
 /// Stream of the networks' initial weights.
 pub const INIT_STREAM: &str = "init";
+/// Stream of an update's minibatch shuffles when rollouts overlap learning (`ppo.overlap`).
+pub const SHUFFLE_STREAM: &str = "minibatch_order";
 
 /// The random stream `name` of environment `env` of `seed` (`"{name}/{env}"`): each environment
 /// draws on its own, so results do not depend on how environments are grouped or threaded.
 pub fn env_stream(seed: u64, name: &str, env: usize) -> ChaCha8Rng {
     stream(seed, &format!("{name}/{env}"))
+}
+
+/// The random stream `name` of update `update` of `seed` (`"{name}/update/{update}"`): a
+/// stream that needs no stored state to resume.
+pub fn update_stream(seed: u64, name: &str, update: u64) -> ChaCha8Rng {
+    stream(seed, &format!("{name}/update/{update}"))
 }
 
 /// Where a stream stands, to store in a checkpoint and restore exactly.

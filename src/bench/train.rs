@@ -47,13 +47,16 @@ impl TrainFigure {
     }
 }
 
-/// Trains `target` with its own settings (`envs`, `threads` overriding them) until `seconds` of
-/// wall clock have passed (at least one update).
+/// Trains `target` with its own settings (`envs`, `threads` overriding them; `overlap` turning
+/// `ppo.overlap` on) until `seconds` of wall clock have passed (at least one update). With
+/// overlap the parts of an update run at the same time (their shares add up to more than the
+/// wall), and the rollout the last update collected ahead is not counted.
 pub fn train(
     target: Target<'_>,
     robot: &Robot,
     (envs, threads): (Option<usize>, Option<usize>),
     seconds: f64,
+    overlap: bool,
 ) -> Result<TrainFigure, String> {
     let o = Overrides {
         steps: Some(u64::MAX / 4),
@@ -61,7 +64,8 @@ pub fn train(
         threads,
         seed: None,
     };
-    let (spec, envs, threads) = crate::train::target_settings(target, &o);
+    let (mut spec, envs, threads) = crate::train::target_settings(target, &o);
+    spec.ppo.overlap |= overlap;
     spec.ppo.check(envs)?;
     let (task, period) = match target {
         Target::Shooting(s) => (

@@ -76,6 +76,10 @@ pub struct TrainArgs {
     /// Threads (default: the file's `training.threads`).
     #[arg(long, value_parser = num::count::<usize>)]
     threads: Option<usize>,
+    /// Collect each next rollout while the update learns (`ppo.overlap: true`); then the parts'
+    /// shares add up to more than the wall.
+    #[arg(long)]
+    overlap: bool,
     /// The robot's drive file.
     #[arg(long, default_value = "assets/robots/r1/r1.ron")]
     robot: PathBuf,
@@ -564,18 +568,23 @@ fn train(a: TrainArgs) -> Result<ExitCode, Failure> {
             )));
         }
     };
-    let f = crate::bench::train::train(target, &robot, (a.envs, a.threads), a.seconds)
+    let f = crate::bench::train::train(target, &robot, (a.envs, a.threads), a.seconds, a.overlap)
         .map_err(Failure::Failed)?;
     let share = |s: f64| 100.0 * s / f.wall_s.max(1e-9);
     let physics = f.env_s * f.physics_share_of_stepping();
     let mut out = io::stdout().lock();
     writeln!(
         out,
-        "{}: {} environments on {} threads, {} updates in {:.1} s: {:.0} decisions/s ({:.0} \
+        "{}: {} environments on {} threads{}, {} updates in {:.1} s: {:.0} decisions/s ({:.0} \
          physics steps/s)",
         target.name(),
         f.envs,
         f.threads,
+        if a.overlap {
+            " (each next rollout collected while the update learns)"
+        } else {
+            ""
+        },
         f.updates,
         f.wall_s,
         f.decisions_per_s(),

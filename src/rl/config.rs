@@ -106,6 +106,14 @@ pub struct PpoConfig {
     pub normalize_returns: bool,
     /// Adam ε.
     pub adam_epsilon: f64,
+    /// Beyond Table III: collect the next update's rollout while this update learns, on two
+    /// threads, with the policy this update starts from. Each rollout is then learnt one update
+    /// after the policy that collected it (the importance ratio and its clip see that policy's
+    /// probabilities, as in any PPO update), and the minibatch shuffles come from a stream per
+    /// update. Never across a checkpoint boundary, so a stopped run resumes exactly; one rank
+    /// only. Off by default: it changes results. Left out of written configurations when off.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub overlap: bool,
 }
 
 impl Default for PpoConfig {
@@ -128,6 +136,7 @@ impl Default for PpoConfig {
             normalize_observations: true,
             normalize_returns: false,
             adam_epsilon: 1e-5,
+            overlap: false,
         }
     }
 }

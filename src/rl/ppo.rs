@@ -8,21 +8,22 @@
 //! bootstrapped, like any rollout end), so a run stopped at a checkpoint and resumed continues
 //! exactly as the uninterrupted run, whatever the task.
 
-use burn::module::{Module, ParamId};
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
-use burn::tensor::{Device, Tensor};
+use burn::module::Module;
+use burn::optim::{AdamConfig, ModuleOptimizer};
+use burn::tensor::Device;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::collective::{Collective, Solo, Timed};
 use super::config::{Activation, NetConfig, PpoConfig};
 use super::gae::{StepEnd, advantages};
-use super::loss::{clipped_surrogate, value_loss};
-use super::net::{ActorCritic, gaussian_entropy, gaussian_log_prob, matrix, values_of, vector};
+use super::net::{ActorCritic, values_of};
 use super::normalizer::Normalizer;
 use super::policy::{Policy, policy_edge};
 use super::vec_task::VecTask;
 use crate::rng::{self, ChaCha8Rng};
+use learn::Learner;
+pub use learn::LossStats;
 
 /// One N(0, 1) draw by the Box-Muller transform (two uniforms, one normal).
 fn standard_normal(rng: &mut ChaCha8Rng) -> f32 {
@@ -218,6 +219,22 @@ pub struct Trainer<T: VecTask> {
     ret_acc: Vec<f64>,
     /// The ranks of a data-parallel run ([`ranks`]; [`Solo`] otherwise).
     pub(super) comm: Timed,
+    /// The next update's rollout, collected ahead while this one learnt (`ppo.overlap`; never
+    /// across a checkpoint boundary, so never stored).
+    pending: Option<Collected>,
+}
+
+/// Refuses `ppo.overlap` in a data-parallel run: its learner and its rollout would exchange
+/// with the other ranks from two threads at once.
+fn check_overlap(ppo: &PpoConfig, comm: &dyn Collective) -> Result<(), String> {
+    if ppo.overlap && comm.size() > 1 {
+        return Err(format!(
+            "ppo.overlap runs on one rank only, found {} ranks: set overlap: false for a \
+             data-parallel run",
+            comm.size()
+        ));
+    }
+    Ok(())
 }
 
 /// The environments' ball streams of a run.
@@ -254,6 +271,7 @@ impl<T: VecTask> Trainer<T> {
         comm: Box<dyn Collective>,
     ) -> Result<Trainer<T>, String> {
         spec.ppo.check(task.envs())?;
+        check_overlap(&spec.ppo, comm.as_ref())?;
         let device = device.clone().autodiff();
         let mut init = rng::stream(spec.seed, rng::INIT_STREAM);
         let model = ActorCritic::new(
@@ -283,6 +301,7 @@ impl<T: VecTask> Trainer<T> {
             ret_norm: Normalizer::new(1),
             ret_acc: vec![0.0; n],
             comm: Timed::new(comm),
+            pending: None,
         };
         t.boundary()?;
         Ok(t)
@@ -311,8 +330,10 @@ impl<T: VecTask> Trainer<T> {
         counters: &Counters,
         comm: Box<dyn Collective>,
     ) -> Result<Trainer<T>, String> {
+        check_overlap(&spec.ppo, comm.as_ref())?;
         let n = task.envs();
         let mut t = Trainer {
+            pending: None,
             comm: Timed::new(comm),
             ret_norm,
             ret_acc: vec![0.0; n],
@@ -368,40 +389,51 @@ impl<T: VecTask> Trainer<T> {
     /// One PPO update: a rollout of `buffer_size / envs` steps of every environment, GAE, then
     /// `epochs` passes of shuffled minibatches. At a checkpoint boundary (every
     /// `checkpoint_every` updates) the environments start new episodes afterwards.
+    ///
+    /// With `ppo.overlap` the next update's rollout is collected while this one learns, with the
+    /// networks this update starts from (so each rollout is learnt one update after the networks
+    /// that collected it), except before a checkpoint boundary and the last update: a run
+    /// stopped at a checkpoint resumes exactly.
     pub fn update(&mut self) -> Result<UpdateRow, String> {
         let started = std::time::Instant::now();
         self.comm.take_seconds();
-        let ppo = self.spec.ppo.clone();
         let lr = self.learning_rate();
-        let policy = self.policy();
-        let mut r = self.rollout(&policy)?;
-        self.bootstrap(&policy, &mut r);
-        self.steps += (r.rewards.len() * self.ranks()) as u64;
-        r.tally = self.all_episodes(std::mem::take(&mut r.tally))?;
-        self.episodes += r.tally.count;
-        if ppo.normalize_observations {
-            self.fold_observations(&r.raw_obs)?;
-        }
-        if ppo.normalize_returns {
-            self.fold_returns(&r.disc_returns)?;
-            let scale = (1.0 / (self.ret_norm.variance(0) + 1e-8).sqrt()) as f32;
-            r.rewards.iter_mut().for_each(|x| *x *= scale);
-        }
-
-        let learn_clock = std::time::Instant::now();
-        let adv = self.gae(&r);
-        let returns: Vec<f32> = adv.iter().zip(&r.values).map(|(a, v)| a + v).collect();
-        let explained_variance = self.all_explained_variance(&r.values, &returns)?;
-        let losses = self.learn(&r, &adv, &returns, lr)?;
-        r.timing.learn_s = learn_clock.elapsed().as_secs_f64();
-        // Every rank's episodes, so every rank's balls follow the same weights.
-        let outcomes: Vec<([f64; 2], bool)> = r
+        let mut c = match self.pending.take() {
+            Some(c) => c,
+            None => {
+                let policy = self.policy();
+                self.collect(&policy)?
+            }
+        };
+        self.steps += (c.returns.len() * self.ranks()) as u64;
+        self.episodes += c.rollout.tally.count;
+        // Every rank's episodes, so every rank's balls follow the same weights; set before the
+        // next rollout starts, overlapped or not.
+        let outcomes: Vec<([f64; 2], bool)> = c
+            .rollout
             .tally
             .stats
             .iter()
             .filter_map(|s| s.ball_start.map(|b| (b, s.success)))
             .collect();
         let ball_weights = self.task.adapt_balls(&outcomes)?;
+
+        let learn_clock = std::time::Instant::now();
+        let number = self.updates + 1;
+        let ahead = self.spec.ppo.overlap
+            && !number.is_multiple_of(self.spec.checkpoint_every.max(1))
+            && number < self.total_updates();
+        let losses = if ahead {
+            let (losses, next) = self.learn_while_collecting(&c, lr)?;
+            self.pending = Some(next);
+            losses
+        } else if self.spec.ppo.overlap {
+            let mut shuffles = self.shuffle_stream();
+            self.learner(Some(&mut shuffles)).learn(&c, lr)?
+        } else {
+            self.learner(None).learn(&c, lr)?
+        };
+        c.rollout.timing.learn_s += learn_clock.elapsed().as_secs_f64();
         self.updates += 1;
         if self
             .updates
@@ -409,7 +441,7 @@ impl<T: VecTask> Trainer<T> {
         {
             self.boundary()?;
         }
-        let t = &r.tally;
+        let t = &c.rollout.tally;
         let per_ep = |x: f64| {
             if t.count > 0 {
                 x / t.count as f64
@@ -432,18 +464,128 @@ impl<T: VecTask> Trainer<T> {
             entropy: losses.entropy,
             approx_kl: losses.approx_kl,
             clip_fraction: losses.clip_fraction,
-            explained_variance,
+            explained_variance: c.explained_variance,
             learning_rate: lr,
             // Every rank's steps: the run's throughput.
-            steps_per_second: (returns.len() * self.ranks()) as f64
+            steps_per_second: (c.returns.len() * self.ranks()) as f64
                 / started.elapsed().as_secs_f64(),
             timing: Timing {
                 total_s: started.elapsed().as_secs_f64(),
                 exchange_s: self.comm.take_seconds(),
-                ..r.timing
+                ..c.rollout.timing
             },
             ball_weights,
         })
+    }
+
+    /// A rollout with `policy`, made ready to learn from: values and bootstraps, every rank's
+    /// episodes, the normalisers folded, GAE and the returns (timed as learning).
+    fn collect(&mut self, policy: &Policy) -> Result<Collected, String> {
+        let ppo = self.spec.ppo.clone();
+        let mut r = self.rollout(policy)?;
+        self.bootstrap(policy, &mut r);
+        r.tally = self.all_episodes(std::mem::take(&mut r.tally))?;
+        if ppo.normalize_observations {
+            self.fold_observations(&r.raw_obs)?;
+        }
+        if ppo.normalize_returns {
+            self.fold_returns(&r.disc_returns)?;
+            let scale = (1.0 / (self.ret_norm.variance(0) + 1e-8).sqrt()) as f32;
+            r.rewards.iter_mut().for_each(|x| *x *= scale);
+        }
+        let clock = std::time::Instant::now();
+        let advantages = self.gae(&r);
+        let returns: Vec<f32> = advantages
+            .iter()
+            .zip(&r.values)
+            .map(|(a, v)| a + v)
+            .collect();
+        let explained_variance = self.all_explained_variance(&r.values, &returns)?;
+        r.timing.learn_s = clock.elapsed().as_secs_f64();
+        Ok(Collected {
+            rollout: r,
+            advantages,
+            returns,
+            explained_variance,
+        })
+    }
+
+    /// The learner over this trainer's networks, shuffling from `shuffles` (the policy stream
+    /// when `None`).
+    fn learner<'a>(&'a mut self, shuffles: Option<&'a mut ChaCha8Rng>) -> Learner<'a> {
+        Learner {
+            spec: &self.spec,
+            model: &mut self.model,
+            optim: &mut self.optim,
+            device: &self.device,
+            comm: &mut self.comm,
+            rng: shuffles.unwrap_or(&mut self.rng),
+        }
+    }
+
+    /// One gradient step on the samples `idx` of these columns (with every rank's, in a
+    /// data-parallel run); its loss terms. What `engine bench ppo` times.
+    #[allow(clippy::too_many_arguments, reason = "the rollout's columns")]
+    pub fn minibatch(
+        &mut self,
+        idx: &[usize],
+        obs: &[f32],
+        actions: &[f32],
+        log_probs: &[f32],
+        values: &[f32],
+        adv: &[f32],
+        returns: &[f32],
+        d: usize,
+        a_dim: usize,
+        lr: f64,
+    ) -> Result<LossStats, String> {
+        self.learner(None).minibatch(
+            idx, obs, actions, log_probs, values, adv, returns, d, a_dim, lr,
+        )
+    }
+
+    /// The minibatch shuffles of this update in an overlapped run: a stream of its own per
+    /// update (the policy stream draws the action noise of the rollout collected meanwhile).
+    fn shuffle_stream(&self) -> ChaCha8Rng {
+        rng::update_stream(self.spec.seed, rng::SHUFFLE_STREAM, self.updates)
+    }
+
+    /// Learns from `c` on a second thread while this one collects the next rollout with the
+    /// networks this update starts from and the normaliser of every rollout so far; the losses
+    /// and that rollout. One rank only ([`PpoConfig::overlap`]).
+    fn learn_while_collecting(
+        &mut self,
+        c: &Collected,
+        lr: f64,
+    ) -> Result<(LossStats, Collected), String> {
+        let policy = self.policy();
+        let spec = self.spec.clone();
+        let device = self.device.clone();
+        let mut shuffles = self.shuffle_stream();
+        // The learner works on its own handles: the model's clone shares its tensors, and the
+        // optimiser is lent out and given back.
+        let mut model = self.model.clone();
+        let mut optim = std::mem::replace(&mut self.optim, optimizer(&spec.ppo));
+        let (learnt, next) = std::thread::scope(|scope| {
+            let learner = scope.spawn(|| {
+                let mut solo = Timed::new(Box::new(Solo));
+                let losses = Learner {
+                    spec: &spec,
+                    model: &mut model,
+                    optim: &mut optim,
+                    device: &device,
+                    comm: &mut solo,
+                    rng: &mut shuffles,
+                }
+                .learn(c, lr);
+                losses
+            });
+            let next = self.collect(&policy);
+            (learner.join().expect("the learner's thread"), next)
+        });
+        self.model = model;
+        self.optim = optim;
+        Ok((learnt?, next?))
     }
 
     /// Steps every environment `buffer_size / envs` times with actions sampled from `policy`
@@ -631,105 +773,17 @@ impl<T: VecTask> Trainer<T> {
         }
         adv
     }
+}
 
-    /// `epochs` passes of shuffled minibatches over the rollout; the mean loss terms.
-    fn learn(
-        &mut self,
-        r: &Rollout,
-        adv: &[f32],
-        returns: &[f32],
-        lr: f64,
-    ) -> Result<LossStats, String> {
-        let ppo = self.spec.ppo.clone();
-        let (d, a_dim) = (self.task.obs_dim(), self.task.act_dim());
-        let total = returns.len();
-        let batches = (total / ppo.batch_size).max(1);
-        let mut order: Vec<usize> = (0..total).collect();
-        let mut sums = LossStats::default();
-        let mut count = 0.0;
-        for _ in 0..ppo.epochs {
-            for k in (1..total).rev() {
-                let j = self.rng.random_range(0..=k);
-                order.swap(k, j);
-            }
-            for b in 0..batches {
-                let idx = &order[b * ppo.batch_size..((b + 1) * ppo.batch_size).min(total)];
-                let m = self.minibatch(
-                    idx,
-                    &r.obs,
-                    &r.actions,
-                    &r.log_probs,
-                    &r.values,
-                    adv,
-                    returns,
-                    d,
-                    a_dim,
-                    lr,
-                )?;
-                sums.add(&m);
-                count += 1.0;
-            }
-        }
-        self.all_losses(sums.mean(count))
-    }
-
-    /// One gradient step on the samples `idx` (with every rank's, in a data-parallel run);
-    /// returns its loss terms.
-    #[allow(clippy::too_many_arguments, reason = "the rollout's columns")]
-    pub fn minibatch(
-        &mut self,
-        idx: &[usize],
-        obs: &[f32],
-        actions: &[f32],
-        log_probs: &[f32],
-        values: &[f32],
-        adv: &[f32],
-        returns: &[f32],
-        d: usize,
-        a_dim: usize,
-        lr: f64,
-    ) -> Result<LossStats, String> {
-        let ppo = &self.spec.ppo;
-        let b = idx.len();
-        let gather = |src: &[f32], w: usize| -> Vec<f32> {
-            let mut out = Vec::with_capacity(b * w);
-            for &i in idx {
-                out.extend_from_slice(&src[i * w..(i + 1) * w]);
-            }
-            out
-        };
-        let mut a = gather(adv, 1);
-        if ppo.normalize_advantages && b > 1 {
-            let mean = a.iter().map(|&x| f64::from(x)).sum::<f64>() / b as f64;
-            let var = a
-                .iter()
-                .map(|&x| (f64::from(x) - mean).powi(2))
-                .sum::<f64>()
-                / (b - 1) as f64;
-            let sd = var.sqrt() + 1e-8;
-            a.iter_mut()
-                .for_each(|x| *x = ((f64::from(*x) - mean) / sd) as f32);
-        }
-        let dev = &self.device;
-        let samples = Samples {
-            obs: matrix(gather(obs, d), b, d, dev),
-            actions: matrix(gather(actions, a_dim), b, a_dim, dev),
-            old_log_probs: vector(gather(log_probs, 1), dev),
-            old_values: vector(gather(values, 1), dev),
-            returns: vector(gather(returns, 1), dev),
-            advantages: vector(a, dev),
-        };
-        let max_norm = ppo.max_grad_norm as f32;
-        let (terms, mut grads) =
-            loss_gradients(&self.model, samples, ppo, self.spec.net.activation);
-        self.mean_gradients(&mut grads)?;
-        clip_global_norm(&mut grads, &self.model, max_norm);
-        // The optimiser takes the model by value; the clone shares its tensors.
-        self.model = self.optim.step(lr, self.model.clone(), grads);
-        Ok(LossStats::from_terms(
-            terms.map(|t| f64::from(values_of(t)[0])),
-        ))
-    }
+/// A rollout made ready to learn from.
+pub(super) struct Collected {
+    rollout: Rollout,
+    /// GAE advantages, time-major like the rollout.
+    advantages: Vec<f32>,
+    /// Advantages plus values: the critic's targets.
+    returns: Vec<f32>,
+    /// 1 − Var(R − V) / Var(R) over every rank's samples.
+    explained_variance: f64,
 }
 
 /// One rollout, time-major: index t * n + i.
@@ -762,186 +816,6 @@ pub(super) struct Tally {
     physics_resets: u64,
     terms: Vec<f64>,
     stats: Vec<super::vec_task::EpisodeStats>,
-}
-
-/// The loss terms of a gradient step, or their means over an update's minibatches.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct LossStats {
-    /// The clipped surrogate.
-    pub policy_loss: f64,
-    /// The value loss.
-    pub value_loss: f64,
-    /// The policy's entropy.
-    pub entropy: f64,
-    /// Approximate KL divergence, mean((ρ − 1) − log ρ).
-    pub approx_kl: f64,
-    /// Share of samples whose ratio left [1 − ε, 1 + ε].
-    pub clip_fraction: f64,
-}
-
-impl LossStats {
-    /// From the values in [`loss_gradients`]' order.
-    fn from_terms([policy_loss, value_loss, entropy, approx_kl, clip_fraction]: [f64; 5]) -> Self {
-        LossStats {
-            policy_loss,
-            value_loss,
-            entropy,
-            approx_kl,
-            clip_fraction,
-        }
-    }
-
-    fn add(&mut self, o: &LossStats) {
-        self.policy_loss += o.policy_loss;
-        self.value_loss += o.value_loss;
-        self.entropy += o.entropy;
-        self.approx_kl += o.approx_kl;
-        self.clip_fraction += o.clip_fraction;
-    }
-
-    fn mean(self, count: f64) -> LossStats {
-        LossStats {
-            policy_loss: self.policy_loss / count,
-            value_loss: self.value_loss / count,
-            entropy: self.entropy / count,
-            approx_kl: self.approx_kl / count,
-            clip_fraction: self.clip_fraction / count,
-        }
-    }
-}
-
-/// A minibatch on the learner's device.
-struct Samples {
-    obs: Tensor<2>,
-    actions: Tensor<2>,
-    old_log_probs: Tensor<1>,
-    old_values: Tensor<1>,
-    returns: Tensor<1>,
-    advantages: Tensor<1>,
-}
-
-/// The gradients of the PPO loss, surrogate + c_v · value loss − c_e · entropy, and its terms
-/// (policy loss, value loss, entropy, approx KL, clip fraction), detached.
-///
-/// The loss is a policy part (surrogate and entropy: policy layers and log std) plus a value part
-/// (value layers), and the two share no parameter, so each gets its own graph and backward pass,
-/// the value's on a second thread. A flex step runs its elementwise work one op at a time on the
-/// calling thread (only the matrix products use both cores), so the two halves overlap. Every
-/// gradient is the same sum of the same products as through the summed loss: the sum's backward
-/// passes 1 to each part (a test compares the two exactly).
-fn loss_gradients(
-    model: &ActorCritic,
-    s: Samples,
-    ppo: &PpoConfig,
-    act: Activation,
-) -> ([Tensor<1>; 5], GradientsParams) {
-    let clip_v = ppo.clip_value_loss.then_some(ppo.clip as f32);
-    let Samples {
-        obs,
-        actions,
-        old_log_probs: old_lp,
-        old_values,
-        returns,
-        advantages,
-    } = s;
-    let ((pg, ent, kl, clipped, mut grads), (vl, mut value_grads)) = std::thread::scope(|scope| {
-        let value_obs = obs.clone();
-        let value = scope.spawn(move || {
-            let v = model.values(value_obs, act);
-            let vl = value_loss(v, old_values, returns, clip_v);
-            let grads = vl.clone().mul_scalar(ppo.value_coef as f32).backward();
-            (vl.detach(), GradientsParams::from_grads(grads, model))
-        });
-        let mean = model.mean(obs, act);
-        let log_std = model.log_std.val();
-        let new_lp = gaussian_log_prob(mean, log_std.clone(), actions);
-        let (pg, ratio) =
-            clipped_surrogate(new_lp.clone(), old_lp.clone(), advantages, ppo.clip as f32);
-        let ent = gaussian_entropy(log_std);
-        let loss = pg.clone() - ent.clone().mul_scalar(ppo.entropy_coef as f32);
-        let log_ratio = (new_lp - old_lp).detach();
-        let ratio = ratio.detach();
-        let kl = (ratio.clone().sub_scalar(1.0) - log_ratio).mean();
-        let clipped = ratio
-            .sub_scalar(1.0)
-            .abs()
-            .greater_elem(ppo.clip as f32)
-            .float()
-            .mean();
-        let grads = GradientsParams::from_grads(loss.backward(), model);
-        let policy = (pg.detach(), ent.detach(), kl, clipped, grads);
-        (
-            policy,
-            value.join().expect("the value network's gradient thread"),
-        )
-    });
-    move_gradients(&mut value_grads, &mut grads, model, None);
-    ([pg, vl, ent, kl, clipped], grads)
-}
-
-/// The ids and ranks of every parameter of the actor-critic.
-fn param_ids(model: &ActorCritic) -> Vec<(ParamId, usize)> {
-    let mut out = Vec::new();
-    for mlp in [&model.policy, &model.value] {
-        for l in &mlp.layers {
-            out.push((l.weight.id, 2));
-            if let Some(b) = &l.bias {
-                out.push((b.id, 1));
-            }
-        }
-    }
-    out.push((model.log_std.id, 1));
-    out
-}
-
-/// Moves every gradient of `from` into `into`, multiplied by `scale` when one is given.
-fn move_gradients(
-    from: &mut GradientsParams,
-    into: &mut GradientsParams,
-    model: &ActorCritic,
-    scale: Option<f32>,
-) {
-    fn scaled<const D: usize>(g: Tensor<D>, scale: Option<f32>) -> Tensor<D> {
-        match scale {
-            Some(s) => g.mul_scalar(s),
-            None => g,
-        }
-    }
-    for (id, rank) in param_ids(model) {
-        match rank {
-            2 => {
-                if let Some(g) = from.remove::<2>(id) {
-                    into.register(id, scaled(g, scale));
-                }
-            }
-            _ => {
-                if let Some(g) = from.remove::<1>(id) {
-                    into.register(id, scaled(g, scale));
-                }
-            }
-        }
-    }
-}
-
-/// Scales all gradients so that their joint L2 norm is at most `max` (PyTorch's
-/// `clip_grad_norm_`, as ML-Agents and CleanRL use; burn's own clipping works per tensor).
-fn clip_global_norm(grads: &mut GradientsParams, model: &ActorCritic, max: f32) {
-    let ids = param_ids(model);
-    let mut sq = 0.0f64;
-    for &(id, rank) in &ids {
-        let s = match rank {
-            2 => grads.get::<2>(id).map(|g| values_of(g.square().sum())[0]),
-            _ => grads.get::<1>(id).map(|g| values_of(g.square().sum())[0]),
-        };
-        sq += f64::from(s.unwrap_or(0.0));
-    }
-    let norm = sq.sqrt() as f32;
-    if norm <= max {
-        return;
-    }
-    let mut clipped = GradientsParams::new();
-    move_gradients(grads, &mut clipped, model, Some(max / (norm + 1e-6)));
-    *grads = clipped;
 }
 
 /// 1 − Var(R − V) / Var(R) (NaN when the returns do not vary).
@@ -979,6 +853,7 @@ pub struct Shape {
     pub act_dim: usize,
 }
 
+mod learn;
 pub mod ranks;
 #[cfg(test)]
 mod ranks_tests;

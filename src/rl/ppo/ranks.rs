@@ -24,7 +24,7 @@ use burn::optim::GradientsParams;
 use burn::tensor::{Tensor, TensorData};
 
 use super::{LossStats, Tally, Trainer};
-use crate::rl::collective::{self, Collective, gather_f32, gather_f64};
+use crate::rl::collective::{self, Collective, Timed, gather_f32, gather_f64};
 use crate::rl::net::{ActorCritic, values_of};
 use crate::rl::normalizer::{Moments, Normalizer};
 use crate::rl::vec_task::{EpisodeStats, VecTask};
@@ -200,77 +200,6 @@ impl<T: VecTask> Trainer<T> {
         Ok(super::explained_variance(&v, &r))
     }
 
-    /// The mean over ranks of each rank's mean loss terms.
-    pub(super) fn all_losses(&mut self, mine: LossStats) -> Result<LossStats, String> {
-        if self.ranks() == 1 {
-            return Ok(mine);
-        }
-        let m = [
-            mine.policy_loss,
-            mine.value_loss,
-            mine.entropy,
-            mine.approx_kl,
-            mine.clip_fraction,
-        ];
-        let parts = gather_f64(&mut self.comm, &m)?;
-        let k = parts.len() as f64;
-        let sum = |j: usize| parts[1..].iter().fold(parts[0][j], |s, p| s + p[j]) / k;
-        Ok(LossStats {
-            policy_loss: sum(0),
-            value_loss: sum(1),
-            entropy: sum(2),
-            approx_kl: sum(3),
-            clip_fraction: sum(4),
-        })
-    }
-
-    /// Replaces this rank's minibatch gradients by the mean of every rank's (summed in rank
-    /// order, then divided by the ranks).
-    pub(super) fn mean_gradients(&mut self, grads: &mut GradientsParams) -> Result<(), String> {
-        if self.ranks() == 1 {
-            return Ok(());
-        }
-        let shapes = param_shapes(&self.model);
-        let mut flat = Vec::new();
-        let mut device = None;
-        for (id, dims) in &shapes {
-            let n: usize = dims.iter().product();
-            let g = match dims.len() {
-                2 => grads.remove::<2>(*id).map(|g| {
-                    device.get_or_insert_with(|| g.device());
-                    values_of(g)
-                }),
-                _ => grads.remove::<1>(*id).map(|g| {
-                    device.get_or_insert_with(|| g.device());
-                    values_of(g)
-                }),
-            };
-            // A parameter the loss does not reach has a zero gradient.
-            flat.extend(g.unwrap_or_else(|| vec![0.0; n]));
-        }
-        let parts = gather_f32(&mut self.comm, &flat)?;
-        let k = parts.len() as f32;
-        let mut sum = parts[0].clone();
-        for p in &parts[1..] {
-            for (s, x) in sum.iter_mut().zip(p) {
-                *s += x;
-            }
-        }
-        sum.iter_mut().for_each(|s| *s /= k);
-        let device = device.ok_or("no gradients to exchange")?;
-        let mut at = 0;
-        for (id, dims) in shapes {
-            let n: usize = dims.iter().product();
-            let data = TensorData::new(sum[at..at + n].to_vec(), dims.clone());
-            at += n;
-            match dims.len() {
-                2 => grads.register(id, Tensor::<2>::from_data(data, &device)),
-                _ => grads.register(id, Tensor::<1>::from_data(data, &device)),
-            }
-        }
-        Ok(())
-    }
-
     /// Whether any rank asks to stop (every rank must stop at the same checkpoint).
     pub fn any_rank(&mut self, yes: bool) -> Result<bool, String> {
         if self.ranks() == 1 {
@@ -301,4 +230,79 @@ impl<T: VecTask> Trainer<T> {
         }
         Ok(out)
     }
+}
+
+/// The mean over ranks of each rank's mean loss terms.
+pub(super) fn all_losses(comm: &mut Timed, mine: LossStats) -> Result<LossStats, String> {
+    if comm.size() == 1 {
+        return Ok(mine);
+    }
+    let m = [
+        mine.policy_loss,
+        mine.value_loss,
+        mine.entropy,
+        mine.approx_kl,
+        mine.clip_fraction,
+    ];
+    let parts = gather_f64(comm, &m)?;
+    let k = parts.len() as f64;
+    let sum = |j: usize| parts[1..].iter().fold(parts[0][j], |s, p| s + p[j]) / k;
+    Ok(LossStats {
+        policy_loss: sum(0),
+        value_loss: sum(1),
+        entropy: sum(2),
+        approx_kl: sum(3),
+        clip_fraction: sum(4),
+    })
+}
+
+/// Replaces this rank's minibatch gradients by the mean of every rank's (summed in rank
+/// order, then divided by the ranks).
+pub(super) fn mean_gradients(
+    comm: &mut Timed,
+    model: &ActorCritic,
+    grads: &mut GradientsParams,
+) -> Result<(), String> {
+    if comm.size() == 1 {
+        return Ok(());
+    }
+    let shapes = param_shapes(model);
+    let mut flat = Vec::new();
+    let mut device = None;
+    for (id, dims) in &shapes {
+        let n: usize = dims.iter().product();
+        let g = match dims.len() {
+            2 => grads.remove::<2>(*id).map(|g| {
+                device.get_or_insert_with(|| g.device());
+                values_of(g)
+            }),
+            _ => grads.remove::<1>(*id).map(|g| {
+                device.get_or_insert_with(|| g.device());
+                values_of(g)
+            }),
+        };
+        // A parameter the loss does not reach has a zero gradient.
+        flat.extend(g.unwrap_or_else(|| vec![0.0; n]));
+    }
+    let parts = gather_f32(comm, &flat)?;
+    let k = parts.len() as f32;
+    let mut sum = parts[0].clone();
+    for p in &parts[1..] {
+        for (s, x) in sum.iter_mut().zip(p) {
+            *s += x;
+        }
+    }
+    sum.iter_mut().for_each(|s| *s /= k);
+    let device = device.ok_or("no gradients to exchange")?;
+    let mut at = 0;
+    for (id, dims) in shapes {
+        let n: usize = dims.iter().product();
+        let data = TensorData::new(sum[at..at + n].to_vec(), dims.clone());
+        at += n;
+        match dims.len() {
+            2 => grads.register(id, Tensor::<2>::from_data(data, &device)),
+            _ => grads.register(id, Tensor::<1>::from_data(data, &device)),
+        }
+    }
+    Ok(())
 }

@@ -1,7 +1,11 @@
 //! The learner's tests: the two-graph gradient step, the built-in task solved, resumes.
 
+use super::learn::{Samples, loss_gradients, param_ids};
 use super::*;
+use crate::rl::loss::{clipped_surrogate, value_loss};
+use crate::rl::net::{gaussian_entropy, gaussian_log_prob, matrix, vector};
 use crate::rl::toy::PointReach;
+use burn::optim::GradientsParams;
 
 /// The minibatch step's two graphs give every parameter exactly the gradient of the summed
 /// loss in one graph.
@@ -258,6 +262,82 @@ fn with_normalised_returns_ppo_still_solves_the_point_task_and_resumes_exactly()
     let mut spec = toy_spec(10 * 2048);
     spec.ppo.normalize_returns = true;
     resume_equals_whole(spec, "returns");
+}
+
+/// `toy_spec` with the next rollout collected while each update learns.
+fn overlapped(total_steps: u64) -> TrainSpec {
+    let mut spec = toy_spec(total_steps);
+    spec.ppo.overlap = true;
+    spec
+}
+
+#[test]
+fn with_overlap_ppo_still_solves_the_point_task_and_resumes_exactly() {
+    let mut t = Trainer::new(overlapped(24_000), toy(16), &Device::flex()).expect("trainer");
+    let rows = run(&mut t);
+    let end = rows.last().unwrap();
+    assert!(end.success_rate > 0.95, "success {}", end.success_rate);
+    assert!(end.mean_return > 1.3, "return {}", end.mean_return);
+    resume_equals_whole(overlapped(10 * 2048), "overlap");
+}
+
+/// An overlapped run's second rollout is collected, during the first update, with the first
+/// networks and the normaliser of the first rollout: exactly the second rollout of a trainer
+/// that collects without learning. Its third, collected during the second update, comes from
+/// the networks of one update (the same noise, other actions).
+#[test]
+fn an_overlapped_run_collects_each_rollout_with_the_networks_one_update_back() {
+    let trainer = || Trainer::new(overlapped(4 * 2048), toy(16), &Device::flex()).unwrap();
+    let mut o = trainer();
+    o.update().unwrap();
+    let second = o.pending.take().expect("collected during the first update");
+
+    let mut unlearnt = trainer();
+    let mut collect = || {
+        let policy = unlearnt.policy();
+        unlearnt.collect(&policy).unwrap()
+    };
+    let _first = collect();
+    let also_second = collect();
+    let (a, b) = (&second.rollout, &also_second.rollout);
+    assert_eq!(a.obs, b.obs);
+    assert_eq!(a.actions, b.actions);
+    assert_eq!(a.log_probs, b.log_probs);
+    assert_eq!(second.returns, also_second.returns);
+
+    o.pending = Some(second);
+    o.update().unwrap();
+    let third = o
+        .pending
+        .take()
+        .expect("collected during the second update");
+    let unlearnt_third = collect();
+    assert_ne!(third.rollout.actions, unlearnt_third.rollout.actions);
+    assert_eq!(
+        third.rollout.actions.len(),
+        unlearnt_third.rollout.actions.len()
+    );
+}
+
+#[test]
+fn overlap_is_refused_in_a_data_parallel_run() {
+    let handles = crate::rl::collective::virtual_ranks(2, std::time::Duration::from_secs(5));
+    let errors: Vec<String> = std::thread::scope(|s| {
+        let threads: Vec<_> = handles
+            .into_iter()
+            .map(|h| {
+                s.spawn(move || {
+                    Trainer::new_ranked(overlapped(2048), toy(4), &Device::flex(), Box::new(h))
+                        .err()
+                        .expect("refused")
+                })
+            })
+            .collect();
+        threads.into_iter().map(|t| t.join().unwrap()).collect()
+    });
+    for e in errors {
+        assert!(e.contains("ppo.overlap") && e.contains("2 ranks"), "{e}");
+    }
 }
 
 /// A run stopped at a checkpoint and resumed gives the rows and policy of the whole run.
