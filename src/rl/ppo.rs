@@ -569,7 +569,7 @@ impl<T: VecTask> Trainer<T> {
         let (learnt, next) = std::thread::scope(|scope| {
             let learner = scope.spawn(|| {
                 let mut solo = Timed::new(Box::new(Solo));
-                let losses = Learner {
+                Learner {
                     spec: &spec,
                     model: &mut model,
                     optim: &mut optim,
@@ -577,8 +577,7 @@ impl<T: VecTask> Trainer<T> {
                     comm: &mut solo,
                     rng: &mut shuffles,
                 }
-                .learn(c, lr);
-                losses
+                .learn(c, lr)
             });
             let next = self.collect(&policy);
             (learner.join().expect("the learner's thread"), next)
