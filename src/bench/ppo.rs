@@ -61,6 +61,7 @@ pub fn learner(
     let idx: Vec<usize> = (0..batch).collect();
     let mut step = || {
         trainer
+            .learner(None)
             .minibatch(&idx, &o, &a, &lp, &v, &adv, &ret, obs, act, 3e-4)
             .expect("a single-rank step exchanges nothing");
     };

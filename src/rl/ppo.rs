@@ -22,7 +22,7 @@ use super::normalizer::Normalizer;
 use super::policy::{Policy, policy_edge};
 use super::vec_task::VecTask;
 use crate::rng::{self, ChaCha8Rng};
-use learn::Learner;
+pub(crate) use learn::Learner;
 pub use learn::LossStats;
 
 /// One N(0, 1) draw by the Box-Muller transform (two uniforms, one normal).
@@ -511,8 +511,8 @@ impl<T: VecTask> Trainer<T> {
     }
 
     /// The learner over this trainer's networks, shuffling from `shuffles` (the policy stream
-    /// when `None`).
-    fn learner<'a>(&'a mut self, shuffles: Option<&'a mut ChaCha8Rng>) -> Learner<'a> {
+    /// when `None`); `engine bench ppo` times its [`Learner::minibatch`].
+    pub(crate) fn learner<'a>(&'a mut self, shuffles: Option<&'a mut ChaCha8Rng>) -> Learner<'a> {
         Learner {
             spec: &self.spec,
             model: &mut self.model,
@@ -521,27 +521,6 @@ impl<T: VecTask> Trainer<T> {
             comm: &mut self.comm,
             rng: shuffles.unwrap_or(&mut self.rng),
         }
-    }
-
-    /// One gradient step on the samples `idx` of these columns (with every rank's, in a
-    /// data-parallel run); its loss terms. What `engine bench ppo` times.
-    #[allow(clippy::too_many_arguments, reason = "the rollout's columns")]
-    pub fn minibatch(
-        &mut self,
-        idx: &[usize],
-        obs: &[f32],
-        actions: &[f32],
-        log_probs: &[f32],
-        values: &[f32],
-        adv: &[f32],
-        returns: &[f32],
-        d: usize,
-        a_dim: usize,
-        lr: f64,
-    ) -> Result<LossStats, String> {
-        self.learner(None).minibatch(
-            idx, obs, actions, log_probs, values, adv, returns, d, a_dim, lr,
-        )
     }
 
     /// The minibatch shuffles of this update in an overlapped run: a stream of its own per

@@ -18,7 +18,7 @@ use crate::rl::net::{ActorCritic, gaussian_entropy, gaussian_log_prob, matrix, v
 use crate::rng::ChaCha8Rng;
 
 /// What an update's learning reads and changes, borrowed apart from the environments.
-pub(super) struct Learner<'a> {
+pub(crate) struct Learner<'a> {
     /// The run's settings.
     pub spec: &'a TrainSpec,
     /// The networks, updated in place.
@@ -73,7 +73,7 @@ impl Learner<'_> {
     /// One gradient step on the samples `idx` (with every rank's, in a data-parallel run);
     /// returns its loss terms.
     #[allow(clippy::too_many_arguments, reason = "the rollout's columns")]
-    pub(super) fn minibatch(
+    pub(crate) fn minibatch(
         &mut self,
         idx: &[usize],
         obs: &[f32],
