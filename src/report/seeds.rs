@@ -307,9 +307,10 @@ fn markdown(
                 } else {
                     " |  |  |  | ".to_owned()
                 };
+                let p = super::tables::p_text(*p);
                 let _ = writeln!(
                     md,
-                    "| {head} | {seed} | {both} | {a} | {b} | {neither} | {p:.4} |"
+                    "| {head} | {seed} | {both} | {a} | {b} | {neither} | {p} |"
                 );
             }
         }
