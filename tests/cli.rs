@@ -259,6 +259,42 @@ fn help_explains_each_command_with_an_example() {
 }
 
 #[test]
+fn training_does_not_depend_on_the_shards_the_rollout_acts_on_block_by_block() {
+    // Four environments on one shard (one block of four rows to infer) and on two (each shard
+    // steps while the next one's actions are inferred): the same log and the same networks.
+    let base = std::env::temp_dir().join(format!("soccer_cli_blocks_{}", std::process::id()));
+    let fixture = "tests/fixtures/train/tiny_adaptive.ron";
+    let run = |threads: &str| {
+        let dir = base.join(format!("threads_{threads}"));
+        let out = engine(&[
+            "train",
+            fixture,
+            "--threads",
+            threads,
+            "--out",
+            &crate::util::display(&dir),
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let policy = dir.join("policy.bin");
+        let strip = engine(&[
+            "strip",
+            &crate::util::display(&dir.join("checkpoint.bin")),
+            "--out",
+            &crate::util::display(&policy),
+        ]);
+        assert!(strip.status.success(), "{}", stderr(&strip));
+        let log = crate::util::log_rows_without_timing(&dir);
+        (log, std::fs::read(policy).expect("policy"))
+    };
+    let (one_log, one_policy) = run("1");
+    let (two_log, two_policy) = run("2");
+    assert!(one_log.len() > 2, "several updates: {one_log:?}");
+    assert_eq!(one_log, two_log);
+    assert!(one_policy == two_policy, "the same networks, byte for byte");
+    std::fs::remove_dir_all(&base).ok();
+}
+
+#[test]
 fn train_writes_a_run_that_resumes_and_refuses_a_changed_config() {
     let dir = std::env::temp_dir().join(format!("soccer_cli_train_{}", std::process::id()));
     let out_dir = crate::util::display(&dir);
