@@ -43,6 +43,11 @@ pub struct EpisodeStats {
     pub ball_start: Option<[f64; 2]>,
 }
 
+/// What the learner does for a block of environments while the blocks before it step
+/// ([`VecTask::step_blocks`]): from the block's environments and their observations, their
+/// actions.
+pub type ActOnBlock<'a> = dyn FnMut(Range<usize>, &[f32], &mut [f32]) + 'a;
+
 /// N environments for the learner.
 pub trait VecTask: Send {
     /// Number of environments.
@@ -69,7 +74,7 @@ pub trait VecTask: Send {
     fn step_blocks(
         &mut self,
         rngs: &mut [ChaCha8Rng],
-        act: &mut dyn FnMut(Range<usize>, &[f32], &mut [f32]),
+        act: &mut ActOnBlock<'_>,
     ) -> Result<(), String> {
         let mut actions = vec![0.0f32; self.envs() * self.act_dim()];
         act(0..self.envs(), self.observations(), &mut actions);

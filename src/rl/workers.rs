@@ -3,10 +3,9 @@
 //! move between threads); [`ShardedTask`] steps them at the same time over channels and is the
 //! [`VecTask`] the learner sees.
 
-use std::ops::Range;
 use std::sync::mpsc;
 
-use super::vec_task::{EpisodeEnd, EpisodeStats, VecTask};
+use super::vec_task::{ActOnBlock, EpisodeEnd, EpisodeStats, VecTask};
 use crate::config::Scenario;
 use crate::config::locomotion::{CommandSpec, LocoLayout, Locomotion};
 use crate::locomotion::LocoEnv;
@@ -551,7 +550,7 @@ impl VecTask for ShardedTask {
     fn step_blocks(
         &mut self,
         rngs: &mut [ChaCha8Rng],
-        act: &mut dyn FnMut(Range<usize>, &[f32], &mut [f32]),
+        act: &mut ActOnBlock<'_>,
     ) -> Result<(), String> {
         let (a, d) = (self.act_len, self.obs_len);
         let mut first = 0;
