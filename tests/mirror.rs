@@ -81,9 +81,12 @@ fn mirroring_one_side_plays_the_other_as_before_and_strips_into_the_shipped_file
         crate::util::stderr(&o)
     };
     refused(control, &["--mirror-left", "--mirror-right"]);
-    // The shipped file is that policy with that kick, mirrored (`engine strip --kick
+    // The first shipped file is that policy with that kick, mirrored (`engine strip --kick
     // --mirror-left`), and plays as the flags do.
-    assert_eq!(eval("policies/skill_shooter.bin", &[]), mirrored);
+    assert_eq!(
+        eval("policies/candidates/skill_shooter_first.bin", &[]),
+        mirrored
+    );
     // A policy on the gait prior has no walk prior to mirror.
     let gait = refused("policies/cosine_prior.bin", &["--mirror-left"]);
     assert!(gait.contains("--mirror-left"), "{gait}");
