@@ -259,9 +259,8 @@ fn help_explains_each_command_with_an_example() {
 }
 
 #[test]
-fn training_does_not_depend_on_the_shards_the_rollout_acts_on_block_by_block() {
-    // Four environments on one shard (one block of four rows to infer) and on two (each shard
-    // steps while the next one's actions are inferred): the same log and the same networks.
+fn training_does_not_depend_on_the_number_of_shards() {
+    // Four environments on one shard and on two: the same log and the same networks.
     let base = std::env::temp_dir().join(format!("soccer_cli_blocks_{}", std::process::id()));
     let fixture = "tests/fixtures/train/tiny_adaptive.ron";
     let run = |threads: &str| {

@@ -8,8 +8,6 @@
 //! bootstrapped, like any rollout end), so a run stopped at a checkpoint and resumed continues
 //! exactly as the uninterrupted run, whatever the task.
 
-use std::ops::Range;
-
 use burn::module::Module;
 use burn::optim::{AdamConfig, ModuleOptimizer};
 use burn::tensor::Device;
@@ -592,44 +590,33 @@ impl<T: VecTask> Trainer<T> {
             },
             timing: Timing::default(),
         };
+        let mut applied = vec![0.0f32; n * a_dim];
         self.seg_len.iter_mut().for_each(|s| *s = 0);
         let ln_std: f32 = std.iter().map(|s| s.ln()).sum();
         for t in 0..t_len {
-            let (mut inference_s, mut acting_s) = (0.0, 0.0);
-            let (raw_obs, obs) = (&mut r.raw_obs, &mut r.obs);
-            let (actions, log_probs) = (&mut r.actions, &mut r.log_probs);
-            let rng = &mut self.rng;
-            // Block by block (a shard each), in environment order: the noise is drawn in the
-            // same order whatever the blocks, and each row's mean does not depend on the rows
-            // beside it, so the samples are those of one batch over every environment.
-            let mut act = |envs: Range<usize>, raw: &[f32], applied: &mut [f32]| {
-                let clock = std::time::Instant::now();
-                raw_obs.extend_from_slice(raw);
-                let rows = &mut obs[(t * n + envs.start) * d..(t * n + envs.end) * d];
-                rows.copy_from_slice(raw);
-                rows.chunks_exact_mut(d)
-                    .for_each(|row| policy.normalize(row));
-                let infer = std::time::Instant::now();
-                let mean = policy.means(rows, envs.len());
-                inference_s += infer.elapsed().as_secs_f64();
-                for (j, i) in envs.enumerate() {
-                    let mut lp = 0.0f32;
-                    for k in 0..a_dim {
-                        let z = standard_normal(rng);
-                        let a = mean[j * a_dim + k] + std[k] * z;
-                        actions[(t * n + i) * a_dim + k] = a;
-                        applied[j * a_dim + k] = policy_edge(a);
-                        lp += -0.5 * z * z;
-                    }
-                    log_probs[t * n + i] = lp - ln_std - 0.5 * a_dim as f32 * 1.837_877_1;
-                }
-                acting_s += clock.elapsed().as_secs_f64();
-            };
+            let raw = self.task.observations();
+            r.raw_obs.extend_from_slice(raw);
+            let rows = &mut r.obs[t * n * d..(t + 1) * n * d];
+            rows.copy_from_slice(raw);
+            rows.chunks_exact_mut(d)
+                .for_each(|row| policy.normalize(row));
             let clock = std::time::Instant::now();
-            self.task.step_blocks(&mut self.env_rngs, &mut act)?;
-            r.timing.inference_s += inference_s;
-            // The wait for the environments: the step less the acting done meanwhile.
-            r.timing.env_s += clock.elapsed().as_secs_f64() - acting_s;
+            let mean = policy.means(rows, n);
+            r.timing.inference_s += clock.elapsed().as_secs_f64();
+            for i in 0..n {
+                let mut lp = 0.0f32;
+                for k in 0..a_dim {
+                    let z = standard_normal(&mut self.rng);
+                    let a = mean[i * a_dim + k] + std[k] * z;
+                    r.actions[(t * n + i) * a_dim + k] = a;
+                    applied[i * a_dim + k] = policy_edge(a);
+                    lp += -0.5 * z * z;
+                }
+                r.log_probs[t * n + i] = lp - ln_std - 0.5 * a_dim as f32 * 1.837_877_1;
+            }
+            let clock = std::time::Instant::now();
+            self.task.step(&applied, &mut self.env_rngs)?;
+            r.timing.env_s += clock.elapsed().as_secs_f64();
             self.record_step(t, &mut r, policy);
         }
         Ok(r)

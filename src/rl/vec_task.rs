@@ -3,8 +3,6 @@
 //! stepped on their own threads) and the built-in point-mass task ([`super::toy::PointReach`])
 //! implement it.
 
-use std::ops::Range;
-
 use crate::rng::ChaCha8Rng;
 use crate::task::layout::PolicyLayout;
 
@@ -43,11 +41,6 @@ pub struct EpisodeStats {
     pub ball_start: Option<[f64; 2]>,
 }
 
-/// What the learner does for a block of environments while the blocks before it step
-/// ([`VecTask::step_blocks`]): from the block's environments and their observations, their
-/// actions.
-pub type ActOnBlock<'a> = dyn FnMut(Range<usize>, &[f32], &mut [f32]) + 'a;
-
 /// N environments for the learner.
 pub trait VecTask: Send {
     /// Number of environments.
@@ -65,21 +58,6 @@ pub trait VecTask: Send {
     /// Applies `actions` (`envs × act_dim`, already in range); an environment whose episode ends
     /// resets at once, drawing from `rngs[i]`.
     fn step(&mut self, actions: &[f32], rngs: &mut [ChaCha8Rng]) -> Result<(), String>;
-    /// Steps as [`VecTask::step`] does, asking `act` for the actions block by block, in
-    /// environment order: `act(envs, observations, actions)` gets a block's environments and
-    /// their current observations and fills their actions. A task whose blocks step on threads
-    /// of their own starts each block before asking for the next, so the learner's inference for
-    /// one block runs while the blocks before it step. The default asks once, for every
-    /// environment.
-    fn step_blocks(
-        &mut self,
-        rngs: &mut [ChaCha8Rng],
-        act: &mut ActOnBlock<'_>,
-    ) -> Result<(), String> {
-        let mut actions = vec![0.0f32; self.envs() * self.act_dim()];
-        act(0..self.envs(), self.observations(), &mut actions);
-        self.step(&actions, rngs)
-    }
     /// Rewards of the last step.
     fn rewards(&self) -> &[f32];
     /// Episode ends of the last step.

@@ -5,7 +5,7 @@
 
 use std::sync::mpsc;
 
-use super::vec_task::{ActOnBlock, EpisodeEnd, EpisodeStats, VecTask};
+use super::vec_task::{EpisodeEnd, EpisodeStats, VecTask};
 use crate::config::Scenario;
 use crate::config::locomotion::{CommandSpec, LocoLayout, Locomotion};
 use crate::locomotion::LocoEnv;
@@ -480,12 +480,6 @@ impl ShardedTask {
             w.send(command(first, w.envs, mine))?;
             first += w.envs;
         }
-        self.gather(rngs)
-    }
-
-    /// Every shard's reply to the command it was sent, into the task's buffers and `rngs`; the
-    /// first error any shard had.
-    fn gather(&mut self, rngs: &mut [ChaCha8Rng]) -> Result<(), String> {
         let mut first = 0;
         let mut error = None;
         for w in &self.workers {
@@ -543,29 +537,6 @@ impl VecTask for ShardedTask {
         self.round(rngs, |first, n, r| {
             Command::Step(actions[first * a..(first + n) * a].to_vec(), r)
         })
-    }
-
-    /// A shard is a block: each starts stepping as soon as its actions are in, while `act`
-    /// computes the next shard's.
-    fn step_blocks(
-        &mut self,
-        rngs: &mut [ChaCha8Rng],
-        act: &mut ActOnBlock<'_>,
-    ) -> Result<(), String> {
-        let (a, d) = (self.act_len, self.obs_len);
-        let mut first = 0;
-        for w in &self.workers {
-            let envs = first..first + w.envs;
-            let mut actions = vec![0.0f32; w.envs * a];
-            act(
-                envs.clone(),
-                &self.obs[first * d..envs.end * d],
-                &mut actions,
-            );
-            w.send(Command::Step(actions, rngs[envs.clone()].to_vec()))?;
-            first = envs.end;
-        }
-        self.gather(rngs)
     }
 
     fn rewards(&self) -> &[f32] {
