@@ -44,7 +44,7 @@ fn a_mirrored_episode_reads_and_drives_the_reflection_of_its_mirror_image() {
 }
 
 #[test]
-fn mirroring_one_side_plays_the_other_as_before_and_strips_into_the_shipped_file() {
+fn mirroring_one_side_plays_the_other_as_before_and_strips_into_the_first_shipped_file() {
     // `engine eval` of the pair at 4 s.
     let run = |policy: &str, extra: &[&str]| {
         let mut args = vec![
