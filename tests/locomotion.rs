@@ -249,6 +249,47 @@ fn pushes_and_command_draws_are_seeded_and_reproducible() {
     );
 }
 
+/// The decisions (of `decisions`, one environment) after which the robot was pushed.
+fn push_decisions(task: &Locomotion, seed: u64, decisions: usize) -> Vec<usize> {
+    let mut env = LocoEnv::new(task, &r1(), 1);
+    let mut rngs = vec![rng::env_stream(seed, rng::BALL_STREAM, 0)];
+    env.reset_all(&mut rngs);
+    let zero = [0.0f32; 12];
+    (0..decisions)
+        .filter(|_| {
+            env.step_each(&[&zero], &mut rngs);
+            env.last_push(0).is_some()
+        })
+        .collect()
+}
+
+#[test]
+fn pushes_at_drawn_gaps_fall_within_their_range_at_seeded_phases() {
+    let fixed = tiny();
+    let drawn = tiny_with(
+        "pushes: (every_s: 0.1,",
+        "pushes: (every_s: 0.1, every_max_s: 0.3,",
+    );
+    // A decision is 0.02 s: a push every 0.1 s comes after every fifth decision (within the
+    // first episode of 1 s: a new episode starts its pushes' clock again).
+    let every = push_decisions(&fixed, 3, 48);
+    let gaps = |d: &[usize]| d.windows(2).map(|w| w[1] - w[0]).collect::<Vec<_>>();
+    assert_eq!(every.first(), Some(&4));
+    assert!(gaps(&every).iter().all(|&g| g == 5), "{every:?}");
+    // Drawn in [0.1, 0.3] s: gaps of 5 to 15 decisions, not all alike, the same for a seed.
+    let a = push_decisions(&drawn, 3, 48);
+    assert!(a.len() >= 3, "{a:?}");
+    let g = gaps(&a);
+    assert!(g.iter().all(|&g| (5..=15).contains(&g)), "{a:?}");
+    assert!(g.iter().any(|&x| x != g[0]), "{a:?}");
+    assert_eq!(
+        a,
+        push_decisions(&drawn, 3, 48),
+        "the same seed, the same pushes"
+    );
+    assert_ne!(a, push_decisions(&drawn, 4, 48), "another seed, other gaps");
+}
+
 #[test]
 fn residuals_switched_off_while_standing_leave_the_walker_to_stand_alone() {
     const STEPPING: &str = "tests/fixtures/locomotion/tiny_stepping.ron";

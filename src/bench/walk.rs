@@ -7,7 +7,7 @@
 
 use rand::RngExt;
 
-use crate::config::locomotion::{CommandSpec, PushSpeed, Pushes};
+use crate::config::locomotion::{CommandSpec, Pushes};
 use crate::config::num::{Bounds, Positive, Share};
 use crate::locomotion::{LocoEnv, Skill};
 use crate::rng;
@@ -28,8 +28,8 @@ pub struct WalkSetup {
     pub ranges: [Bounds; 3],
     /// Share of commands that are a stand.
     pub stand_share: f64,
-    /// Pushes: speed (m/s) and period (s).
-    pub pushes: Option<(f64, f64)>,
+    /// Pushes (one speed: `speed_m_s.lo`).
+    pub pushes: Option<Pushes>,
     /// A lead-in before each command: seconds of another random command (no stands), drawn
     /// uniformly from these ranges, so that the command starts from walking, as a shooter's
     /// commands do.
@@ -217,13 +217,7 @@ fn wave(
             stand_share: Share::new(setup.stand_share).expect("a share"),
             resample_s: Positive::new(1e6).expect("positive"),
         },
-        setup.pushes.map(|(speed, every)| Pushes {
-            every_s: Positive::new(every).expect("a positive period"),
-            speed_m_s: PushSpeed {
-                lo: speed,
-                hi: speed,
-            },
-        }),
+        setup.pushes.clone(),
         lead_s + setup.seconds + 1.0,
         setup.seed,
     );

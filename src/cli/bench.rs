@@ -119,9 +119,10 @@ pub struct WalkArgs {
     #[arg(long, default_value_t = 0.1, value_parser = num::share)]
     stand_share: f64,
     /// Pushes `speed,every`: the base's horizontal velocity kicked by `speed` m/s in a random
-    /// direction every `every` seconds.
+    /// direction every `every` seconds; `speed,every,every_max`: at gaps drawn uniformly in
+    /// [every, every_max] s instead (pushes at every phase of the gait's step).
     #[arg(long, value_parser = num::push)]
-    pushes: Option<(f64, f64)>,
+    pushes: Option<crate::config::locomotion::Pushes>,
     /// Before each command, walk another random command (no stands) for this many seconds,
     /// drawn from the skill's trained ranges (or the walker's, or --vx/--vy/--yaw where it has
     /// none): the command then starts from walking, as a shooter's commands do. A fall in the
@@ -386,7 +387,7 @@ fn walk(a: WalkArgs) -> Result<ExitCode, Failure> {
         seed: a.seed,
         ranges,
         stand_share: a.stand_share,
-        pushes: a.pushes,
+        pushes: a.pushes.clone(),
         lead_in: a
             .lead_in
             .map(|s| (s, known.as_ref().map_or(ranges, |k| k.0))),
@@ -505,7 +506,16 @@ fn print_walk_families(
         r(ranges[2]),
         100.0 * a.stand_share,
         a.pushes
-            .map_or("none".to_owned(), |(s, e)| format!("{s} m/s every {e} s")),
+            .as_ref()
+            .map_or("none".to_owned(), |p| match p.every_max_s {
+                Some(max) => format!(
+                    "{} m/s at gaps of {} to {} s",
+                    p.speed_m_s.lo,
+                    p.every_s.get(),
+                    max.get()
+                ),
+                None => format!("{} m/s every {} s", p.speed_m_s.lo, p.every_s.get()),
+            }),
         a.settle
     )?;
     if let Some((s, lead)) = setup.lead_in {

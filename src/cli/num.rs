@@ -69,10 +69,31 @@ pub fn range(s: &str) -> Result<crate::config::num::Bounds, String> {
     crate::config::num::Bounds::new(lo, hi)
 }
 
-/// A push `speed,every`: a speed of 0 or more (m/s) and a positive period (s).
-pub fn push(s: &str) -> Result<(f64, f64), String> {
-    let (speed, every) = pair(s, non_negative)?;
-    Positive::new(every).map(|e| (speed, e.get()))
+/// Pushes `speed,every` or `speed,every,every_max`: a speed of 0 or more (m/s) and a positive
+/// period (s), or gaps drawn in `[every, every_max]` (s).
+pub fn push(s: &str) -> Result<crate::config::locomotion::Pushes, String> {
+    use crate::config::locomotion::{PushSpeed, Pushes};
+    let (speed, rest) = s
+        .split_once(',')
+        .ok_or_else(|| format!("expected `speed,every` or `speed,every,every_max`, found `{s}`"))?;
+    let speed = non_negative(speed)?;
+    let (every, every_max) = match rest.split_once(',') {
+        Some((lo, hi)) => (positive(lo)?, Some(positive(hi)?)),
+        None => (positive(rest)?, None),
+    };
+    if every_max.is_some_and(|m| m < every) {
+        return Err(format!(
+            "expected the longest gap at least the shortest, found `{s}`"
+        ));
+    }
+    Ok(Pushes {
+        every_s: Positive::new(every)?,
+        every_max_s: every_max.map(Positive::new).transpose()?,
+        speed_m_s: PushSpeed {
+            lo: speed,
+            hi: speed,
+        },
+    })
 }
 
 #[cfg(test)]
@@ -102,7 +123,18 @@ mod tests {
         );
         assert_eq!(range("-0.5,1").map(|b| (b.lo(), b.hi())), Ok((-0.5, 1.0)));
         assert!(range("1,1").is_err() && range("0.5").is_err() && range("nan,1").is_err());
-        assert_eq!(push("0.5,4"), Ok((0.5, 4.0)));
-        assert!(push("0.5,0").is_err() && push("-1,4").is_err());
+        let p = push("0.5,4").expect("a push");
+        assert_eq!(
+            (p.speed_m_s.lo, p.every_s.get(), p.every_max_s),
+            (0.5, 4.0, None)
+        );
+        let p = push("0.5,3,5").expect("pushes at drawn gaps");
+        assert_eq!(p.every_max_s.map(|m| m.get()), Some(5.0));
+        assert!(push("0.5,0").is_err() && push("-1,4").is_err() && push("0.5").is_err());
+        assert!(
+            push("0.5,5,3")
+                .unwrap_err()
+                .contains("at least the shortest")
+        );
     }
 }

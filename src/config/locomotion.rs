@@ -248,13 +248,24 @@ pub enum LocoTerm {
     Fall,
 }
 
-/// Pushes: at every `every_s`, the base's horizontal velocity changes by a vector of a speed
-/// drawn uniformly from `speed_m_s` in a direction drawn uniformly.
+/// Pushes: at every `every_s` (or at gaps drawn uniformly in `[every_s, every_max_s]`), the
+/// base's horizontal velocity changes by a vector of a speed drawn uniformly from `speed_m_s` in
+/// a direction drawn uniformly.
+///
+/// A fixed period meets a periodic gait at the same few phases of its step in every episode
+/// (every episode starts from standing), so a policy learns to catch a push there only; drawn
+/// gaps spread the pushes over every phase (MuJoCo Playground's and Isaac Lab's push intervals
+/// are ranges for the same reason; docs/results/walking-skill.md measures the phases).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Pushes {
-    /// Seconds between pushes (the first at `every_s`).
+    /// Seconds between pushes (the first at `every_s`), or the shortest gap with `every_max_s`.
     pub every_s: Positive,
+    /// The longest gap between pushes, seconds (at least `every_s`): each gap, the first
+    /// included, is drawn uniformly in `[every_s, every_max_s]` from the environment's stream,
+    /// after the push's direction and speed (the first at the episode's first physics step).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub every_max_s: Option<Positive>,
     /// Speed of a push, m/s (min, max); `(x, x)` is not a range: write a small width.
     pub speed_m_s: PushSpeed,
 }
@@ -637,6 +648,20 @@ fn times(spec: &LocomotionSpec) -> Result<(), Problem> {
                 near,
             ));
         }
+    }
+    if let Some(p) = &spec.pushes
+        && let Some(max) = p.every_max_s
+        && max.get() < p.every_s.get()
+    {
+        return Err(invalid(
+            format!(
+                "pushes: every_max_s of {} s is shorter than every_s ({} s); expected the \
+                 longest gap at least the shortest",
+                max.get(),
+                p.every_s.get()
+            ),
+            "every_max_s",
+        ));
     }
     if let Some(p) = &spec.pushes
         && p.speed_m_s.hi > 5.0

@@ -12,7 +12,7 @@ use rand::RngExt;
 
 use super::body::{Frame, SkillBody};
 use super::terms::{self, TermView};
-use crate::config::locomotion::{LocoLayout, LocoTerm, Locomotion};
+use crate::config::locomotion::{LocoLayout, LocoTerm, Locomotion, Pushes};
 use crate::control::LEG_JOINTS;
 use crate::rng::ChaCha8Rng;
 use crate::robot::Robot;
@@ -58,6 +58,8 @@ struct State {
     contact: [bool; 2],
     sums: Vec<f64>,
     pushes: u32,
+    /// The physics step (of the episode) of the next push, once drawn.
+    next_push: Option<u64>,
 }
 
 /// N locomotion environments.
@@ -211,6 +213,7 @@ impl LocoEnv {
             contact: [true; 2],
             sums: vec![0.0; terms],
             pushes: 0,
+            next_push: None,
         }
     }
 
@@ -388,30 +391,37 @@ impl LocoEnv {
     fn events(&mut self, rngs: &mut [ChaCha8Rng]) {
         let spec = self.task.spec();
         let dt = f64::from(self.dt);
-        let due = |steps: u64, every: f64| {
-            let k = (every / dt).round().max(1.0) as u64;
-            steps.is_multiple_of(k)
+        let steps_of = |seconds: f64| (seconds / dt).round().max(1.0) as u64;
+        let due = |steps: u64, every: f64| steps.is_multiple_of(steps_of(every));
+        // The physics steps to the next push: the period, or a gap drawn in its range.
+        let gap = |p: &Pushes, rng: &mut ChaCha8Rng| match p.every_max_s {
+            Some(max) if max.get() > p.every_s.get() => {
+                steps_of(rng.random_range(p.every_s.get()..max.get()))
+            }
+            _ => steps_of(p.every_s.get()),
         };
         for i in 0..self.len() {
             let steps = self.envs[i].steps;
-            if let Some(p) = &spec.pushes
-                && due(steps, p.every_s.get())
-            {
+            if let Some(p) = &spec.pushes {
                 let rng = &mut rngs[i];
-                let angle = rng.random_range(0.0..std::f64::consts::TAU);
-                let speed = if p.speed_m_s.hi > p.speed_m_s.lo {
-                    rng.random_range(p.speed_m_s.lo..p.speed_m_s.hi)
-                } else {
-                    p.speed_m_s.lo
-                };
-                let dv = Vec3::new(
-                    (speed * angle.cos()) as f32,
-                    (speed * angle.sin()) as f32,
-                    0.0,
-                );
-                self.world.push_robot(i, dv);
-                self.envs[i].pushes += 1;
-                self.pushes[i] = Some([dv.x, dv.y]);
+                let next = *self.envs[i].next_push.get_or_insert_with(|| gap(p, rng));
+                if steps == next {
+                    let angle = rng.random_range(0.0..std::f64::consts::TAU);
+                    let speed = if p.speed_m_s.hi > p.speed_m_s.lo {
+                        rng.random_range(p.speed_m_s.lo..p.speed_m_s.hi)
+                    } else {
+                        p.speed_m_s.lo
+                    };
+                    let dv = Vec3::new(
+                        (speed * angle.cos()) as f32,
+                        (speed * angle.sin()) as f32,
+                        0.0,
+                    );
+                    self.world.push_robot(i, dv);
+                    self.envs[i].pushes += 1;
+                    self.envs[i].next_push = Some(next + gap(p, rng));
+                    self.pushes[i] = Some([dv.x, dv.y]);
+                }
             }
             if !self.scripted && due(steps, spec.commands.resample_s.get()) {
                 self.envs[i].command = draw_command(&spec.commands, &mut rngs[i]);
