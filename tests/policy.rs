@@ -101,3 +101,71 @@ fn a_shipped_policy_with_one_flipped_bit_is_refused_naming_its_block() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_shooter_rebound_to_its_skill_moved_elsewhere_plays_the_same_rows() {
+    use crate::util::{display, engine, stderr};
+    let base = std::env::temp_dir().join(format!("soccer_rebind_{}", std::process::id()));
+    std::fs::create_dir_all(&base).expect("a folder");
+    let at = |name: &str| display(&base.join(name));
+    std::fs::copy("policies/walk_skill.bin", base.join("skill.bin")).expect("copied");
+    let strip = |args: &[&str]| {
+        let mut all = vec!["strip"];
+        all.extend(args);
+        engine(&all)
+    };
+    // The kick first, then the shooter that plays it, both walking on the moved file.
+    let kick = strip(&[
+        "policies/skill_kick.bin",
+        "--walk-skill",
+        &at("skill.bin"),
+        "--out",
+        &at("kick.bin"),
+    ]);
+    assert!(kick.status.success(), "{}", stderr(&kick));
+    let shooter = strip(&[
+        SHIPPED,
+        "--walk-skill",
+        &at("skill.bin"),
+        "--kick",
+        &at("kick.bin"),
+        "--out",
+        &at("shooter.bin"),
+    ]);
+    assert!(shooter.status.success(), "{}", stderr(&shooter));
+    assert!(!stderr(&shooter).contains("another walking skill"), "the same skill");
+    let (moved, layout) = first_rows(&at("shooter.bin"), 3);
+    let soccer_engine::control::Prior::Walk(w) = &layout.actions.prior else {
+        panic!("a walk prior")
+    };
+    assert_eq!(w.skill.as_deref(), Some(at("skill.bin").as_str()));
+    assert_eq!(w.kick.as_deref(), Some(at("kick.bin").as_str()));
+    assert_eq!(moved, first_rows(SHIPPED, 3).0, "the same skill, the same rows");
+
+    // Another skill, with the kick still walking on the old one: refused, nothing written.
+    let other = strip(&[
+        SHIPPED,
+        "--walk-skill",
+        "policies/candidates/walk_skill_consolidated.bin",
+        "--out",
+        &at("other.bin"),
+    ]);
+    assert!(!other.status.success());
+    assert!(stderr(&other).contains("another walking skill"), "{}", stderr(&other));
+    assert!(
+        stderr(&other).contains("its kick policy") && stderr(&other).contains("rebind it"),
+        "{}",
+        stderr(&other)
+    );
+    assert!(!base.join("other.bin").exists());
+    // A locomotion policy has no walk prior to rebind.
+    let skill = strip(&[
+        "policies/walk_skill.bin",
+        "--walk-skill",
+        &at("skill.bin"),
+        "--out",
+        &at("skill2.bin"),
+    ]);
+    assert!(stderr(&skill).contains("--walk-skill") && !skill.status.success());
+    std::fs::remove_dir_all(&base).ok();
+}

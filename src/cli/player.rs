@@ -73,7 +73,11 @@ impl Player {
             Some(p) => format!(
                 "the policy {}{}",
                 p.display(),
-                how_played(self.kick.as_deref(), self.mirror())
+                how_played(With {
+                    kick: self.kick.as_deref(),
+                    mirror: self.mirror(),
+                    ..With::default()
+                })
             ),
             None if self.gait_only => "the gait prior alone".to_owned(),
             None => format!(
@@ -173,7 +177,12 @@ impl Player {
                     Controller::Policy(_, layout) => layout.as_deref_mut(),
                     _ => None,
                 };
-                played_as(layout, path, self.kick.as_deref(), self.mirror())?;
+                let with = With {
+                    kick: self.kick.as_deref(),
+                    mirror: self.mirror(),
+                    ..With::default()
+                };
+                played_as(layout, path, with)?;
                 played
             }
             None if self.gait_only => Controller::GaitOnly,
@@ -192,55 +201,107 @@ impl Player {
     }
 }
 
+/// The files a policy may be played with beyond its own (`engine eval --kick --mirror-left`,
+/// `engine strip --walk-skill --approach --kick`).
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct With<'a> {
+    /// A learned walking skill in place of the one the layout names.
+    pub skill: Option<&'a std::path::Path>,
+    /// A policy playing the phases before the kick.
+    pub approach: Option<&'a std::path::Path>,
+    /// A policy playing the kick.
+    pub kick: Option<&'a std::path::Path>,
+    /// The side of the goal's axis played in the mirror image.
+    pub mirror: Option<crate::task::mirror::Side>,
+}
+
 /// `layout` (the shooting layout of the policy read from `path`, if it has one) played with
-/// `kick` playing its kick ([`crate::task::kick::bundle`]) and the episodes on `mirror`'s side of
-/// the goal's axis mirrored ([`crate::task::mirror::mirror_side`]): what `engine eval --kick
-/// --mirror-left` plays and `engine strip` writes.
+/// `with`: walking on its skill ([`crate::task::kick::rebind_skill`]; a note on standard error
+/// when it is another skill than the layout's), its approach and kick playing their phases
+/// ([`crate::task::kick::bundle`]) and the episodes on its mirror's side of the goal's axis
+/// mirrored ([`crate::task::mirror::mirror_side`]): what `engine eval --kick --mirror-left`
+/// plays and `engine strip` writes.
 pub(super) fn played_as(
     layout: Option<&mut crate::task::layout::PolicyLayout>,
     path: &std::path::Path,
-    kick: Option<&std::path::Path>,
-    mirror: Option<crate::task::mirror::Side>,
+    with: With<'_>,
 ) -> Result<(), Failure> {
+    let usage =
+        |flag: &str, why: String| Failure::Usage(format!("{flag}: {}: {why}", path.display()));
     let Some(layout) = layout else {
-        return match (kick, mirror) {
-            (Some(_), _) => Err(Failure::Usage(format!(
-                "--kick: {} has no shooting layout to play a kick in",
-                path.display()
-            ))),
-            (None, Some(side)) => Err(Failure::Usage(format!(
-                "--mirror-{}: {}: no shooting layout to mirror",
-                side.word(),
-                path.display()
-            ))),
+        let flag = [
+            (with.skill.is_some(), "--walk-skill"),
+            (with.approach.is_some(), "--approach"),
+            (with.kick.is_some(), "--kick"),
+        ]
+        .into_iter()
+        .find_map(|(given, flag)| given.then_some(flag));
+        return match (flag, with.mirror) {
+            (Some(flag), _) => Err(usage(flag, "no shooting layout to play it in".into())),
+            (None, Some(side)) => Err(usage(
+                &format!("--mirror-{}", side.word()),
+                "no shooting layout to mirror".into(),
+            )),
             (None, None) => Ok(()),
         };
     };
-    if let Some(kick) = kick {
-        *layout = crate::task::kick::bundle(layout, kick)
-            .map_err(|why| Failure::Usage(format!("--kick: {}: {why}", path.display())))?;
+    if let Some(skill) = with.skill {
+        let (bound, before) = crate::task::kick::rebind_skill(layout, skill)
+            .map_err(|why| usage("--walk-skill", why))?;
+        *layout = bound;
+        let crate::control::Prior::Walk(w) = &layout.actions.prior else {
+            unreachable!("a skill is bound to a walk prior")
+        };
+        if before != w.skill_sha256 {
+            eprintln!(
+                "note: --walk-skill: {} is another walking skill (SHA-256 {}) than the one {} was \
+                 trained on ({}): its episodes change",
+                skill.display(),
+                w.skill_sha256.as_deref().unwrap_or("-"),
+                path.display(),
+                before.as_deref().unwrap_or("none")
+            );
+        }
     }
-    if let Some(side) = mirror {
-        crate::task::mirror::mirror_side(layout, side).map_err(|why| {
-            Failure::Usage(format!(
-                "--mirror-{}: {}: {why}",
-                side.word(),
-                path.display()
-            ))
+    if let Some(approach) = with.approach {
+        *layout = crate::task::kick::bundle_approach(layout, approach)
+            .map_err(|why| usage("--approach", why))?;
+    }
+    if let Some(kick) = with.kick {
+        *layout = crate::task::kick::bundle(layout, kick).map_err(|why| usage("--kick", why))?;
+    }
+    if with.skill.is_some() {
+        crate::task::kick::check_players(layout).map_err(|why| {
+            usage(
+                "--walk-skill",
+                format!(
+                    "{why}: rebind it to the skill first and name it with --kick or --approach"
+                ),
+            )
         })?;
+    }
+    if let Some(side) = with.mirror {
+        crate::task::mirror::mirror_side(layout, side)
+            .map_err(|why| usage(&format!("--mirror-{}", side.word()), why))?;
     }
     Ok(())
 }
 
-/// How a policy is played beyond itself, in words (`" with the kick K, mirrored left of the
-/// goal's axis"`; empty when it plays alone).
-pub(super) fn how_played(
-    kick: Option<&std::path::Path>,
-    mirror: Option<crate::task::mirror::Side>,
-) -> String {
-    let mut text = kick.map_or_else(String::new, |k| format!(" with the kick {}", k.display()));
-    if let Some(side) = mirror {
-        text += &format!(", mirrored {} of the goal's axis", side.word());
+/// How a policy is played beyond itself, in words (`" walking on S, with the kick K, mirrored
+/// left of the goal's axis"`; empty when it plays alone).
+pub(super) fn how_played(with: With<'_>) -> String {
+    let mut parts = Vec::new();
+    if let Some(s) = with.skill {
+        parts.push(format!(" walking on {}", s.display()));
     }
-    text
+    if let Some(a) = with.approach {
+        parts.push(format!(" with the approach {}", a.display()));
+    }
+    if let Some(k) = with.kick {
+        parts.push(format!(" with the kick {}", k.display()));
+    }
+    if let Some(side) = with.mirror {
+        parts.push(format!(" mirrored {} of the goal's axis", side.word()));
+    }
+    parts.join(",")
 }

@@ -18,9 +18,17 @@ policy of another layout is refused. With --mirror-left it plays the trials whos
 left of the goal's axis in the mirror image (as `engine eval --mirror-left` would: the walk
 prior's `mirror_left`); --mirror-right those right of it.
 
+With --walk-skill the policy walks on that learned walking skill (a locomotion policy file,
+named as --kick names its file, its SHA-256 pinned): a skill moved to another path keeps every
+episode as it was (the same SHA-256); another skill is one the policy was not trained on, and a
+note says so. Rebind a kick policy first, then the policy that plays it (a kick must walk on
+the same skill as its shooter). With --approach a kick drill's policy has that shooting policy
+play the phases before the kick (the walk prior's `approach`).
+
 Examples:
   engine strip runs/walk_prior/weak_region/checkpoint.bin --out policies/walk_prior.bin
-  engine strip runs/control/checkpoint.bin --kick policies/skill_kick.bin --mirror-left --out policies/skill_shooter.bin")]
+  engine strip runs/control/checkpoint.bin --kick policies/skill_kick.bin --mirror-left --out policies/skill_shooter.bin
+  engine strip policies/skill_kick.bin --walk-skill policies/walk_skill_stepping.bin --out policies/skill_kick.bin")]
 pub struct Args {
     /// The checkpoint.
     checkpoint: PathBuf,
@@ -31,6 +39,14 @@ pub struct Args {
     /// play the KickTrain and PostKick phases: the walk prior's `kick` of the written layout.
     #[arg(long)]
     kick: Option<PathBuf>,
+    /// A learned walking skill (a locomotion policy file) for the walk prior to walk on: the
+    /// walk prior's `skill` of the written layout.
+    #[arg(long)]
+    walk_skill: Option<PathBuf>,
+    /// A shooting policy of the checkpoint's layout to play every phase before the kick (a kick
+    /// drill's): the walk prior's `approach` of the written layout.
+    #[arg(long)]
+    approach: Option<PathBuf>,
     /// Play the trials whose ball starts left of the goal's axis in the mirror image: the walk
     /// prior's `mirror_left` of the written layout.
     #[arg(long, conflicts_with = "mirror_right")]
@@ -46,15 +62,22 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         checkpoint,
         out,
         kick,
+        walk_skill,
+        approach,
         mirror_left,
         mirror_right,
     } = args;
-    let mirror = crate::task::mirror::Side::of_flags(mirror_left, mirror_right);
+    let with = super::player::With {
+        skill: walk_skill.as_deref(),
+        approach: approach.as_deref(),
+        kick: kick.as_deref(),
+        mirror: crate::task::mirror::Side::of_flags(mirror_left, mirror_right),
+    };
     let mut stored = crate::rl::checkpoint::read(&checkpoint).map_err(Failure::Usage)?;
     let layout = stored.header.layout.as_mut();
-    super::player::played_as(layout, &checkpoint, kick.as_deref(), mirror)?;
+    super::player::played_as(layout, &checkpoint, with)?;
     stored.write_policy(&out).map_err(Failure::Failed)?;
-    let with = super::player::how_played(kick.as_deref(), mirror);
+    let with = super::player::how_played(with);
     eprintln!(
         "wrote the policy of {} ({} updates){with} to {}",
         checkpoint.display(),

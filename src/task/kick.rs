@@ -62,6 +62,62 @@ pub fn bundle(layout: &PolicyLayout, kick: &Path) -> Result<PolicyLayout, String
     Ok(bundled)
 }
 
+/// `layout` with the policy of `approach` (a file as read from the working directory) playing
+/// every phase but the kick's (a kick drill's approach): the walk prior's `approach`, pinned by
+/// the file's SHA-256 (`engine strip --approach`). Refused as [`bundle`] refuses.
+pub fn bundle_approach(layout: &PolicyLayout, approach: &Path) -> Result<PolicyLayout, String> {
+    let mut bundled = layout.clone();
+    let crate::control::Prior::Walk(w) = &mut bundled.actions.prior else {
+        return Err(
+            "the policy plays the gait prior; an approach plays through a walk prior".into(),
+        );
+    };
+    w.approach = Some(approach.display().to_string());
+    w.approach_sha256 = Some(crate::config::sha256_file_hex(approach)?);
+    let stored = crate::rl::checkpoint::read(approach)?;
+    check_layout(approach, stored.header.layout.as_ref(), &bundled)?;
+    Ok(bundled)
+}
+
+/// `layout` walking on the learned skill of `skill` (a locomotion policy file as read from the
+/// working directory): the walk prior's `skill`, pinned by the file's SHA-256 (`engine strip
+/// --walk-skill`), and the SHA-256 it had before (`None` without a skill). The same digest names
+/// the same skill moved to another path, and every episode plays as before; another digest is
+/// another skill, which the policy was not trained on. Refused for a layout without a walk prior
+/// or a file that is no locomotion policy.
+pub fn rebind_skill(
+    layout: &PolicyLayout,
+    skill: &Path,
+) -> Result<(PolicyLayout, Option<String>), String> {
+    let mut bound = layout.clone();
+    let crate::control::Prior::Walk(w) = &mut bound.actions.prior else {
+        return Err("the policy plays the gait prior; a walking skill plays a walk prior".into());
+    };
+    crate::run_folder::checkpoint_file::check_locomotion(skill)?;
+    let before = w.skill_sha256.take();
+    w.skill = Some(skill.display().to_string());
+    w.skill_sha256 = Some(crate::config::sha256_file_hex(skill)?);
+    Ok((bound, before))
+}
+
+/// Refuses `layout` when a kick or approach policy its walk prior names (as read from the
+/// working directory) is not of its layout: after a new walking skill, a player that still
+/// walks on the old one (rebind it first, then name it again).
+pub fn check_players(layout: &PolicyLayout) -> Result<(), String> {
+    let crate::control::Prior::Walk(w) = &layout.actions.prior else {
+        return Ok(());
+    };
+    for (what, file) in [("kick", &w.kick), ("approach", &w.approach)] {
+        if let Some(file) = file {
+            let path = Path::new(file);
+            let stored = crate::rl::checkpoint::read(path)?;
+            check_layout(path, stored.header.layout.as_ref(), layout)
+                .map_err(|why| format!("its {what} policy: {why}"))?;
+        }
+    }
+    Ok(())
+}
+
 /// A policy that plays the kick phases, or the others, read from its file.
 #[derive(Clone, Debug)]
 pub struct KickPlayer {
