@@ -49,33 +49,34 @@ pub fn check_layout(
 /// strip --kick`). Refused for a layout without a walk prior, an unreadable file, or a kick
 /// policy of another layout ([`check_layout`]).
 pub fn bundle(layout: &PolicyLayout, kick: &Path) -> Result<PolicyLayout, String> {
-    let mut bundled = layout.clone();
-    let crate::control::Prior::Walk(w) = &mut bundled.actions.prior else {
-        return Err(
-            "the policy plays the gait prior; a kick policy plays through a walk prior".into(),
-        );
-    };
-    w.kick = Some(kick.display().to_string());
-    w.kick_sha256 = Some(crate::config::sha256_file_hex(kick)?);
-    let stored = crate::rl::checkpoint::read(kick)?;
-    check_layout(kick, stored.header.layout.as_ref(), &bundled)?;
-    Ok(bundled)
+    bundled(layout, kick, true)
 }
 
 /// `layout` with the policy of `approach` (a file as read from the working directory) playing
 /// every phase but the kick's (a kick drill's approach): the walk prior's `approach`, pinned by
 /// the file's SHA-256 (`engine strip --approach`). Refused as [`bundle`] refuses.
 pub fn bundle_approach(layout: &PolicyLayout, approach: &Path) -> Result<PolicyLayout, String> {
+    bundled(layout, approach, false)
+}
+
+/// `layout` with the policy of `file` playing the kick phases (`kicks`) or all the others.
+fn bundled(layout: &PolicyLayout, file: &Path, kicks: bool) -> Result<PolicyLayout, String> {
     let mut bundled = layout.clone();
     let crate::control::Prior::Walk(w) = &mut bundled.actions.prior else {
-        return Err(
-            "the policy plays the gait prior; an approach plays through a walk prior".into(),
-        );
+        return Err(format!(
+            "the policy plays the gait prior; {} plays through a walk prior",
+            if kicks { "a kick policy" } else { "an approach" }
+        ));
     };
-    w.approach = Some(approach.display().to_string());
-    w.approach_sha256 = Some(crate::config::sha256_file_hex(approach)?);
-    let stored = crate::rl::checkpoint::read(approach)?;
-    check_layout(approach, stored.header.layout.as_ref(), &bundled)?;
+    let (named, sha) = if kicks {
+        (&mut w.kick, &mut w.kick_sha256)
+    } else {
+        (&mut w.approach, &mut w.approach_sha256)
+    };
+    *named = Some(file.display().to_string());
+    *sha = Some(crate::config::sha256_file_hex(file)?);
+    let stored = crate::rl::checkpoint::read(file)?;
+    check_layout(file, stored.header.layout.as_ref(), &bundled)?;
     Ok(bundled)
 }
 
