@@ -562,3 +562,71 @@ fn a_walking_prior_that_clamps_its_command_clamps_it_to_the_skill_s_trained_rang
         "off unless a scenario sets it"
     );
 }
+
+#[test]
+fn a_skill_rewritten_onto_a_walker_that_keeps_its_feet_apart_walks_as_played_on_it() {
+    let base = std::env::temp_dir().join(format!("soccer_apart_{}", std::process::id()));
+    std::fs::create_dir_all(&base).expect("a folder");
+    let apart = display(&base.join("apart.bin"));
+    const GAINS: &str = "assets/walking/r1_walk_apart.ron";
+    let strip = engine(&[
+        "strip",
+        "policies/walk_skill.bin",
+        "--walker",
+        GAINS,
+        "--out",
+        &apart,
+    ]);
+    assert!(strip.status.success(), "{}", stderr(&strip));
+    // One line per command, pushed every second (the timing line left out).
+    let bench = |extra: &[&str]| {
+        let mut args = vec![
+            "bench",
+            "walk",
+            "--commands",
+            "6",
+            "--seconds",
+            "3",
+            "--pushes",
+            "0.5,1",
+            "--seed",
+            "3",
+            "--each",
+        ];
+        args.extend(extra);
+        let out = engine(&args);
+        assert!(out.status.success(), "{}", stderr(&out));
+        stdout(&out)
+            .lines()
+            .filter(|l| !l.contains(" s wall"))
+            .map(str::to_owned)
+            .collect::<Vec<_>>()
+    };
+    let written = bench(&["--skill", &apart]);
+    assert_eq!(
+        written,
+        bench(&["--skill", "policies/walk_skill.bin", "--walker", GAINS]),
+        "the written skill plays its residuals on the new walker"
+    );
+    assert_ne!(
+        written,
+        bench(&["--skill", "policies/walk_skill.bin"]),
+        "the feet kept apart change the walk"
+    );
+    // A shooting policy has no walker to replace.
+    let shooter = engine(&[
+        "strip",
+        "policies/skill_shooter.bin",
+        "--walker",
+        GAINS,
+        "--out",
+        &display(&base.join("no.bin")),
+    ]);
+    assert!(!shooter.status.success());
+    assert!(
+        stderr(&shooter).contains("--walker"),
+        "{}",
+        stderr(&shooter)
+    );
+    std::fs::remove_dir_all(&base).ok();
+}

@@ -133,14 +133,21 @@ fn a_shooter_rebound_to_its_skill_moved_elsewhere_plays_the_same_rows() {
         &at("shooter.bin"),
     ]);
     assert!(shooter.status.success(), "{}", stderr(&shooter));
-    assert!(!stderr(&shooter).contains("another walking skill"), "the same skill");
+    assert!(
+        !stderr(&shooter).contains("another walking skill"),
+        "the same skill"
+    );
     let (moved, layout) = first_rows(&at("shooter.bin"), 3);
     let soccer_engine::control::Prior::Walk(w) = &layout.actions.prior else {
         panic!("a walk prior")
     };
     assert_eq!(w.skill.as_deref(), Some(at("skill.bin").as_str()));
     assert_eq!(w.kick.as_deref(), Some(at("kick.bin").as_str()));
-    assert_eq!(moved, first_rows(SHIPPED, 3).0, "the same skill, the same rows");
+    assert_eq!(
+        moved,
+        first_rows(SHIPPED, 3).0,
+        "the same skill, the same rows"
+    );
 
     // Another skill, with the kick still walking on the old one: refused, nothing written.
     let other = strip(&[
@@ -151,7 +158,11 @@ fn a_shooter_rebound_to_its_skill_moved_elsewhere_plays_the_same_rows() {
         &at("other.bin"),
     ]);
     assert!(!other.status.success());
-    assert!(stderr(&other).contains("another walking skill"), "{}", stderr(&other));
+    assert!(
+        stderr(&other).contains("another walking skill"),
+        "{}",
+        stderr(&other)
+    );
     assert!(
         stderr(&other).contains("its kick policy") && stderr(&other).contains("rebind it"),
         "{}",

@@ -96,6 +96,10 @@ pub struct WalkArgs {
     /// The hand-written walker's gains (without --skill).
     #[arg(long, default_value = "assets/walking/r1_walk.ron")]
     gains: PathBuf,
+    /// With --skill, a walker's gains file to play the skill's residuals on instead of the gains
+    /// it was trained on (its layout's): how a skill carries over to a changed walker.
+    #[arg(long, requires = "skill")]
+    walker: Option<PathBuf>,
     /// Commands.
     #[arg(long, default_value_t = 200, value_parser = num::count::<usize>)]
     commands: usize,
@@ -411,7 +415,12 @@ fn walking_skill(a: &WalkArgs) -> Result<(crate::locomotion::Skill, Option<Range
     use crate::locomotion::Skill;
     Ok(match &a.skill {
         Some(p) => {
-            let (skill, commands) = Skill::load(p).map_err(Failure::Usage)?;
+            let (mut skill, commands) = Skill::load(p).map_err(Failure::Usage)?;
+            if let Some(w) = &a.walker {
+                skill = skill
+                    .on_walker(crate::walk::WalkGains::load(w)?)
+                    .map_err(Failure::Usage)?;
+            }
             let trained = commands.map(|c| {
                 (
                     [c.vx_m_s, c.vy_m_s, c.yaw_rate_rad_s],

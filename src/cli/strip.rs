@@ -25,6 +25,11 @@ note says so. Rebind a kick policy first, then the policy that plays it (a kick 
 the same skill as its shooter). With --approach a kick drill's policy has that shooting policy
 play the phases before the kick (the walk prior's `approach`).
 
+With --walker a walking skill of residuals on the hand-written walker plays them on that gains
+file's walker instead of the one it was trained on (its layout names the new gains); measure it
+with `engine bench walk --skill FILE` (or before writing it, `--skill CHECKPOINT --walker
+GAINS`).
+
 Examples:
   engine strip runs/walk_prior/weak_region/checkpoint.bin --out policies/walk_prior.bin
   engine strip runs/control/checkpoint.bin --kick policies/skill_kick.bin --mirror-left --out policies/skill_shooter.bin
@@ -47,6 +52,10 @@ pub struct Args {
     /// drill's): the walk prior's `approach` of the written layout.
     #[arg(long)]
     approach: Option<PathBuf>,
+    /// For a walking skill of residuals on the hand-written walker: the walker's gains file the
+    /// written skill plays its residuals on, in place of the gains it was trained on.
+    #[arg(long, conflicts_with_all = ["kick", "walk_skill", "approach", "mirror_left", "mirror_right"])]
+    walker: Option<PathBuf>,
     /// Play the trials whose ball starts left of the goal's axis in the mirror image: the walk
     /// prior's `mirror_left` of the written layout.
     #[arg(long, conflicts_with = "mirror_right")]
@@ -64,6 +73,7 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
         kick,
         walk_skill,
         approach,
+        walker,
         mirror_left,
         mirror_right,
     } = args;
@@ -76,8 +86,26 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
     let mut stored = crate::rl::checkpoint::read(&checkpoint).map_err(Failure::Usage)?;
     let layout = stored.header.layout.as_mut();
     super::player::played_as(layout, &checkpoint, with)?;
+    let mut with = super::player::how_played(with);
+    if let Some(w) = &walker {
+        let gains = crate::walk::WalkGains::load(w)?;
+        let on = |why: &str| Failure::Usage(format!("--walker: {}: {why}", checkpoint.display()));
+        let loco = stored
+            .header
+            .locomotion_layout
+            .as_mut()
+            .ok_or_else(|| on("not a locomotion policy"))?;
+        match &mut loco.action {
+            crate::config::locomotion::LayoutAction::WalkerResiduals { walker, .. } => {
+                **walker = gains;
+            }
+            crate::config::locomotion::LayoutAction::JointTargets { .. } => {
+                return Err(on("a skill of joint targets plays on no walker"));
+            }
+        }
+        with = format!(" on the walker of {}", w.display());
+    }
     stored.write_policy(&out).map_err(Failure::Failed)?;
-    let with = super::player::how_played(with);
     eprintln!(
         "wrote the policy of {} ({} updates){with} to {}",
         checkpoint.display(),

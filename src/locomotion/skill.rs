@@ -65,6 +65,21 @@ impl Skill {
         Ok((Skill::Learned(Box::new(policy), Box::new(layout)), commands))
     }
 
+    /// This learned skill with its residuals played on the walker of `gains` instead of the one
+    /// it was trained on; refused for the walker alone or a skill of joint targets.
+    pub fn on_walker(self, gains: WalkGains) -> Result<Skill, String> {
+        let Skill::Learned(policy, mut layout) = self else {
+            return Err("--walker: the walker alone has no residuals to carry over".into());
+        };
+        match &mut layout.action {
+            LayoutAction::WalkerResiduals { walker, .. } => **walker = gains,
+            LayoutAction::JointTargets { .. } => {
+                return Err("--walker: the skill sets joint targets; no walker plays it".into());
+            }
+        }
+        Ok(Skill::Learned(policy, layout))
+    }
+
     /// The actions for `n` observation rows of this skill's layout (zero residuals for the
     /// walker alone).
     pub fn act(&self, obs: &[f32], n: usize) -> Vec<f32> {

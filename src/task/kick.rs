@@ -65,7 +65,11 @@ fn bundled(layout: &PolicyLayout, file: &Path, kicks: bool) -> Result<PolicyLayo
     let crate::control::Prior::Walk(w) = &mut bundled.actions.prior else {
         return Err(format!(
             "the policy plays the gait prior; {} plays through a walk prior",
-            if kicks { "a kick policy" } else { "an approach" }
+            if kicks {
+                "a kick policy"
+            } else {
+                "an approach"
+            }
         ));
     };
     let (named, sha) = if kicks {

@@ -76,6 +76,12 @@ pub struct WalkGains {
     pub step_off_m: f64,
     /// Seconds of stand command with a still body before the gait stops.
     pub settle_s: f64,
+    /// The swing ankle lands at least this far to its own side of the stance ankle, metres
+    /// (heading frame): a push towards the stance leg then waits for the next step instead of
+    /// crossing the swing foot over, or onto, the stance foot. None (the default, and every
+    /// gains file before it) places the foot by the speeds alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_step_width_m: Option<crate::config::num::NonNegative>,
 }
 
 impl WalkGains {

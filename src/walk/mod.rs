@@ -526,9 +526,14 @@ impl Walker {
         let step_t = f32_(g.step_s);
         let land_x = vx * step_t / 2.0 + f32_(g.place_speed.0) * (vx - cvx) + f32_(g.com_ahead_m)
             - f32_(g.sole_ahead_m);
-        let land_y = vy * step_t / 2.0
+        let mut land_y = vy * step_t / 2.0
             + f32_(g.place_speed.1) * (vy - cvy)
             + side_sign * f32_(g.step_width_m);
+        if let Some(min) = g.min_step_width_m {
+            let (_, stance_y) = frame.local(body.feet[stance / 6] - com);
+            let out_by = side_sign * (land_y - stance_y);
+            land_y = stance_y + side_sign * out_by.max(f32_(min.get()));
+        }
         let k = (share / f32_(g.place_share)).min(1.0);
         let ease = k * k * (3.0 - 2.0 * k);
         let x = self.lift_off.0 + (land_x - self.lift_off.0) * ease;
