@@ -147,7 +147,7 @@ fn a_curriculum_baseline_walks_on_the_skill_its_scenario_names_and_reports() {
     let on_skill = eval(
         &[
             "--walk-skill",
-            "policies/walk_skill.bin",
+            "policies/walk_skill_stepping.bin",
             "--rules",
             "assets/walking/skill_kick_rules.ron",
         ],

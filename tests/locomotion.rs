@@ -340,6 +340,24 @@ fn residuals_switched_off_while_standing_leave_the_walker_to_stand_alone() {
         &second,
     ]);
     assert!(started.status.success(), "{}", stderr(&started));
+    // Another walker's gains: the same networks on the same inputs, so it may start there too.
+    let apart = std::fs::canonicalize("assets/walking/r1_walk_apart.ron").expect("gains");
+    let other = base.join("other_walker.ron");
+    let text = std::fs::read_to_string(TINY).expect("fixture");
+    std::fs::write(
+        &other,
+        text.replace("../../../assets/walking/r1_walk.ron", &display(&apart)),
+    )
+    .expect("written");
+    let moved = engine(&[
+        "train",
+        &display(&other),
+        "--init-from",
+        &display(&base.join("first/checkpoint.bin")),
+        "--out",
+        &display(&base.join("third")),
+    ]);
+    assert!(moved.status.success(), "{}", stderr(&moved));
     let resumed = engine(&["train", STEPPING, "--resume", &first, "--steps", "192"]);
     assert!(!resumed.status.success());
     assert!(
@@ -553,7 +571,7 @@ fn a_walking_prior_that_clamps_its_command_clamps_it_to_the_skill_s_trained_rang
         .unwrap_or_else(|e| panic!("{e}"));
     let skill = clamped.skill.expect("the scenario names a skill");
     assert!(skill.clamp);
-    // policies/walk_skill.bin was trained on vx -0.5..1 m/s, vy ±0.5 m/s, yaw ±1.5 rad/s.
+    // policies/walk_skill_stepping.bin was trained on vx -0.5..1 m/s, vy ±0.5 m/s, yaw ±1.5 rad/s.
     assert_eq!(skill.trained, Some([(-0.5, 1.0), (-0.5, 0.5), (-1.5, 1.5)]));
     let plain = Baseline::of_scenario(&load("scenarios/skill_prior/full_region.ron"))
         .unwrap_or_else(|e| panic!("{e}"));
@@ -571,7 +589,7 @@ fn a_skill_rewritten_onto_a_walker_that_keeps_its_feet_apart_walks_as_played_on_
     const GAINS: &str = "assets/walking/r1_walk_apart.ron";
     let strip = engine(&[
         "strip",
-        "policies/walk_skill.bin",
+        "policies/walk_skill_stepping.bin",
         "--walker",
         GAINS,
         "--out",
@@ -605,12 +623,17 @@ fn a_skill_rewritten_onto_a_walker_that_keeps_its_feet_apart_walks_as_played_on_
     let written = bench(&["--skill", &apart]);
     assert_eq!(
         written,
-        bench(&["--skill", "policies/walk_skill.bin", "--walker", GAINS]),
+        bench(&[
+            "--skill",
+            "policies/walk_skill_stepping.bin",
+            "--walker",
+            GAINS
+        ]),
         "the written skill plays its residuals on the new walker"
     );
     assert_ne!(
         written,
-        bench(&["--skill", "policies/walk_skill.bin"]),
+        bench(&["--skill", "policies/walk_skill_stepping.bin"]),
         "the feet kept apart change the walk"
     );
     // A shooting policy has no walker to replace.

@@ -45,7 +45,7 @@ fn the_shipped_policy_plays_the_first_positions_of_the_200_set_as_the_readme_say
     let soccer_engine::control::Prior::Walk(w) = &layout.actions.prior else {
         panic!("the shipped policy plays on a walk prior: {layout:?}")
     };
-    assert_eq!(w.skill.as_deref(), Some("policies/walk_skill.bin"));
+    assert_eq!(w.skill.as_deref(), Some("policies/walk_skill_stepping.bin"));
     assert_eq!(w.kick.as_deref(), Some("policies/skill_kick.bin"));
     assert!(
         w.mirror_left,
@@ -95,6 +95,7 @@ fn a_shipped_policy_with_one_flipped_bit_is_refused_naming_its_block() {
         ON_THE_WALKER,
         "policies/cosine_prior.bin",
         "policies/walk_skill.bin",
+        "policies/walk_skill_stepping.bin",
     ] {
         let blocks = soccer_engine::run_folder::checkpoint_file::read(p.as_ref()).expect(p);
         assert!(blocks.checksummed, "{p}");
@@ -108,7 +109,8 @@ fn a_shooter_rebound_to_its_skill_moved_elsewhere_plays_the_same_rows() {
     let base = std::env::temp_dir().join(format!("soccer_rebind_{}", std::process::id()));
     std::fs::create_dir_all(&base).expect("a folder");
     let at = |name: &str| display(&base.join(name));
-    std::fs::copy("policies/walk_skill.bin", base.join("skill.bin")).expect("copied");
+    // The skill the shooter walks on, copied elsewhere.
+    std::fs::copy("policies/walk_skill_stepping.bin", base.join("skill.bin")).expect("copied");
     let strip = |args: &[&str]| {
         let mut all = vec!["strip"];
         all.extend(args);

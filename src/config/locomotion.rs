@@ -377,16 +377,20 @@ impl LocoLayout {
     }
 
     /// Whether a policy of `self` may start a run of `other` (`init_from`): the same layout, up
-    /// to whether the residuals act while the walker stands (the same networks on the same
-    /// inputs; a resume asks for the very same layout).
+    /// to whether the residuals act while the walker stands and to the walker's gains (the same
+    /// networks on the same inputs, their residuals on a changed walker: fine-tuning a skill
+    /// onto it; a resume asks for the very same layout).
     pub fn starts(&self, other: &LocoLayout) -> bool {
         let standing_aside = |l: &LocoLayout| {
             let mut l = l.clone();
             if let LayoutAction::WalkerResiduals {
-                stand_residuals, ..
+                stand_residuals,
+                walker,
+                ..
             } = &mut l.action
             {
                 *stand_residuals = true;
+                **walker = crate::walk::WalkGains::r1();
             }
             l
         };
