@@ -95,14 +95,7 @@ pub fn exec(args: Args) -> Result<ExitCode, Failure> {
             .locomotion_layout
             .as_mut()
             .ok_or_else(|| on("not a locomotion policy"))?;
-        match &mut loco.action {
-            crate::config::locomotion::LayoutAction::WalkerResiduals { walker, .. } => {
-                **walker = gains;
-            }
-            crate::config::locomotion::LayoutAction::JointTargets { .. } => {
-                return Err(on("a skill of joint targets plays on no walker"));
-            }
-        }
+        loco.set_walker(gains).map_err(|why| on(&why))?;
         with = format!(" on the walker of {}", w.display());
     }
     stored.write_policy(&out).map_err(Failure::Failed)?;

@@ -381,20 +381,38 @@ impl LocoLayout {
     /// networks on the same inputs, their residuals on a changed walker: fine-tuning a skill
     /// onto it; a resume asks for the very same layout).
     pub fn starts(&self, other: &LocoLayout) -> bool {
-        let standing_aside = |l: &LocoLayout| {
-            let mut l = l.clone();
-            if let LayoutAction::WalkerResiduals {
+        let mut mine = self.clone();
+        if let (
+            LayoutAction::WalkerResiduals {
                 stand_residuals,
                 walker,
                 ..
-            } = &mut l.action
-            {
-                *stand_residuals = true;
-                **walker = crate::walk::WalkGains::r1();
+            },
+            LayoutAction::WalkerResiduals {
+                stand_residuals: theirs,
+                walker: their_walker,
+                ..
+            },
+        ) = (&mut mine.action, &other.action)
+        {
+            *stand_residuals = *theirs;
+            walker.clone_from(their_walker);
+        }
+        mine == *other
+    }
+
+    /// This layout's residuals played on the walker of `gains` instead of the one it names;
+    /// refused for a layout of joint targets, which no walker plays.
+    pub fn set_walker(&mut self, gains: crate::walk::WalkGains) -> Result<(), String> {
+        match &mut self.action {
+            LayoutAction::WalkerResiduals { walker, .. } => {
+                **walker = gains;
+                Ok(())
             }
-            l
-        };
-        standing_aside(self) == standing_aside(other)
+            LayoutAction::JointTargets { .. } => {
+                Err("a skill of joint targets plays on no walker".into())
+            }
+        }
     }
 
     /// The walker's command ranges, where the actions are residuals on it.

@@ -71,12 +71,9 @@ impl Skill {
         let Skill::Learned(policy, mut layout) = self else {
             return Err("--walker: the walker alone has no residuals to carry over".into());
         };
-        match &mut layout.action {
-            LayoutAction::WalkerResiduals { walker, .. } => **walker = gains,
-            LayoutAction::JointTargets { .. } => {
-                return Err("--walker: the skill sets joint targets; no walker plays it".into());
-            }
-        }
+        layout
+            .set_walker(gains)
+            .map_err(|why| format!("--walker: {why}"))?;
         Ok(Skill::Learned(policy, layout))
     }
 
