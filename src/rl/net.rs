@@ -182,3 +182,67 @@ pub fn vector(values: Vec<f32>, device: &Device) -> Tensor<1> {
 pub fn values_of<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.into_data().try_to_vec::<f32>().expect("f32 tensor")
 }
+
+#[cfg(test)]
+mod tests {
+    use burn::tensor::activation::sigmoid;
+    use burn::tensor::Device;
+
+    use super::{values_of, vector};
+
+    /// The scalar sigmoid the backend had before `vendor/burn-flex` (its `sigmoid_f32`).
+    fn reference(x: f32) -> f32 {
+        if x >= 0.0 {
+            1.0 / (1.0 + (-x).exp())
+        } else {
+            let e = x.exp();
+            e / (1.0 + e)
+        }
+    }
+
+    /// Bit patterns `start, start + stride, ..` below 2^32, through the backend's sigmoid (the
+    /// vector path and, for a block with a lane out of its range, the scalar one) against the
+    /// scalar reference, bit for bit.
+    fn sigmoid_matches_reference(stride: u64) {
+        let device = Device::flex();
+        let mut bits = 0u64;
+        while bits < 1 << 32 {
+            let xs: Vec<f32> = (0..1 << 20)
+                .map(|i| bits + i * stride)
+                .take_while(|&b| b < 1 << 32)
+                .map(|b| f32::from_bits(b as u32))
+                .collect();
+            bits += xs.len() as u64 * stride;
+            let got = values_of(sigmoid(vector(xs.clone(), &device)));
+            for (x, y) in xs.iter().zip(&got) {
+                assert_eq!(
+                    y.to_bits(),
+                    reference(*x).to_bits(),
+                    "sigmoid({x:e}) = {y:e}, the scalar reference {:e}",
+                    reference(*x)
+                );
+            }
+        }
+    }
+
+    /// Swish's sigmoid is the learner's costliest element-wise step, so `vendor/burn-flex` computes
+    /// it four lanes at a time; every result stays the scalar path's (every pinned run too).
+    #[test]
+    fn the_vendored_sigmoid_gives_the_scalar_bits() {
+        // 2^32 / 251 ≈ 17 M patterns: every exponent and sign, many mantissas, NaNs, infinities.
+        sigmoid_matches_reference(251);
+        let device = Device::flex();
+        let specials = vec![0.0, -0.0, 88.0, -88.0, 87.99999, f32::MIN_POSITIVE, 1e-45, -1e-45];
+        let got = values_of(sigmoid(vector(specials.clone(), &device)));
+        let want: Vec<u32> = specials.iter().map(|&x| reference(x).to_bits()).collect();
+        assert_eq!(got.iter().map(|y| y.to_bits()).collect::<Vec<_>>(), want);
+    }
+
+    /// Every one of the 2^32 patterns (about a minute; `cargo test --release -- --ignored
+    /// every_float`).
+    #[test]
+    #[ignore]
+    fn the_vendored_sigmoid_gives_the_scalar_bits_on_every_float() {
+        sigmoid_matches_reference(1);
+    }
+}
