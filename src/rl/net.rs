@@ -185,8 +185,8 @@ pub fn values_of<const D: usize>(t: Tensor<D>) -> Vec<f32> {
 
 #[cfg(test)]
 mod tests {
-    use burn::tensor::activation::sigmoid;
     use burn::tensor::Device;
+    use burn::tensor::activation::sigmoid;
 
     use super::{values_of, vector};
 
@@ -232,7 +232,16 @@ mod tests {
         // 2^32 / 251 ≈ 17 M patterns: every exponent and sign, many mantissas, NaNs, infinities.
         sigmoid_matches_reference(251);
         let device = Device::flex();
-        let specials = vec![0.0, -0.0, 88.0, -88.0, 87.99999, f32::MIN_POSITIVE, 1e-45, -1e-45];
+        let specials = vec![
+            0.0,
+            -0.0,
+            88.0,
+            -88.0,
+            87.99999,
+            f32::MIN_POSITIVE,
+            1e-45,
+            -1e-45,
+        ];
         let got = values_of(sigmoid(vector(specials.clone(), &device)));
         let want: Vec<u32> = specials.iter().map(|&x| reference(x).to_bits()).collect();
         assert_eq!(got.iter().map(|y| y.to_bits()).collect::<Vec<_>>(), want);
