@@ -242,9 +242,15 @@ mod tests {
             1e-45,
             -1e-45,
         ];
-        let got = values_of(sigmoid(vector(specials.clone(), &device)));
         let want: Vec<u32> = specials.iter().map(|&x| reference(x).to_bits()).collect();
+        let got = values_of(sigmoid(vector(specials.clone(), &device)));
         assert_eq!(got.iter().map(|y| y.to_bits()).collect::<Vec<_>>(), want);
+        // A tensor still held elsewhere (as Swish's `x · sigmoid(x)` holds its input) is not
+        // written in place: the copy goes through the same lanes.
+        let held = vector(specials.clone(), &device);
+        let got = values_of(sigmoid(held.clone()));
+        assert_eq!(got.iter().map(|y| y.to_bits()).collect::<Vec<_>>(), want);
+        assert_eq!(values_of(held), specials);
     }
 
     /// Every one of the 2^32 patterns (about a minute; `cargo test --release -- --ignored
