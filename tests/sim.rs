@@ -280,8 +280,9 @@ fn a_read_back_with_a_nan_or_an_absurd_value_is_not_a_sane_state() {
 #[test]
 fn the_tree_sparse_multibody_dynamics_match_the_dense_reference_on_random_states() {
     // Four robots driven to seeded random targets (they walk, stumble and fall); every 20 steps
-    // each one's mass matrices, one velocity update's joint accelerations and an M⁻¹ solve are
-    // compared with the dense assembly and LU factorisation the patched rapier replaced.
+    // each one's mass matrices, one velocity update's joint accelerations, an M⁻¹ solve and the
+    // links' body Jacobians are compared with the dense assembly, LU factorisation and Jacobian
+    // computation the patched rapier replaced.
     use rand::{RngExt, SeedableRng};
     let robot = r1();
     let params = SimParams {
@@ -290,7 +291,7 @@ fn the_tree_sparse_multibody_dynamics_match_the_dense_reference_on_random_states
     };
     let mut w = SimWorld::new(&robot, goal(), params, 4);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-    let mut worst = [0.0f32; 4];
+    let mut worst = [0.0f32; 5];
     let mut checks = 0;
     for step in 0..400 {
         if step % 10 == 0 {
@@ -313,6 +314,7 @@ fn the_tree_sparse_multibody_dynamics_match_the_dense_reference_on_random_states
                     c.velocity_update_matrix,
                     c.accelerations,
                     c.inverse_mass,
+                    c.body_jacobians,
                 ]) {
                     *m = m.max(e);
                 }
@@ -321,9 +323,15 @@ fn the_tree_sparse_multibody_dynamics_match_the_dense_reference_on_random_states
         }
     }
     assert_eq!(checks, 80);
-    eprintln!("largest relative errors (M, velocity update, accelerations, M⁻¹ b): {worst:?}");
-    let [mass, update, accelerations, inverse] = worst;
-    assert!(mass < 1e-6 && update < 1e-6, "matrices differ: {worst:?}");
+    eprintln!(
+        "largest relative errors (M, velocity update, accelerations, M⁻¹ b, body Jacobians): \
+         {worst:?}"
+    );
+    let [mass, update, accelerations, inverse, jacobians] = worst;
+    assert!(
+        mass < 1e-6 && update < 1e-6 && jacobians < 1e-6,
+        "matrices differ: {worst:?}"
+    );
     assert!(
         accelerations < 1e-4 && inverse < 1e-4,
         "solves differ: {worst:?}"

@@ -621,6 +621,12 @@ fn train(a: TrainArgs) -> Result<ExitCode, Failure> {
     )?;
     writeln!(
         out,
+        "                            the shards busy {:.0} % of the {} threads' stepping time",
+        100.0 * f.shard_busy_s / (f.threads as f64 * f.env_s).max(1e-9),
+        f.threads
+    )?;
+    writeln!(
+        out,
         "  inference                 {:5.1} %",
         share(f.inference_s)
     )?;

@@ -49,6 +49,11 @@ pub(super) fn contexts(app: &mut App, params: &SimParams, n: usize) -> Vec<Entit
         .map(|_| {
             let mut simulation = RapierContextSimulation::default();
             simulation.integration_parameters = integration;
+            // Only the ball (`Ccd::enabled()`) is swept against tunnelling. Rapier's default
+            // also sweeps every robot link moving faster than half its thinnest extent per step
+            // against the fixed colliders: 6 % of a step's instructions, for links that the
+            // contacts already keep out of the ground at a humanoid's speeds.
+            simulation.ccd_solver.set_auto_ccd(false);
             let ctx = app
                 .world_mut()
                 .spawn((
