@@ -42,10 +42,25 @@ impl MpiSession {
         }
     }
 
-    /// Ends every rank of the job at once (a rank that failed: the others would wait for it).
+    /// Ends every rank of the job at once (a rank that failed: the others would wait for it),
+    /// after the launcher has had time to forward what this rank printed ([`abort_job`]).
     pub fn abort(&self, code: i32) -> ! {
-        self.universe.world().abort(code)
+        abort_job(&self.universe.world(), code)
     }
+}
+
+/// How long a rank that aborts the job waits first, so that the launcher forwards the error it
+/// has just printed: `MPI_Abort` makes Hydra kill every process at once, and output still in a
+/// rank's pipe is lost with it (seen on a loaded 2-core machine: the stall's message missing).
+const ABORT_GRACE: Duration = Duration::from_secs(1);
+
+/// Aborts every rank of `world` with `code`, [`ABORT_GRACE`] after flushing this rank's output.
+fn abort_job(world: &SimpleCommunicator, code: i32) -> ! {
+    use std::io::Write;
+    let _ = std::io::stdout().flush();
+    let _ = std::io::stderr().flush();
+    std::thread::sleep(ABORT_GRACE);
+    world.abort(code)
 }
 
 /// This process's rank among `MPI_COMM_WORLD`'s.
@@ -76,7 +91,7 @@ impl MpiRanks {
                     stalled(self.rank(), self.size(), &[], self.timeout),
                     self.exchanges
                 );
-                self.world.abort(3);
+                abort_job(&self.world, 3);
             }
             std::thread::sleep(Duration::from_micros(20));
         }
